@@ -1,0 +1,109 @@
+//! The command-line edge: argument parsing, files, the wall clock, progress bars.
+//!
+//! Exit codes: 0 success, 2 bad input (a usage error, an invalid or unknown config field, a
+//! malformed number; the message names the field), 1 anything else (I/O).
+//! Outputs are written atomically (a temporary file renamed into place), so a failed run
+//! leaves no half-written file behind.
+
+pub mod output;
+pub mod plot;
+pub mod simulate;
+
+use clap::{Parser, Subcommand};
+
+use crate::config::{ConfigError, InvalidField};
+
+/// The `flowguide` command line.
+#[derive(Debug, Parser)]
+#[command(
+    name = "flowguide",
+    version,
+    about = "Energy-optimal MPC guidance in unsteady currents"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the closed loop (MPC + simulated vehicle) and write its trajectory and metrics.
+    Simulate(simulate::SimulateArgs),
+}
+
+/// Why a command failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad input: exit code 2.
+    #[error("{0}")]
+    Input(String),
+    /// Anything else: exit code 1.
+    #[error("{context}: {source}")]
+    Io {
+        context: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{0}")]
+    Other(String),
+}
+
+impl CliError {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) => 2,
+            _ => 1,
+        }
+    }
+}
+
+impl From<InvalidField> for CliError {
+    fn from(e: InvalidField) -> Self {
+        let flag = flag_for(&e.field)
+            .map(|f| format!(" (--{f})"))
+            .unwrap_or_default();
+        CliError::Input(format!("invalid `{}`{flag}: {}", e.field, e.reason))
+    }
+}
+
+impl From<ConfigError> for CliError {
+    fn from(e: ConfigError) -> Self {
+        match e {
+            ConfigError::Invalid(f) => f.into(),
+            ConfigError::Parse { .. } => CliError::Input(e.to_string()),
+            ConfigError::Read { path, source } => CliError::Io {
+                context: format!("cannot read config {path}"),
+                source,
+            },
+        }
+    }
+}
+
+/// The command-line flag that sets a config field, where there is one.
+fn flag_for(field: &str) -> Option<&'static str> {
+    Some(match field {
+        "mpc.horizon" => "horizon",
+        "mpc.dt" => "dt",
+        "mpc.r_over_q" => "r-over-q",
+        "mpc.q" => "q",
+        "mpc.q_terminal" => "q-terminal",
+        "mpc.umax" => "umax",
+        "flow.amplitude" => "amplitude",
+        "flow.epsilon" => "epsilon",
+        "flow.omega" => "omega",
+        "scenario.duration" => "duration",
+        "scenario.start" => "start",
+        "scenario.goal" => "goal",
+        "scenario.plant_substeps" => "plant-substeps",
+        _ => return None,
+    })
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+    }
+}

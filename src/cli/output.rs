@@ -1,0 +1,125 @@
+//! Output files: atomic writes, the run JSON document, the trajectory CSV.
+//!
+//! The JSON document (`flowguide simulate --out`):
+//! `{"params": {...every resolved parameter...}, "summary": {...}, "trajectory": [{t, x, y,
+//! ux, uy, vx, vy, iterations, solve_ms, status[, predicted]}, ...]}`. Numbers are model units;
+//! `solve_ms` milliseconds.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::CliError;
+use crate::config::Config;
+use crate::sim::{Run, StepRecord, Summary};
+
+/// Writes `bytes` to `path` through a temporary file in the same directory and a rename, so
+/// the path holds either nothing new or the whole file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| CliError::Input(format!("not a file path: {}", path.display())))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let io = |context: String| move |source| CliError::Io { context, source };
+    let result = (|| {
+        let mut f =
+            std::fs::File::create(&tmp).map_err(io(format!("cannot create {}", tmp.display())))?;
+        f.write_all(bytes)
+            .map_err(io(format!("cannot write {}", tmp.display())))?;
+        f.sync_all()
+            .map_err(io(format!("cannot sync {}", tmp.display())))?;
+        std::fs::rename(&tmp, path)
+            .map_err(io(format!("cannot move into place {}", path.display())))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// The resolved parameters as written into the run document.
+#[derive(Serialize)]
+struct Params<'a> {
+    #[serde(flatten)]
+    config: &'a Config,
+    /// `R = (R/Q) Q`.
+    r: f64,
+    /// MPC intervals `N`.
+    intervals: usize,
+    /// Closed-loop steps `M`.
+    steps: usize,
+}
+
+#[derive(Serialize)]
+struct Document<'a> {
+    params: Params<'a>,
+    summary: &'a Summary,
+    trajectory: &'a [StepRecord],
+}
+
+/// The run document as pretty JSON.
+pub fn run_json(cfg: &Config, run: &Run) -> Result<Vec<u8>, CliError> {
+    let doc = Document {
+        params: Params {
+            config: cfg,
+            r: cfg.mpc.r(),
+            intervals: cfg.mpc.intervals(),
+            steps: run.summary.steps,
+        },
+        summary: &run.summary,
+        trajectory: &run.records,
+    };
+    let mut out = serde_json::to_vec_pretty(&doc)
+        .map_err(|e| CliError::Other(format!("cannot encode JSON: {e}")))?;
+    out.push(b'\n');
+    Ok(out)
+}
+
+/// The trajectory as CSV: `t,x,y,ux,uy,vx,vy,iterations,solve_ms,status`.
+pub fn trajectory_csv(records: &[StepRecord]) -> Vec<u8> {
+    let mut s = String::from("t,x,y,ux,uy,vx,vy,iterations,solve_ms,status\n");
+    for r in records {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{}\n",
+            r.t, r.x, r.y, r.ux, r.uy, r.vx, r.vy, r.iterations, r.solve_ms, r.status
+        ));
+    }
+    s.into_bytes()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_replaces_whole_file_and_leaves_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.json");
+        write_atomic(&p, b"first").unwrap();
+        write_atomic(&p, b"second").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"second");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 1, "{names:?}");
+    }
+
+    #[test]
+    fn atomic_write_into_a_missing_directory_fails_cleanly() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("missing").join("a.json");
+        assert!(write_atomic(&p, b"x").is_err());
+        assert!(!p.exists());
+    }
+}

@@ -1,0 +1,188 @@
+//! PNG figures (plotters): the closed-loop trajectory over the flow, coloured by energy.
+//!
+//! Drawn like the seed's Fig. 3 panels: the double gyre's velocity at the final time as a
+//! quiver on a coarse grid, the trajectory as segments coloured by the instantaneous energy
+//! `|u|^2` (colour bar on the right), the start as a circle and the goal as a cross.
+
+use plotters::prelude::*;
+
+use super::CliError;
+use crate::config::Config;
+use crate::flow::FlowField;
+use crate::sim::StepRecord;
+
+const WIDTH: u32 = 1100;
+const HEIGHT: u32 = 560;
+
+/// A perceptually ordered colour map (viridis, by linear interpolation of 6 anchors), `s` in [0, 1].
+pub fn viridis(s: f64) -> RGBColor {
+    const ANCHORS: [(f64, f64, f64); 6] = [
+        (68.0, 1.0, 84.0),
+        (65.0, 68.0, 135.0),
+        (42.0, 120.0, 142.0),
+        (34.0, 168.0, 132.0),
+        (122.0, 209.0, 81.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let s = if s.is_finite() {
+        s.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = s * (ANCHORS.len() - 1) as f64;
+    let i = (x.floor() as usize).min(ANCHORS.len() - 2);
+    let f = x - i as f64;
+    let (a, b) = (ANCHORS[i], ANCHORS[i + 1]);
+    let mix = |p: f64, q: f64| (p + f * (q - p)).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+fn draw_err<E: std::fmt::Debug>(e: E) -> CliError {
+    CliError::Other(format!("cannot draw the plot: {e:?}"))
+}
+
+/// Encodes an RGB buffer as PNG.
+pub fn encode_png(buf: &[u8], w: u32, h: u32) -> Result<Vec<u8>, CliError> {
+    let mut out = Vec::new();
+    let enc = image::codecs::png::PngEncoder::new(&mut out);
+    image::ImageEncoder::write_image(enc, buf, w, h, image::ColorType::Rgb8).map_err(draw_err)?;
+    Ok(out)
+}
+
+/// The trajectory figure as PNG bytes.
+pub fn trajectory_png(cfg: &Config, records: &[StepRecord]) -> Result<Vec<u8>, CliError> {
+    let mut buf = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let (main, bar) = root.split_horizontally(WIDTH - 110);
+        let flow = &cfg.flow;
+        let d = flow.domain();
+        let t_end = records
+            .last()
+            .map(|r| r.t + cfg.mpc.dt)
+            .unwrap_or(cfg.scenario.t0);
+        let title = format!(
+            "T_H = {}, R/Q = {}, dt = {}   (flow at t = {:.1})",
+            cfg.mpc.horizon, cfg.mpc.r_over_q, cfg.mpc.dt, t_end
+        );
+        let mut chart = ChartBuilder::on(&main)
+            .caption(title, ("sans-serif", 20))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(d.x_min..d.x_max, d.y_min..d.y_max)
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x (east)")
+            .y_desc("y (north)")
+            .draw()
+            .map_err(draw_err)?;
+
+        // Quiver of the flow at the final time.
+        let (nx, ny) = (40, 20);
+        let vmax = flow.max_speed().max(1e-12);
+        let cell = (d.x_max - d.x_min) / nx as f64;
+        let grey = RGBColor(170, 170, 170);
+        let mut arrows = Vec::new();
+        for i in 0..nx {
+            for j in 0..ny {
+                let x = d.x_min + (i as f64 + 0.5) * (d.x_max - d.x_min) / nx as f64;
+                let y = d.y_min + (j as f64 + 0.5) * (d.y_max - d.y_min) / ny as f64;
+                let v = flow.velocity([x, y], t_end);
+                let s = 0.9 * cell / vmax;
+                let tip = (x + v[0] * s, y + v[1] * s);
+                arrows.push(PathElement::new(vec![(x, y), tip], grey.stroke_width(1)));
+                // Arrow head: a short segment back from the tip, rotated.
+                let (dx, dy) = (tip.0 - x, tip.1 - y);
+                let len = dx.hypot(dy);
+                if len > 1e-9 {
+                    let (ux, uy) = (dx / len, dy / len);
+                    let h = 0.3 * len;
+                    for sgn in [-1.0, 1.0] {
+                        let back = (
+                            tip.0 - h * (ux * 0.87 - sgn * uy * 0.5),
+                            tip.1 - h * (uy * 0.87 + sgn * ux * 0.5),
+                        );
+                        arrows.push(PathElement::new(vec![tip, back], grey.stroke_width(1)));
+                    }
+                }
+            }
+        }
+        chart.draw_series(arrows).map_err(draw_err)?;
+
+        // Trajectory coloured by |u|^2.
+        let e: Vec<f64> = records.iter().map(|r| r.ux * r.ux + r.uy * r.uy).collect();
+        let emax = e.iter().cloned().fold(0.0f64, f64::max).max(1e-12);
+        let segs = records.windows(2).zip(&e).map(|(w, &ei)| {
+            PathElement::new(
+                vec![(w[0].x, w[0].y), (w[1].x, w[1].y)],
+                viridis(ei / emax).stroke_width(3),
+            )
+        });
+        chart.draw_series(segs).map_err(draw_err)?;
+        let s = cfg.scenario.start;
+        let g = cfg.scenario.goal;
+        chart
+            .draw_series([Circle::new((s[0], s[1]), 7, BLACK.filled())])
+            .map_err(draw_err)?
+            .label("start")
+            .legend(|(x, y)| Circle::new((x, y), 5, BLACK.filled()));
+        chart
+            .draw_series([Cross::new((g[0], g[1]), 9, RED.stroke_width(3))])
+            .map_err(draw_err)?
+            .label("goal")
+            .legend(|(x, y)| Cross::new((x, y), 6, RED.stroke_width(3)));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(draw_err)?;
+
+        // Colour bar.
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(40)
+            .margin_bottom(45)
+            .margin_right(55)
+            .y_label_area_size(0)
+            .right_y_label_area_size(50)
+            .caption("|u|^2", ("sans-serif", 15))
+            .build_cartesian_2d(0.0..1.0, 0.0..emax)
+            .map_err(draw_err)?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_labels(6)
+            .y_label_formatter(&|v| format!("{v:.1e}"))
+            .draw()
+            .map_err(draw_err)?;
+        let steps = 100;
+        cb.draw_series((0..steps).map(|k| {
+            let lo = emax * k as f64 / steps as f64;
+            let hi = emax * (k + 1) as f64 / steps as f64;
+            Rectangle::new(
+                [(0.0, lo), (1.0, hi)],
+                viridis(k as f64 / steps as f64).filled(),
+            )
+        }))
+        .map_err(draw_err)?;
+        root.present().map_err(draw_err)?;
+    }
+    encode_png(&buf, WIDTH, HEIGHT)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn viridis_ends() {
+        assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
+        assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
+        assert_eq!(viridis(f64::NAN), viridis(0.0));
+    }
+}

@@ -1,0 +1,208 @@
+//! `flowguide simulate`: load and override the config, run the closed loop, write the results.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Args;
+
+use super::output::{run_json, trajectory_csv, write_atomic};
+use super::{plot, CliError};
+use crate::config::{Config, ConfigError};
+use crate::flow::Vec2;
+use crate::mpc::{Clock, Mode, NoClock, Thrust};
+use crate::sim::{simulate, step_count};
+
+/// Arguments of `flowguide simulate`. Every flag overrides the config file's value.
+#[derive(Debug, Clone, Args)]
+pub struct SimulateArgs {
+    /// TOML config (sections `[flow]`, `[mpc]`, `[scenario]`); defaults are the paper's.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Prediction horizon T_H (model time).
+    #[arg(long)]
+    pub horizon: Option<f64>,
+    /// Control step dt (model time).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// R / Q.
+    #[arg(long = "r-over-q")]
+    pub r_over_q: Option<f64>,
+    /// State weight Q.
+    #[arg(long)]
+    pub q: Option<f64>,
+    /// Terminal weight Q_f.
+    #[arg(long = "q-terminal")]
+    pub q_terminal: Option<f64>,
+    /// Thrust limit umax (model length / time).
+    #[arg(long)]
+    pub umax: Option<f64>,
+    /// Thrust limit shape: box (|u_x|,|u_y| <= umax) or round (|u| <= umax).
+    #[arg(long)]
+    pub thrust: Option<Thrust>,
+    /// Double-gyre amplitude A.
+    #[arg(long)]
+    pub amplitude: Option<f64>,
+    /// Double-gyre epsilon.
+    #[arg(long)]
+    pub epsilon: Option<f64>,
+    /// Double-gyre angular frequency omega (rad / model time).
+    #[arg(long)]
+    pub omega: Option<f64>,
+    /// Run length (model time).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Start position X,Y.
+    #[arg(long, value_parser = parse_point)]
+    pub start: Option<Vec2>,
+    /// Goal position X,Y.
+    #[arg(long, value_parser = parse_point)]
+    pub goal: Option<Vec2>,
+    /// RK4 substeps per step in the simulated plant.
+    #[arg(long = "plant-substeps")]
+    pub plant_substeps: Option<usize>,
+    /// sqp (converged every step) or rti (one QP per step).
+    #[arg(long)]
+    pub mode: Option<Mode>,
+    /// Keep each step's predicted horizon in the JSON.
+    #[arg(long)]
+    pub predictions: bool,
+    /// Report solve times as 0, so that the same input gives byte-identical output.
+    #[arg(long = "no-timing")]
+    pub no_timing: bool,
+    /// Draw the trajectory over the flow to this PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Also write the trajectory as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// The run document (JSON).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `X,Y` as two finite numbers.
+fn parse_point(s: &str) -> Result<Vec2, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 2 {
+        return Err(format!("expected X,Y, got `{s}`"));
+    }
+    let mut p = [0.0; 2];
+    for (i, part) in parts.iter().enumerate() {
+        p[i] = part
+            .trim()
+            .parse::<f64>()
+            .map_err(|e| format!("`{part}`: {e}"))?;
+    }
+    Ok(p)
+}
+
+/// The config file (or the defaults) with the flags applied, validated.
+pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
+    let mut cfg = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+                path: path.display().to_string(),
+                source,
+            })?;
+            Config::from_toml_str(&text, &path.display().to_string())?
+        }
+        None => Config::default(),
+    };
+    let m = &mut cfg.mpc;
+    macro_rules! set {
+        ($dst:expr, $src:expr) => {
+            if let Some(v) = $src {
+                $dst = v;
+            }
+        };
+    }
+    set!(m.horizon, args.horizon);
+    set!(m.dt, args.dt);
+    set!(m.r_over_q, args.r_over_q);
+    set!(m.q, args.q);
+    set!(m.q_terminal, args.q_terminal);
+    set!(m.umax, args.umax);
+    set!(m.thrust, args.thrust);
+    set!(m.mode, args.mode);
+    set!(cfg.flow.amplitude, args.amplitude);
+    set!(cfg.flow.epsilon, args.epsilon);
+    set!(cfg.flow.omega, args.omega);
+    set!(cfg.scenario.duration, args.duration);
+    set!(cfg.scenario.start, args.start);
+    set!(cfg.scenario.goal, args.goal);
+    set!(cfg.scenario.plant_substeps, args.plant_substeps);
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// The process's monotonic clock.
+pub struct WallClock(Instant);
+
+impl WallClock {
+    pub fn new() -> Self {
+        Self(Instant::now())
+    }
+}
+
+impl Default for WallClock {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Clock for WallClock {
+    fn now_s(&self) -> f64 {
+        self.0.elapsed().as_secs_f64()
+    }
+}
+
+/// Runs `flowguide simulate`.
+pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
+    let cfg = resolve(args)?;
+    let total = step_count(&cfg);
+    tracing::info!(
+        horizon = cfg.mpc.horizon,
+        dt = cfg.mpc.dt,
+        r_over_q = cfg.mpc.r_over_q,
+        steps = total,
+        "simulate"
+    );
+    let bar = indicatif::ProgressBar::new(total as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {per_sec}  eta {eta}")
+            .expect("static template"),
+    );
+    let wall = WallClock::new();
+    let clock: &dyn Clock = if args.no_timing { &NoClock } else { &wall };
+    let mut progress = |done: usize, _total: usize| {
+        if done % 20 == 0 || done == total {
+            bar.set_position(done as u64);
+        }
+    };
+    let run = simulate(&cfg.flow, &cfg, clock, args.predictions, &mut progress);
+    bar.finish_and_clear();
+
+    let s = &run.summary;
+    tracing::info!(
+        j_total = s.j_total,
+        energy = s.energy,
+        final_error = s.final_error,
+        fallbacks = s.fallbacks,
+        solve_ms_median = s.solve_ms.median,
+        "done"
+    );
+    let json = run_json(&cfg, &run)?;
+    write_atomic(&args.out, &json)?;
+    if let Some(path) = &args.csv {
+        write_atomic(path, &trajectory_csv(&run.records))?;
+    }
+    if let Some(path) = &args.plot {
+        let png = plot::trajectory_png(&cfg, &run.records)?;
+        write_atomic(path, &png)?;
+    }
+    println!(
+        "j_total {:.6}  j_state {:.6}  j_control {:.6}  energy {:.6}  final error {:.4}  fallbacks {}  solve ms median {:.3}",
+        s.j_total, s.j_state, s.j_control, s.energy, s.final_error, s.fallbacks, s.solve_ms.median
+    );
+    Ok(())
+}

@@ -1,0 +1,201 @@
+//! Run configuration: the flow, the MPC and the closed-loop scenario, as one TOML file.
+//!
+//! Every struct rejects unknown keys, every field has the seed paper's value as its default and
+//! a documented unit (model units: lengths in domain units, times in model time units), and
+//! [`Config::validate`] names the first offending field. `config/paper.toml` spells out the
+//! defaults.
+
+use serde::{Deserialize, Serialize};
+
+use crate::flow::{DoubleGyre, FlowField, Vec2};
+use crate::mpc::MpcSettings;
+
+/// A configuration value that is out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid `{field}`: {reason}")]
+pub struct InvalidField {
+    /// Dotted path of the field, e.g. `mpc.dt`.
+    pub field: String,
+    /// What is wrong with it.
+    pub reason: String,
+}
+
+/// Why a configuration could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read config {path}: {source}")]
+    Read {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot parse config {path}: {message}")]
+    Parse { path: String, message: String },
+    #[error(transparent)]
+    Invalid(#[from] InvalidField),
+}
+
+pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> InvalidField {
+    InvalidField {
+        field: field.to_string(),
+        reason: reason.into(),
+    }
+}
+
+/// Checks that `value` is finite and above `min` (strictly if `strict`).
+pub(crate) fn check_min(
+    field: &str,
+    value: f64,
+    min: f64,
+    strict: bool,
+) -> Result<(), InvalidField> {
+    if !value.is_finite() {
+        return Err(invalid(
+            field,
+            format!("must be a finite number, got {value}"),
+        ));
+    }
+    if (strict && value <= min) || (!strict && value < min) {
+        let op = if strict { ">" } else { ">=" };
+        return Err(invalid(field, format!("must be {op} {min}, got {value}")));
+    }
+    Ok(())
+}
+
+/// The closed-loop scenario: where the vehicle starts, where it goes, for how long.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// Start position `[x, y]` (model units). Default the seed's `[2, 1]`.
+    pub start: Vec2,
+    /// Goal position `[x, y]` (model units). Default the seed's `[0.5, 0.5]`.
+    pub goal: Vec2,
+    /// Model time at the start (model time units). Default 0.
+    pub t0: f64,
+    /// Length of the run (model time units). Default 80 (800 steps of 0.1, the seed's code).
+    pub duration: f64,
+    /// RK4 substeps per control step in the simulated plant. Default 10 (1 = the seed's scheme).
+    pub plant_substeps: usize,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            start: [2.0, 1.0],
+            goal: [0.5, 0.5],
+            t0: 0.0,
+            duration: 80.0,
+            plant_substeps: 10,
+        }
+    }
+}
+
+/// Everything `flowguide simulate` needs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// The background current.
+    pub flow: DoubleGyre,
+    /// The controller.
+    pub mpc: MpcSettings,
+    /// The closed-loop run.
+    pub scenario: Scenario,
+}
+
+impl Config {
+    /// Parses a TOML text (unknown keys are errors).
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        Ok(cfg)
+    }
+
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), InvalidField> {
+        validate_flow(&self.flow)?;
+        self.mpc.validate()?;
+        let s = &self.scenario;
+        let domain = self.flow.domain();
+        for (name, p) in [("scenario.start", s.start), ("scenario.goal", s.goal)] {
+            if !(p[0].is_finite() && p[1].is_finite()) {
+                return Err(invalid(name, format!("must be finite, got {p:?}")));
+            }
+            if !domain.contains(p) {
+                return Err(invalid(
+                    name,
+                    format!(
+                        "{p:?} is outside the flow domain [{}, {}] x [{}, {}]",
+                        domain.x_min, domain.x_max, domain.y_min, domain.y_max
+                    ),
+                ));
+            }
+        }
+        check_min("scenario.t0", s.t0, f64::NEG_INFINITY, false)?;
+        check_min("scenario.duration", s.duration, 0.0, true)?;
+        if s.duration < self.mpc.dt {
+            return Err(invalid(
+                "scenario.duration",
+                format!(
+                    "must be at least one step (mpc.dt = {}), got {}",
+                    self.mpc.dt, s.duration
+                ),
+            ));
+        }
+        if s.plant_substeps == 0 || s.plant_substeps > 10_000 {
+            return Err(invalid("scenario.plant_substeps", "must be in 1..=10000"));
+        }
+        Ok(())
+    }
+}
+
+/// Checks the double gyre's parameters.
+pub fn validate_flow(flow: &DoubleGyre) -> Result<(), InvalidField> {
+    check_min("flow.amplitude", flow.amplitude, 0.0, false)?;
+    check_min("flow.epsilon", flow.epsilon, 0.0, false)?;
+    if flow.epsilon > 0.5 {
+        // Past 1/2 the separatrix f(x) = 1 leaves the domain and the two gyres lose their shape.
+        return Err(invalid(
+            "flow.epsilon",
+            format!("must be <= 0.5, got {}", flow.epsilon),
+        ));
+    }
+    check_min("flow.omega", flow.omega, 0.0, false)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_the_papers() {
+        let c = Config::default();
+        c.validate().unwrap();
+        assert_eq!(c.scenario.start, [2.0, 1.0]);
+        assert_eq!(c.scenario.goal, [0.5, 0.5]);
+        assert_eq!(c.flow.amplitude, 0.1);
+        assert_eq!(c.mpc.dt, 0.1);
+        assert_eq!(c.mpc.umax, 0.1);
+    }
+
+    #[test]
+    fn unknown_keys_are_refused() {
+        let e = Config::from_toml_str("[mpc]\nhorizn = 3.0\n", "t").unwrap_err();
+        assert!(e.to_string().contains("horizn"), "{e}");
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let mut c = Config::default();
+        c.mpc.dt = -1.0;
+        assert_eq!(c.validate().unwrap_err().field, "mpc.dt");
+        let mut c = Config::default();
+        c.scenario.start = [2.5, 0.5];
+        assert_eq!(c.validate().unwrap_err().field, "scenario.start");
+        let mut c = Config::default();
+        c.flow.omega = f64::NAN;
+        assert_eq!(c.validate().unwrap_err().field, "flow.omega");
+    }
+}

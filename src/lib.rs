@@ -1,0 +1,34 @@
+//! # flowguide
+//!
+//! Energy-optimal guidance of a weak vehicle (thrust below the current's speed) through a
+//! strong, unsteady current by nonlinear model predictive control, after Krishna, Song &
+//! Brunton, "Finite-Horizon, Energy-Optimal Trajectories in Unsteady Flows".
+//!
+//! ## Map of the crate
+//!
+//! The numerical core is synchronous and pure: it takes time and state explicitly, reads no
+//! clock, does no I/O.
+//!
+//! | module | what it does |
+//! |---|---|
+//! | [`flow`] | current models: `FlowField` (velocity, Jacobian, Hessian), `DoubleGyre` |
+//! | [`dynamics`] | RK4 discrete dynamics `x+ = Phi(x, u, t)` and its exact derivatives |
+//! | [`mpc`] | the MPC problem, SQP / RTI on Clarabel, the receding-horizon controller |
+//! | [`sim`] | the offline closed loop and its metrics |
+//! | [`config`] | the TOML configuration, validated, with the paper's defaults |
+//!
+//! The edge (files, clocks, terminals) is [`cli`]: `flowguide simulate`, its JSON / CSV
+//! outputs and its PNG plot.
+//!
+//! ## Frames
+//!
+//! Model frame: `x` = east, `y` = north, dimensionless model lengths and times; the double
+//! gyre's domain is `[0, 2] x [0, 1]`. The MAVLink edge (LOCAL_NED, metres, seconds) converts in
+//! one place; see `docs/frames.md`.
+
+pub mod cli;
+pub mod config;
+pub mod dynamics;
+pub mod flow;
+pub mod mpc;
+pub mod sim;
