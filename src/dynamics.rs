@@ -345,9 +345,8 @@ mod tests {
     }
 
     #[test]
-    fn control_has_no_curvature_of_its_own() {
-        // u enters additively at every stage: d2 Phi / du du vanishes only in a uniform flow,
-        // but the u-u block must be symmetric and the map must reduce to x + u dt with no flow.
+    fn still_water_is_a_translation_by_u_dt() {
+        // With no flow, Phi(x, u) = x + u dt exactly: A = I, B = dt I, no curvature.
         struct Still;
         impl FlowField for Still {
             fn velocity(&self, _: Vec2, _: f64) -> Vec2 {
@@ -374,7 +373,12 @@ mod tests {
             linearize_with_curvature(&Still, [0.3, 0.4], [0.1, -0.05], 0.0, 0.5, 3, [1.0, 1.0]);
         assert!((lin.next[0] - 0.35).abs() < 1e-15 && (lin.next[1] - 0.375).abs() < 1e-15);
         assert_eq!(lin.a, [[1.0, 0.0], [0.0, 1.0]]);
-        assert_eq!(lin.b, [[0.5, 0.0], [0.0, 0.5]]);
+        for (i, row) in lin.b.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                let want = if i == j { 0.5 } else { 0.0 };
+                assert!((v - want).abs() < 1e-15, "B[{i}][{j}] = {v}");
+            }
+        }
         assert_eq!(c, [[0.0; 4]; 4]);
     }
 

@@ -26,6 +26,9 @@
 //! gyre's domain is `[0, 2] x [0, 1]`. The MAVLink edge (LOCAL_NED, metres, seconds) converts in
 //! one place; see `docs/frames.md`.
 
+// Index loops over small fixed-size matrices read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod cli;
 pub mod config;
 pub mod dynamics;

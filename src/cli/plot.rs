@@ -55,7 +55,7 @@ pub fn trajectory_png(cfg: &Config, records: &[StepRecord]) -> Result<Vec<u8>, C
     {
         let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let (main, bar) = root.split_horizontally(WIDTH - 110);
+        let (main, bar) = root.split_horizontally(WIDTH - 120);
         let flow = &cfg.flow;
         let d = flow.domain();
         let t_end = records
@@ -147,9 +147,10 @@ pub fn trajectory_png(cfg: &Config, records: &[StepRecord]) -> Result<Vec<u8>, C
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(40)
             .margin_bottom(45)
-            .margin_right(55)
+            .margin_left(5)
+            .margin_right(5)
             .y_label_area_size(0)
-            .right_y_label_area_size(50)
+            .right_y_label_area_size(70)
             .caption("|u|^2", ("sans-serif", 15))
             .build_cartesian_2d(0.0..1.0, 0.0..emax)
             .map_err(draw_err)?;

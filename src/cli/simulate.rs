@@ -14,6 +14,7 @@ use crate::sim::{simulate, step_count};
 
 /// Arguments of `flowguide simulate`. Every flag overrides the config file's value.
 #[derive(Debug, Clone, Args)]
+#[command(allow_negative_numbers = true)]
 pub struct SimulateArgs {
     /// TOML config (sections `[flow]`, `[mpc]`, `[scenario]`); defaults are the paper's.
     #[arg(long)]
@@ -175,7 +176,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let wall = WallClock::new();
     let clock: &dyn Clock = if args.no_timing { &NoClock } else { &wall };
     let mut progress = |done: usize, _total: usize| {
-        if done % 20 == 0 || done == total {
+        if done.is_multiple_of(20) || done == total {
             bar.set_position(done as u64);
         }
     };

@@ -63,6 +63,22 @@ impl Controller {
         self.goal = goal;
     }
 
+    /// The primal-dual solution the next solve will start from (shifted), if any.
+    pub fn warm_start(&self) -> Option<&Iterate> {
+        self.last.as_ref()
+    }
+
+    /// Makes `it` the solution the next solve starts from (e.g. a persisted plan after a
+    /// restart). It must have this controller's horizon length.
+    pub fn set_warm_start(&mut self, it: Iterate) {
+        assert_eq!(
+            it.u.len(),
+            self.settings().intervals(),
+            "warm start of the wrong length"
+        );
+        self.last = Some(it);
+    }
+
     /// Forgets the previous plan: the next solve is a cold start.
     pub fn reset(&mut self) {
         self.last = None;

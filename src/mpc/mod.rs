@@ -19,7 +19,7 @@
 //! [`sqp::Sqp`] is a sequential quadratic programming method whose QPs are solved by Clarabel
 //! ([`qp::StageQp`]: sparse multiple-shooting form, sparsity fixed at construction, data
 //! overwritten in place). Hessian: the exact Hessian of the Lagrangian, block-diagonal over
-//! `(x_k, u_k)`, each 4x4 block convexified by eigenvalue reflection. Globalization: a
+//! `(x_k, u_k)`, each 4x4 block convexified by flooring its eigenvalues. Globalization: a
 //! backtracking line search on the l1 exact-penalty merit function. Stopping: the KKT residual
 //! (stationarity, dynamics defect, complementarity; infinity norms) below `kkt_tol`, or
 //! `max_iterations`. The real-time-iteration mode takes one full QP step per control step.
@@ -37,7 +37,7 @@ use crate::config::{check_min, invalid, InvalidField};
 use crate::flow::Vec2;
 
 pub use controller::{Clock, Controller, NoClock};
-pub use sqp::{Sqp, SqpOutcome};
+pub use sqp::{Iterate, Sqp, SqpOutcome, SqpStatus};
 
 /// The shape of the thrust limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

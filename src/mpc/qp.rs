@@ -86,6 +86,10 @@ pub struct StageQp {
 
 const NO_SLOT: usize = usize::MAX;
 
+/// One structural nonzero of `A` while building it: `(column, row, dynamics slot, value)`,
+/// the slot `(k, i, r)` naming `d c_{k,i} / d w_r` for entries updated every solve.
+type AEntry = (usize, usize, Option<(usize, usize, usize)>, f64);
+
 impl StageQp {
     /// Builds the sparsity pattern for `n` intervals.
     pub fn new(n: usize, thrust: Thrust, umax: f64) -> Self {
@@ -112,7 +116,7 @@ impl StageQp {
 
         // A: dynamics rows, then thrust rows, column by column with rows increasing.
         let mut a_pos = vec![[[NO_SLOT; 4]; 2]; n];
-        let mut entries: Vec<(usize, usize, Option<(usize, usize, usize)>, f64)> = Vec::new();
+        let mut entries: Vec<AEntry> = Vec::new();
         for k in 0..n {
             for i in 0..2 {
                 for r in 0..4 {

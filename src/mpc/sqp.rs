@@ -6,7 +6,7 @@
 //!    `C_k = sum_i lambda_{k,i} d^2 Phi_{k,i} / dw dw` over `w_k = (x_k, u_k)`;
 //! 2. KKT residual `max(|grad_w L|_inf, |c|_inf, |nu o s|_inf)`; stop below `kkt_tol`;
 //! 3. QP with the exact Lagrangian Hessian `H_k = cost_k + C_k`, each 4x4 block made positive
-//!    definite by reflecting negative eigenvalues (`|lambda_i|`, floored at [`EIG_FLOOR`]);
+//!    definite by flooring its eigenvalues at [`EIG_FLOOR`] (measured: fewer iterations than reflection);
 //! 4. backtracking (Armijo) line search on the l1 merit `f + mu |c|_1`, `mu >= |lambda_QP|_inf`;
 //! 5. `z += alpha p`, multipliers `+= alpha (QP duals - multipliers)`.
 //!
@@ -452,7 +452,7 @@ impl Sqp {
     }
 }
 
-/// The block's rows/columns `lo..hi`, made symmetric positive definite by eigenvalue reflection;
+/// The block's rows/columns `lo..hi`, made symmetric positive definite by flooring eigenvalues;
 /// the rest of the 4x4 is zero.
 fn convexify(h: &Mat4, lo: usize, hi: usize) -> Mat4 {
     let mut m = Matrix4::<f64>::zeros();
@@ -471,7 +471,7 @@ fn convexify(h: &Mat4, lo: usize, hi: usize) -> Mat4 {
         let eig = SymmetricEigen::new(m);
         let mut d = eig.eigenvalues;
         for v in d.iter_mut() {
-            *v = v.abs().max(EIG_FLOOR);
+            *v = v.max(EIG_FLOOR);
         }
         m = eig.eigenvectors * Matrix4::from_diagonal(&d) * eig.eigenvectors.transpose();
     }
@@ -504,7 +504,8 @@ mod tests {
             [0.0, 0.0, 0.0, 0.0],
         ];
         let c = convexify(&indefinite, 0, 4);
-        assert!((c[1][1] - 2.0).abs() < 1e-12);
+        assert!((c[1][1] - EIG_FLOOR).abs() < 1e-15);
+        assert!((c[0][0] - 1.0).abs() < 1e-12 && (c[2][2] - 0.5).abs() < 1e-12);
         assert!((c[3][3] - EIG_FLOOR).abs() < 1e-15);
         let m = Matrix4::from_fn(|r, k| c[r][k]);
         assert!(m.cholesky().is_some());

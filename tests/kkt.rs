@@ -1,0 +1,156 @@
+//! A converged MPC solve satisfies the first-order optimality conditions, checked here
+//! independently of the solver's own residual: multipliers by the backward recursion of the
+//! state stationarity, then the sign conditions of the thrust bounds, and no feasible
+//! perturbation of the controls lowers the cost.
+
+use flowguide::config::Config;
+use flowguide::dynamics::{linearize, step};
+use flowguide::flow::{DoubleGyre, Vec2};
+use flowguide::mpc::{plan_cost, Controller, MpcSettings, NoClock, Plan, PlanStatus};
+
+/// Stationarity tolerance of the independent check (the solver's own is 1e-6).
+const STATIONARITY_TOL: f64 = 1e-5;
+/// Dynamics defect allowed at a converged plan.
+const DEFECT_TOL: f64 = 1e-6;
+/// A control this close to its bound counts as on it.
+const ACTIVE_TOL: f64 = 1e-6;
+
+fn check_kkt(flow: &DoubleGyre, s: &MpcSettings, goal: Vec2, plan: &Plan) {
+    let n = plan.u.len();
+    let (x, u) = (&plan.x, &plan.u);
+    let lins: Vec<_> = (0..n)
+        .map(|k| {
+            linearize(
+                flow,
+                x[k],
+                u[k],
+                plan.t0 + k as f64 * s.dt,
+                s.dt,
+                s.model_substeps,
+            )
+        })
+        .collect();
+    for k in 0..n {
+        let d = [lins[k].next[0] - x[k + 1][0], lins[k].next[1] - x[k + 1][1]];
+        assert!(
+            d[0].abs().max(d[1].abs()) < DEFECT_TOL,
+            "defect at {k}: {d:?}"
+        );
+    }
+    // lambda_{N-1} = d f / d x_N; lambda_{k-1} = d f / d x_k + A_k' lambda_k.
+    let mut lambda = vec![[0.0; 2]; n];
+    lambda[n - 1] = [
+        2.0 * s.q_terminal * (x[n][0] - goal[0]),
+        2.0 * s.q_terminal * (x[n][1] - goal[1]),
+    ];
+    for k in (1..n).rev() {
+        let a = lins[k].a;
+        for i in 0..2 {
+            lambda[k - 1][i] = 2.0 * s.dt * s.q * (x[k][i] - goal[i])
+                + a[0][i] * lambda[k][0]
+                + a[1][i] * lambda[k][1];
+        }
+    }
+    let mut active = 0;
+    for k in 0..n {
+        let b = lins[k].b;
+        for i in 0..2 {
+            let g = 2.0 * s.dt * s.r() * u[k][i] + b[0][i] * lambda[k][0] + b[1][i] * lambda[k][1];
+            if s.umax - u[k][i] < ACTIVE_TOL {
+                active += 1;
+                assert!(
+                    g <= STATIONARITY_TOL,
+                    "upper bound at {k},{i}: gradient {g} must be <= 0"
+                );
+            } else if s.umax + u[k][i] < ACTIVE_TOL {
+                active += 1;
+                assert!(
+                    g >= -STATIONARITY_TOL,
+                    "lower bound at {k},{i}: gradient {g} must be >= 0"
+                );
+            } else {
+                assert!(
+                    g.abs() <= STATIONARITY_TOL,
+                    "free control {k},{i}: gradient {g}"
+                );
+            }
+        }
+    }
+    eprintln!("checked {n} intervals, {active} active bounds");
+}
+
+fn rollout_cost(
+    flow: &DoubleGyre,
+    s: &MpcSettings,
+    goal: Vec2,
+    t0: f64,
+    x0: Vec2,
+    u: &[Vec2],
+) -> f64 {
+    let mut x = vec![x0];
+    for (k, uk) in u.iter().enumerate() {
+        let next = step(
+            flow,
+            x[k],
+            *uk,
+            t0 + k as f64 * s.dt,
+            s.dt,
+            s.model_substeps,
+        );
+        x.push(next);
+    }
+    plan_cost(s, goal, &x, u)
+}
+
+/// States met on the way from the paper's start, where bounds are active and where not.
+fn cases() -> Vec<(Vec2, f64, f64)> {
+    vec![
+        ([2.0, 1.0], 0.0, 2.0),    // cold start at the corner: thrust saturated
+        ([1.3, 0.6], 3.7, 2.0),    // in the right gyre
+        ([0.55, 0.45], 41.0, 2.0), // near the goal: thrust inside its bounds
+        ([0.9, 0.2], 12.3, 20.0),
+    ]
+}
+
+#[test]
+fn converged_solves_satisfy_kkt_and_are_local_minima() {
+    let cfg = Config::default();
+    let flow = cfg.flow;
+    for (x0, t0, rq) in cases() {
+        let mut s = cfg.mpc.clone();
+        s.r_over_q = rq;
+        let goal = cfg.scenario.goal;
+        let mut ctl = Controller::new(&s, goal);
+        let plan = ctl.plan(&flow, x0, t0, &NoClock);
+        assert_eq!(plan.status, PlanStatus::Converged, "at {x0:?}, t={t0}");
+        assert!(plan.kkt_residual <= s.kkt_tol);
+        check_kkt(&flow, &s, goal, &plan);
+
+        let j0 = rollout_cost(&flow, &s, goal, t0, x0, &plan.u);
+        assert!((j0 - plan.cost).abs() < 1e-9 * j0.max(1.0));
+        // Deterministic pseudo-random feasible perturbations of the controls.
+        let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..30 {
+            let du: Vec<Vec2> = plan
+                .u
+                .iter()
+                .map(|u| {
+                    let mut out = *u;
+                    for v in out.iter_mut() {
+                        seed = seed
+                            .wrapping_mul(6364136223846793005)
+                            .wrapping_add(1442695040888963407);
+                        let r = ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0;
+                        *v = (*v + 1e-3 * r).clamp(-s.umax, s.umax);
+                    }
+                    out
+                })
+                .collect();
+            let j = rollout_cost(&flow, &s, goal, t0, x0, &du);
+            assert!(
+                j >= j0 - 1e-9,
+                "a perturbation lowered the cost: {j} < {j0}"
+            );
+        }
+    }
+}
