@@ -15,7 +15,8 @@ const DEFECT_TOL: f64 = 1e-6;
 /// A control this close to its bound counts as on it.
 const ACTIVE_TOL: f64 = 1e-6;
 
-fn check_kkt(flow: &DoubleGyre, s: &MpcSettings, goal: Vec2, plan: &Plan) {
+/// Checks the conditions; returns how many control components sat on a bound and how many not.
+fn check_kkt(flow: &DoubleGyre, s: &MpcSettings, goal: Vec2, plan: &Plan) -> (usize, usize) {
     let n = plan.u.len();
     let (x, u) = (&plan.x, &plan.u);
     let lins: Vec<_> = (0..n)
@@ -51,7 +52,7 @@ fn check_kkt(flow: &DoubleGyre, s: &MpcSettings, goal: Vec2, plan: &Plan) {
                 + a[1][i] * lambda[k][1];
         }
     }
-    let mut active = 0;
+    let (mut active, mut free) = (0, 0);
     for k in 0..n {
         let b = lins[k].b;
         for i in 0..2 {
@@ -69,6 +70,7 @@ fn check_kkt(flow: &DoubleGyre, s: &MpcSettings, goal: Vec2, plan: &Plan) {
                     "lower bound at {k},{i}: gradient {g} must be >= 0"
                 );
             } else {
+                free += 1;
                 assert!(
                     g.abs() <= STATIONARITY_TOL,
                     "free control {k},{i}: gradient {g}"
@@ -76,7 +78,7 @@ fn check_kkt(flow: &DoubleGyre, s: &MpcSettings, goal: Vec2, plan: &Plan) {
             }
         }
     }
-    eprintln!("checked {n} intervals, {active} active bounds");
+    (active, free)
 }
 
 fn rollout_cost(
@@ -116,6 +118,7 @@ fn cases() -> Vec<(Vec2, f64, f64)> {
 fn converged_solves_satisfy_kkt_and_are_local_minima() {
     let cfg = Config::default();
     let flow = cfg.flow;
+    let (mut active, mut free) = (0, 0);
     for (x0, t0, rq) in cases() {
         let mut s = cfg.mpc.clone();
         s.r_over_q = rq;
@@ -124,7 +127,9 @@ fn converged_solves_satisfy_kkt_and_are_local_minima() {
         let plan = ctl.plan(&flow, x0, t0, &NoClock);
         assert_eq!(plan.status, PlanStatus::Converged, "at {x0:?}, t={t0}");
         assert!(plan.kkt_residual <= s.kkt_tol);
-        check_kkt(&flow, &s, goal, &plan);
+        let (a, f) = check_kkt(&flow, &s, goal, &plan);
+        active += a;
+        free += f;
 
         let j0 = rollout_cost(&flow, &s, goal, t0, x0, &plan.u);
         assert!((j0 - plan.cost).abs() < 1e-9 * j0.max(1.0));
@@ -153,4 +158,6 @@ fn converged_solves_satisfy_kkt_and_are_local_minima() {
             );
         }
     }
+    // Both branches of the bound conditions were exercised.
+    assert!(active > 0 && free > 0, "active {active}, free {free}");
 }

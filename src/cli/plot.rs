@@ -76,6 +76,7 @@ pub fn trajectory_png(cfg: &Config, records: &[StepRecord]) -> Result<Vec<u8>, C
         chart
             .configure_mesh()
             .disable_mesh()
+            .label_style(("sans-serif", 13))
             .x_desc("x (east)")
             .y_desc("y (north)")
             .draw()
@@ -158,6 +159,7 @@ pub fn trajectory_png(cfg: &Config, records: &[StepRecord]) -> Result<Vec<u8>, C
             .disable_mesh()
             .disable_x_axis()
             .y_labels(6)
+            .label_style(("sans-serif", 13))
             .y_label_formatter(&|v| format!("{v:.1e}"))
             .draw()
             .map_err(draw_err)?;
