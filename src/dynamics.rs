@@ -110,41 +110,41 @@ fn chain1(jac: &Mat2, yd: &[[f64; 4]; 2]) -> [[f64; 4]; 2] {
     d
 }
 
-/// Value, first and second derivatives `dd[i][j][m] = d^2 value_i / d w_j d w_m`.
+/// A first-order jet plus second derivatives `dd[i][j][m] = d^2 value_i / d w_j d w_m`.
 #[derive(Clone, Copy)]
 struct Jet2 {
-    v: Vec2,
-    d: [[f64; 4]; 2],
+    first: Jet1,
     dd: [Mat4; 2],
 }
 
 impl Jet for Jet2 {
     #[inline(always)]
     fn seed(x: Vec2) -> Self {
-        let j = Jet1::seed(x);
         Jet2 {
-            v: j.v,
-            d: j.d,
+            first: Jet1::seed(x),
             dd: [[[0.0; 4]; 4]; 2],
         }
     }
     #[inline(always)]
     fn axpy(self, h: f64, k: &Self) -> Self {
-        let mut out = self;
-        for i in 0..2 {
-            out.v[i] += h * k.v[i];
-            for j in 0..4 {
-                out.d[i][j] += h * k.d[i][j];
-                for m in 0..4 {
-                    out.dd[i][j][m] += h * k.dd[i][j][m];
-                }
-            }
+        let mut dd = self.dd;
+        for (o, kk) in dd
+            .iter_mut()
+            .flatten()
+            .flatten()
+            .zip(k.dd.iter().flatten().flatten())
+        {
+            *o += h * kk;
         }
-        out
+        Jet2 {
+            first: self.first.axpy(h, &k.first),
+            dd,
+        }
     }
     #[inline(always)]
     fn rate<F: FlowField + ?Sized>(flow: &F, y: &Self, u: Vec2, t: f64) -> Self {
-        let (v, jac, hess) = flow.velocity_jacobian_hessian(y.v, t);
+        let y1 = &y.first;
+        let (v, jac, hess) = flow.velocity_jacobian_hessian(y1.v, t);
         let mut dd = [[[0.0; 4]; 4]; 2];
         for i in 0..2 {
             for j in 0..4 {
@@ -152,7 +152,7 @@ impl Jet for Jet2 {
                     let mut s = jac[i][0] * y.dd[0][j][m] + jac[i][1] * y.dd[1][j][m];
                     for l in 0..2 {
                         for n in 0..2 {
-                            s += hess[i][l][n] * y.d[l][j] * y.d[n][m];
+                            s += hess[i][l][n] * y1.d[l][j] * y1.d[n][m];
                         }
                     }
                     dd[i][j][m] = s;
@@ -161,13 +161,15 @@ impl Jet for Jet2 {
             }
         }
         Jet2 {
-            v: [v[0] + u[0], v[1] + u[1]],
-            d: chain1(&jac, &y.d),
+            first: Jet1 {
+                v: [v[0] + u[0], v[1] + u[1]],
+                d: chain1(&jac, &y1.d),
+            },
             dd,
         }
     }
     fn value(&self) -> Vec2 {
-        self.v
+        self.first.v
     }
 }
 
@@ -254,14 +256,21 @@ pub fn linearize_with_curvature<F: FlowField + ?Sized>(
     lambda: Vec2,
 ) -> (Linearization, Mat4) {
     let j = integrate::<Jet2, F>(flow, x, u, t, dt, substeps);
-    let (a, b) = split(&j.d);
+    let (a, b) = split(&j.first.d);
     let mut c = [[0.0; 4]; 4];
     for (r, row) in c.iter_mut().enumerate() {
         for (s, e) in row.iter_mut().enumerate() {
             *e = lambda[0] * j.dd[0][r][s] + lambda[1] * j.dd[1][r][s];
         }
     }
-    (Linearization { next: j.v, a, b }, c)
+    (
+        Linearization {
+            next: j.first.v,
+            a,
+            b,
+        },
+        c,
+    )
 }
 
 #[cfg(test)]

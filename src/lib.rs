@@ -20,6 +20,20 @@
 //! The edge (files, clocks, terminals) is [`cli`]: `flowguide simulate`, its JSON / CSV
 //! outputs and its PNG plot.
 //!
+//! ## One MPC step
+//!
+//! ```
+//! use flowguide::config::Config;
+//! use flowguide::mpc::{Controller, NoClock, PlanStatus};
+//!
+//! let cfg = Config::default(); // the seed paper's case
+//! let mut ctl = Controller::new(&cfg.mpc, cfg.scenario.goal);
+//! let plan = ctl.plan(&cfg.flow, [1.2, 0.6], 0.0, &NoClock);
+//! assert_eq!(plan.status, PlanStatus::Converged);
+//! let u = plan.first_control(); // apply for one dt, then plan again
+//! assert!(u[0].abs() <= cfg.mpc.umax && u[1].abs() <= cfg.mpc.umax);
+//! ```
+//!
 //! ## Frames
 //!
 //! Model frame: `x` = east, `y` = north, dimensionless model lengths and times; the double
