@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Driver of scripts/bench-mpc: runs each case through flowguide and the IPOPT reference,
-prints a markdown table (per-solve medians, their ratio, closed-loop j_total of both)."""
+"""Driver of scripts/bench-mpc: runs each case through flowguide (SQP, RTI, and SQP with every
+QP solved by Clarabel) and the IPOPT reference, prints a markdown table (per-solve medians
+over the 800 solves of each closed loop, the ratios, the closed-loop j_total)."""
 import argparse
 import json
 import os
@@ -17,11 +18,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.join(ROOT, "target", "release", "flowguide")
 
 
-def ours(th, rq, mode, duration):
+def ours(th, rq, mode, duration, extra=()):
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "run.json")
         subprocess.run([BIN, "simulate", "--horizon", str(th), "--r-over-q", str(rq),
-                        "--mode", mode, "--duration", str(duration), "--out", out],
+                        "--mode", mode, "--duration", str(duration), "--out", out, *extra],
                        check=True, stdout=subprocess.DEVNULL)
         with open(out) as f:
             return json.load(f)["summary"]
@@ -49,18 +50,19 @@ def main():
         pass
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, {cpu}")
     print(f"closed loop: {a.duration} time units, dt 0.1, plant RK4 x10, start (2,1), goal (0.5,0.5)\n")
-    print("| T_H | R/Q | N | SQP median ms | RTI median ms | IPOPT median ms | IPOPT/SQP | IPOPT/RTI "
+    print("| T_H | R/Q | N | SQP ms | RTI ms | SQP, Clarabel only, ms | IPOPT ms | IPOPT/SQP | IPOPT/RTI "
           "| j_total SQP | j_total RTI | j_total IPOPT | SQP vs IPOPT |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     fixture = []
     for th, rq in cases:
         s = ours(th, rq, "sqp", a.duration)
         r = ours(th, rq, "rti", a.duration)
+        c = ours(th, rq, "sqp", a.duration, ["--no-qp-shortcut"])
         i = ipopt(th, rq, a.duration)
         n = int(round(th / 0.1))
         rel = (s["j_total"] - i["j_total"]) / i["j_total"] * 100
         print(f"| {th:g} | {rq:g} | {n} | {s['solve_ms']['median']:.3f} | {r['solve_ms']['median']:.3f} "
-              f"| {i['solve_ms']['median']:.3f} | {i['solve_ms']['median'] / s['solve_ms']['median']:.1f}x "
+              f"| {c['solve_ms']['median']:.3f} | {i['solve_ms']['median']:.3f} | {i['solve_ms']['median'] / s['solve_ms']['median']:.1f}x "
               f"| {i['solve_ms']['median'] / r['solve_ms']['median']:.1f}x "
               f"| {s['j_total']:.5f} | {r['j_total']:.5f} | {i['j_total']:.5f} | {rel:+.3f}% |", flush=True)
         fixture.append({"horizon": th, "r_over_q": rq, "duration": a.duration,

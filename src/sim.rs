@@ -110,8 +110,11 @@ pub struct Summary {
     pub iteration_limits: usize,
     pub solve_ms: Spread,
     pub sqp_iterations: IterationSpread,
-    /// Interior-point iterations summed over the run.
+    /// Interior-point iterations summed over the run (QPs solved by Clarabel).
     pub qp_iterations_total: u64,
+    /// QPs solved by the active-set shortcut, and all QPs, over the run.
+    pub qp_shortcuts_total: u64,
+    pub qps_total: u64,
 }
 
 /// A whole closed-loop run.
@@ -154,6 +157,7 @@ pub fn simulate<F: FlowField + ?Sized>(
     let mut solve_ms = Vec::with_capacity(m_total);
     let mut iters = Vec::with_capacity(m_total);
     let (mut fallbacks, mut limits, mut qp_total) = (0usize, 0usize, 0u64);
+    let (mut shortcuts, mut qps) = (0u64, 0u64);
     for m in 0..m_total {
         let t = sc.t0 + m as f64 * s.dt;
         let plan: Plan = ctl.plan(flow, x, t, clock);
@@ -167,6 +171,8 @@ pub fn simulate<F: FlowField + ?Sized>(
             _ => {}
         }
         qp_total += u64::from(plan.qp_iterations);
+        shortcuts += u64::from(plan.shortcut_qps);
+        qps += u64::from(plan.iterations);
         solve_ms.push(plan.solve_time_s * 1e3);
         iters.push(plan.iterations as f64);
         records.push(StepRecord {
@@ -205,6 +211,8 @@ pub fn simulate<F: FlowField + ?Sized>(
             max: it_spread.max as u32,
         },
         qp_iterations_total: qp_total,
+        qp_shortcuts_total: shortcuts,
+        qps_total: qps,
     };
     Run { records, summary }
 }

@@ -9,7 +9,7 @@ use super::output::{run_json, trajectory_csv, write_atomic};
 use super::{plot, CliError};
 use crate::config::{Config, ConfigError};
 use crate::flow::Vec2;
-use crate::mpc::{Clock, Mode, NoClock, Thrust};
+use crate::mpc::{Clock, Hessian, Mode, NoClock, Thrust};
 use crate::sim::{simulate, step_count};
 
 /// Arguments of `flowguide simulate`. Every flag overrides the config file's value.
@@ -64,6 +64,12 @@ pub struct SimulateArgs {
     /// sqp (converged every step) or rti (one QP per step).
     #[arg(long)]
     pub mode: Option<Mode>,
+    /// QP Hessian: exact (Lagrangian, convexified) or gauss-newton (cost only).
+    #[arg(long)]
+    pub hessian: Option<Hessian>,
+    /// Solve every QP with Clarabel (skip the active-set shortcut).
+    #[arg(long = "no-qp-shortcut")]
+    pub no_qp_shortcut: bool,
     /// Keep each step's predicted horizon in the JSON.
     #[arg(long)]
     pub predictions: bool,
@@ -125,6 +131,10 @@ pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
     set!(m.umax, args.umax);
     set!(m.thrust, args.thrust);
     set!(m.mode, args.mode);
+    set!(m.hessian, args.hessian);
+    if args.no_qp_shortcut {
+        m.qp_shortcut = false;
+    }
     set!(cfg.flow.amplitude, args.amplitude);
     set!(cfg.flow.epsilon, args.epsilon);
     set!(cfg.flow.omega, args.omega);

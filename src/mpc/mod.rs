@@ -29,6 +29,7 @@
 
 pub mod controller;
 pub mod qp;
+pub mod riccati;
 pub mod sqp;
 
 use serde::{Deserialize, Serialize};
@@ -82,6 +83,28 @@ impl std::str::FromStr for Mode {
     }
 }
 
+/// The Hessian of the SQP subproblems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Hessian {
+    /// The exact Hessian of the Lagrangian (cost plus dynamics curvature), convexified.
+    Exact,
+    /// The cost Hessian alone (Gauss-Newton): a diagonal QP Hessian, cheaper QPs, slower SQP
+    /// convergence far from the goal at small R.
+    GaussNewton,
+}
+
+impl std::str::FromStr for Hessian {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "exact" => Ok(Hessian::Exact),
+            "gauss-newton" => Ok(Hessian::GaussNewton),
+            other => Err(format!("expected `exact` or `gauss-newton`, got `{other}`")),
+        }
+    }
+}
+
 /// The MPC's parameters. Defaults: the seed paper's (`T_H = 4`, `dt = 0.1`, `Q = 1`,
 /// `R/Q = 2` as in the first panel of its Fig. 3, `umax = 0.1`, box thrust, no terminal cost).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -105,6 +128,11 @@ pub struct MpcSettings {
     pub mode: Mode,
     /// RK4 substeps per interval in the prediction model. Default 1 (the seed's code).
     pub model_substeps: usize,
+    /// `exact` or `gauss-newton` QP Hessian. Default `exact`.
+    pub hessian: Hessian,
+    /// Try the active-set shortcut ([`riccati`]) before Clarabel on each QP (box thrust
+    /// only). It returns the QP's solution when the guessed active set is right. Default true.
+    pub qp_shortcut: bool,
     /// SQP iteration cap per solve. Default 100.
     pub max_iterations: u32,
     /// KKT-residual tolerance of a converged solve (infinity norm). Default 1e-6.
@@ -123,6 +151,8 @@ impl Default for MpcSettings {
             thrust: Thrust::Box,
             mode: Mode::Sqp,
             model_substeps: 1,
+            hessian: Hessian::Exact,
+            qp_shortcut: true,
             max_iterations: 100,
             kkt_tol: 1e-6,
         }
@@ -207,8 +237,10 @@ pub struct Plan {
     pub status: PlanStatus,
     /// SQP iterations (QPs solved) in this solve.
     pub iterations: u32,
-    /// Interior-point iterations summed over the QPs.
+    /// Interior-point iterations summed over the QPs Clarabel solved.
     pub qp_iterations: u32,
+    /// QPs answered by the active-set shortcut.
+    pub shortcut_qps: u32,
     /// KKT residual of the returned plan (infinity norm; NaN if unknown).
     pub kkt_residual: f64,
     /// Predicted cost `J` of the plan.

@@ -91,8 +91,9 @@ const NO_SLOT: usize = usize::MAX;
 type AEntry = (usize, usize, Option<(usize, usize, usize)>, f64);
 
 impl StageQp {
-    /// Builds the sparsity pattern for `n` intervals.
-    pub fn new(n: usize, thrust: Thrust, umax: f64) -> Self {
+    /// Builds the sparsity pattern for `n` intervals; `diagonal_hessian` keeps only the
+    /// diagonal of each Hessian block (Gauss-Newton), which gives Clarabel a sparser KKT system.
+    pub fn new(n: usize, thrust: Thrust, umax: f64, diagonal_hessian: bool) -> Self {
         let nv = 4 * n;
         let tr = thrust_rows(thrust);
         let m = 2 * n + tr * n;
@@ -104,7 +105,8 @@ impl StageQp {
         for col in 0..nv {
             let k = (col + 2) / 4; // block holding this variable
             let c = col + 2 - 4 * k;
-            for r in 0..=c {
+            let first = if diagonal_hessian { c } else { 0 };
+            for r in first..=c {
                 if let Some(row) = var(k, r, n) {
                     p_pos[k][r][c] = rowval.len();
                     rowval.push(row);
@@ -331,7 +333,7 @@ mod tests {
         // N = 1: variables du_0 (2), dx_1 (2). Minimize 1/2 |dx_1|^2 + 1/2 eps |du_0|^2
         // s.t. B du_0 - dx_1 = -c with B = I and defect c = (1, 0), i.e. dx_1 = du_0 + (1, 0),
         // and |du| <= 0.1 (u = 0).
-        let mut qp = StageQp::new(1, Thrust::Box, 0.1);
+        let mut qp = StageQp::new(1, Thrust::Box, 0.1, false);
         let eps = 1e-3;
         let mut h0 = [[0.0; 4]; 4];
         h0[2][2] = eps;

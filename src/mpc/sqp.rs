@@ -15,12 +15,15 @@
 use nalgebra::{Matrix4, SymmetricEigen};
 
 use super::qp::{thrust_rows, var, QpError, StageQp};
-use super::{MpcSettings, Thrust};
-use crate::dynamics::{linearize_with_curvature, step, Linearization, Mat4};
+use super::riccati;
+use super::{Hessian, MpcSettings, Thrust};
+use crate::dynamics::{linearize, linearize_with_curvature, step, Linearization, Mat4};
 use crate::flow::{FlowField, Vec2};
 
 /// Smallest eigenvalue kept in a convexified Hessian block.
 pub const EIG_FLOOR: f64 = 1e-9;
+/// Active-set revisions the shortcut may try before a QP goes to Clarabel.
+pub const SHORTCUT_TRIES: usize = 8;
 /// Armijo sufficient-decrease constant.
 const ARMIJO: f64 = 1e-4;
 /// Smallest line-search step before the step is taken anyway.
@@ -115,8 +118,10 @@ pub struct SqpOutcome {
     pub status: SqpStatus,
     /// QPs solved.
     pub iterations: u32,
-    /// Interior-point iterations over all QPs.
+    /// Interior-point iterations over the QPs Clarabel solved.
     pub qp_iterations: u32,
+    /// QPs answered by the active-set shortcut instead of Clarabel.
+    pub shortcut_qps: u32,
     /// KKT residual at the returned iterate (for RTI: at the linearization point).
     pub kkt_residual: f64,
 }
@@ -127,8 +132,28 @@ pub struct Sqp {
     qp: StageQp,
     lin: Vec<Linearization>,
     curv: Vec<Mat4>,
+    /// Convexified Hessian blocks over `w_k`, `k = 0..=N`.
+    h: Vec<Mat4>,
+    /// The same blocks before convexification (the exact Lagrangian Hessian).
+    h_exact: Vec<Mat4>,
+    /// Cost gradients over `w_k`, `k = 0..=N`.
+    g: Vec<[f64; 4]>,
+    /// Dynamics defects `c_k = Phi_k - x_{k+1}`.
+    defect: Vec<Vec2>,
+    /// The last QP's step (QP layout), dynamics duals and thrust duals.
+    step: Vec<f64>,
+    lam_qp: Vec<f64>,
+    nu_qp: Vec<f64>,
     /// l1 penalty parameter, non-decreasing within a solve.
     mu: f64,
+}
+
+/// Which solver answered a QP.
+enum QpPath {
+    /// Clarabel, with its interior-point iteration count.
+    Clarabel(u32),
+    /// The active-set shortcut ([`riccati`]).
+    Shortcut,
 }
 
 impl Sqp {
@@ -137,7 +162,12 @@ impl Sqp {
         let n = settings.intervals();
         Self {
             settings: settings.clone(),
-            qp: StageQp::new(n, settings.thrust, settings.umax),
+            qp: StageQp::new(
+                n,
+                settings.thrust,
+                settings.umax,
+                settings.hessian == Hessian::GaussNewton,
+            ),
             lin: vec![
                 Linearization {
                     next: [0.0; 2],
@@ -147,6 +177,13 @@ impl Sqp {
                 n
             ],
             curv: vec![[[0.0; 4]; 4]; n],
+            h: vec![[[0.0; 4]; 4]; n + 1],
+            h_exact: vec![[[0.0; 4]; 4]; n + 1],
+            g: vec![[0.0; 4]; n + 1],
+            defect: vec![[0.0; 2]; n],
+            step: vec![0.0; 4 * n],
+            lam_qp: vec![0.0; 2 * n],
+            nu_qp: vec![0.0; thrust_rows(settings.thrust) * n],
             mu: 0.0,
         }
     }
@@ -171,6 +208,7 @@ impl Sqp {
             status: SqpStatus::IterationLimit,
             iterations: 0,
             qp_iterations: 0,
+            shortcut_qps: 0,
             kkt_residual: f64::NAN,
         };
         self.mu = 0.0;
@@ -184,36 +222,44 @@ impl Sqp {
                 out.status = SqpStatus::Converged;
                 return out;
             }
-            self.build_qp(goal, it);
+            self.build_stages(goal, it);
             let n = it.u.len();
-            let (step_vec, lam_qp, nu_qp) = match self.qp.solve() {
-                Ok(sol) => {
-                    out.qp_iterations += sol.iterations;
-                    (
-                        sol.step.to_vec(),
-                        sol.dyn_duals.to_vec(),
-                        sol.thrust_duals.to_vec(),
-                    )
-                }
+            match self.solve_qp(it) {
+                Ok(QpPath::Clarabel(iters)) => out.qp_iterations += iters,
+                Ok(QpPath::Shortcut) => out.shortcut_qps += 1,
                 Err(e) => {
                     out.status = SqpStatus::QpFailed(e);
                     return out;
                 }
-            };
+            }
             out.iterations += 1;
             let alpha = if real_time {
                 1.0
             } else {
-                self.line_search(flow, goal, t0, it, &step_vec, &lam_qp)
+                let (step, lam) = (
+                    std::mem::take(&mut self.step),
+                    std::mem::take(&mut self.lam_qp),
+                );
+                let alpha = self.line_search(flow, goal, t0, it, &step, &lam);
+                self.step = step;
+                self.lam_qp = lam;
+                alpha
             };
+            tracing::trace!(
+                t0,
+                iteration = out.iterations,
+                kkt = out.kkt_residual,
+                alpha,
+                "SQP step"
+            );
             for k in 0..n {
                 for i in 0..2 {
-                    it.u[k][i] += alpha * step_vec[var(k, 2 + i, n).expect("u_k")];
-                    it.x[k + 1][i] += alpha * step_vec[var(k + 1, i, n).expect("x_k+1")];
-                    it.lambda[k][i] += alpha * (lam_qp[2 * k + i] - it.lambda[k][i]);
+                    it.u[k][i] += alpha * self.step[var(k, 2 + i, n).expect("u_k")];
+                    it.x[k + 1][i] += alpha * self.step[var(k + 1, i, n).expect("x_k+1")];
+                    it.lambda[k][i] += alpha * (self.lam_qp[2 * k + i] - it.lambda[k][i]);
                 }
             }
-            for (v, q) in it.nu.iter_mut().zip(&nu_qp) {
+            for (v, q) in it.nu.iter_mut().zip(&self.nu_qp) {
                 *v += alpha * (q - *v);
             }
             if !it.is_finite() {
@@ -243,15 +289,21 @@ impl Sqp {
         let mut ok = true;
         for k in 0..it.u.len() {
             let t = t0 + k as f64 * s.dt;
-            let (lin, c) = linearize_with_curvature(
-                flow,
-                it.x[k],
-                it.u[k],
-                t,
-                s.dt,
-                s.model_substeps,
-                it.lambda[k],
-            );
+            let (lin, c) = match s.hessian {
+                Hessian::Exact => linearize_with_curvature(
+                    flow,
+                    it.x[k],
+                    it.u[k],
+                    t,
+                    s.dt,
+                    s.model_substeps,
+                    it.lambda[k],
+                ),
+                Hessian::GaussNewton => (
+                    linearize(flow, it.x[k], it.u[k], t, s.dt, s.model_substeps),
+                    [[0.0; 4]; 4],
+                ),
+            };
             ok &= lin
                 .next
                 .iter()
@@ -292,7 +344,8 @@ impl Sqp {
         (gx, gu)
     }
 
-    fn build_qp(&mut self, goal: Vec2, it: &Iterate) {
+    /// Forms the QP's stage data (convexified Hessian blocks, gradients, defects).
+    fn build_stages(&mut self, goal: Vec2, it: &Iterate) {
         let n = it.u.len();
         for k in 0..=n {
             let d = self.cost_diag(k, n);
@@ -306,25 +359,76 @@ impl Sqp {
                 _ if k == n => (0, 2),
                 _ => (0, 4),
             };
-            let h = convexify(&h, lo, hi);
-            self.qp.set_hessian_block(k, &h);
+            self.h_exact[k] = h;
+            self.h[k] = convexify(&h, lo, hi);
             let (gx, gu) = self.gradient(goal, it, k);
-            let g = self.qp.gradient_mut();
-            for i in 0..2 {
-                if let Some(v) = var(k, i, n) {
-                    g[v] = gx[i];
+            self.g[k] = [gx[0], gx[1], gu[0], gu[1]];
+        }
+        for k in 0..n {
+            let next = self.lin[k].next;
+            self.defect[k] = [next[0] - it.x[k + 1][0], next[1] - it.x[k + 1][1]];
+        }
+    }
+
+    /// Solves the QP: by the active-set shortcut when its guess is right, else by Clarabel.
+    /// Fills `self.step`, `self.lam_qp`, `self.nu_qp`; returns the interior-point iterations.
+    fn solve_qp(&mut self, it: &Iterate) -> Result<QpPath, QpError> {
+        let n = it.u.len();
+        if self.settings.qp_shortcut && self.settings.thrust == Thrust::Box {
+            // First with the exact Hessian: the Riccati recursion needs only the reduced
+            // Hessians positive definite, not each block, so where it succeeds the step is the
+            // exact-Hessian SQP step (quadratic convergence); then with the convexified blocks.
+            let exact_first = self.settings.hessian == Hessian::Exact;
+            let tries: &[&[Mat4]] = if exact_first {
+                &[&self.h_exact, &self.h]
+            } else {
+                &[&self.h]
+            };
+            let mut found = None;
+            for h in tries {
+                let data = riccati::StageData {
+                    h,
+                    g: &self.g,
+                    lin: &self.lin,
+                    defect: &self.defect,
+                    u: &it.u,
+                    umax: self.settings.umax,
+                };
+                found = riccati::solve(&data, SHORTCUT_TRIES);
+                if found.is_some() {
+                    break;
                 }
-                if let Some(v) = var(k, 2 + i, n) {
-                    g[v] = gu[i];
+            }
+            if let Some(sol) = found {
+                for k in 0..n {
+                    for i in 0..2 {
+                        self.step[var(k, 2 + i, n).expect("u_k")] = sol.du[k][i];
+                        self.step[var(k + 1, i, n).expect("x_k+1")] = sol.dx_next[k][i];
+                        self.lam_qp[2 * k + i] = sol.lambda[k][i];
+                    }
+                    self.nu_qp[4 * k..4 * k + 4].copy_from_slice(&sol.nu[k]);
+                }
+                return Ok(QpPath::Shortcut);
+            }
+        }
+        for k in 0..=n {
+            self.qp.set_hessian_block(k, &self.h[k]);
+            let g = self.qp.gradient_mut();
+            for r in 0..4 {
+                if let Some(v) = var(k, r, n) {
+                    g[v] = self.g[k][r];
                 }
             }
         }
         for k in 0..n {
-            let lin = self.lin[k];
-            let defect = [lin.next[0] - it.x[k + 1][0], lin.next[1] - it.x[k + 1][1]];
-            self.qp.set_dynamics(k, &lin, defect);
+            self.qp.set_dynamics(k, &self.lin[k], self.defect[k]);
         }
         self.qp.set_controls(&it.u);
+        let sol = self.qp.solve()?;
+        self.step.copy_from_slice(sol.step);
+        self.lam_qp.copy_from_slice(sol.dyn_duals);
+        self.nu_qp.copy_from_slice(sol.thrust_duals);
+        Ok(QpPath::Clarabel(sol.iterations))
     }
 
     /// `max(|grad L|_inf, |c|_inf, |complementarity|_inf)` at `it` (after [`Self::linearize`]).
@@ -518,5 +622,126 @@ mod tests {
         assert_eq!(c[0], [0.0; 4]);
         assert_eq!(c[1], [0.0; 4]);
         assert!(c[2][2] > 0.0 && c[3][3] > 0.0);
+    }
+}
+
+#[cfg(test)]
+mod shortcut_tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::dynamics::step;
+    use crate::mpc::{Controller, NoClock};
+
+    /// Agreement between the shortcut's and Clarabel's QP solutions.
+    /// (Clarabel's interior-point answer sits up to ~1e-6 inside a weakly active bound,
+    /// where the shortcut puts the control on it.)
+    const QP_AGREE_TOL: f64 = 1e-5;
+
+    /// Warm starts met along the paper's closed loop (some with bounds active, some not).
+    fn warm_starts(cfg: &Config) -> Vec<(f64, Iterate)> {
+        let mut s = cfg.mpc.clone();
+        s.qp_shortcut = false;
+        let mut ctl = Controller::new(&s, cfg.scenario.goal);
+        let mut x = cfg.scenario.start;
+        let mut out = Vec::new();
+        for m in 0..400 {
+            let t = m as f64 * s.dt;
+            let plan = ctl.plan(&cfg.flow, x, t, &NoClock);
+            if m % 25 == 3 {
+                let mut w = ctl.warm_start().unwrap().shifted(&cfg.flow, &s, t + s.dt);
+                x = step(&cfg.flow, x, plan.first_control(), t, s.dt, 10);
+                w.x[0] = x;
+                out.push((t + s.dt, w));
+                continue;
+            }
+            x = step(&cfg.flow, x, plan.first_control(), t, s.dt, 10);
+        }
+        out
+    }
+
+    #[test]
+    fn shortcut_returns_clarabels_solution_when_it_accepts() {
+        let cfg = Config::default();
+        let mut sqp = Sqp::new(&cfg.mpc);
+        let (mut accepted, mut refused) = (0, 0);
+        for (t, it) in warm_starts(&cfg) {
+            assert!(sqp.linearize(&cfg.flow, t, &it));
+            sqp.build_stages(cfg.scenario.goal, &it);
+            let data = riccati::StageData {
+                h: &sqp.h,
+                g: &sqp.g,
+                lin: &sqp.lin,
+                defect: &sqp.defect,
+                u: &it.u,
+                umax: cfg.mpc.umax,
+            };
+            let Some(fast) = riccati::solve(&data, 1) else {
+                refused += 1;
+                continue;
+            };
+            accepted += 1;
+            sqp.settings.qp_shortcut = false;
+            sqp.solve_qp(&it).unwrap();
+            sqp.settings.qp_shortcut = true;
+            let n = it.u.len();
+            for k in 0..n {
+                for i in 0..2 {
+                    let du = sqp.step[var(k, 2 + i, n).unwrap()];
+                    let dx = sqp.step[var(k + 1, i, n).unwrap()];
+                    assert!((du - fast.du[k][i]).abs() < QP_AGREE_TOL, "du {k},{i}");
+                    assert!((dx - fast.dx_next[k][i]).abs() < QP_AGREE_TOL, "dx {k},{i}");
+                    let lam = sqp.lam_qp[2 * k + i];
+                    assert!(
+                        (lam - fast.lambda[k][i]).abs() < QP_AGREE_TOL,
+                        "lambda {k},{i}"
+                    );
+                }
+                for j in 0..4 {
+                    let nu = sqp.nu_qp[4 * k + j];
+                    assert!(
+                        (nu - fast.nu[k][j]).abs() < QP_AGREE_TOL,
+                        "nu {k},{j}: {nu} vs {}",
+                        fast.nu[k][j]
+                    );
+                }
+            }
+        }
+        assert!(accepted >= 3, "accepted {accepted}, refused {refused}");
+    }
+
+    #[test]
+    fn shortcut_refuses_a_wrong_active_set_then_revises_it() {
+        let cfg = Config::default();
+        let mut sqp = Sqp::new(&cfg.mpc);
+        // A cold start at the corner: zero thrust, so nothing is guessed active, but the
+        // QP's solution saturates the thrust: the guess must be refused.
+        let it = Iterate::cold(&cfg.flow, &cfg.mpc, [1.5, 0.8], 0.0);
+        assert!(sqp.linearize(&cfg.flow, 0.0, &it));
+        sqp.build_stages(cfg.scenario.goal, &it);
+        let data = riccati::StageData {
+            h: &sqp.h,
+            g: &sqp.g,
+            lin: &sqp.lin,
+            defect: &sqp.defect,
+            u: &it.u,
+            umax: cfg.mpc.umax,
+        };
+        assert!(riccati::solve(&data, 1).is_none());
+        // Active-set revisions find the QP's solution, Clarabel's.
+        let fast = riccati::solve(&data, SHORTCUT_TRIES).expect("revisions converge");
+        sqp.settings.qp_shortcut = false;
+        sqp.solve_qp(&it).unwrap();
+        let n = it.u.len();
+        for k in 0..n {
+            for i in 0..2 {
+                let du = sqp.step[var(k, 2 + i, n).unwrap()];
+                assert!(
+                    (du - fast.du[k][i]).abs() < QP_AGREE_TOL,
+                    "du {k},{i}: {du} vs {} (u {:?})",
+                    fast.du[k][i],
+                    it.u[k]
+                );
+            }
+        }
     }
 }
