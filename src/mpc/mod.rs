@@ -16,9 +16,11 @@
 //!
 //! # The solver
 //!
-//! [`sqp::Sqp`] is a sequential quadratic programming method whose QPs are solved by Clarabel
-//! ([`qp::StageQp`]: sparse multiple-shooting form, sparsity fixed at construction, data
-//! overwritten in place). Hessian: the exact Hessian of the Lagrangian, block-diagonal over
+//! [`sqp::Sqp`] is a sequential quadratic programming method. Its QPs go first to the
+//! active-set shortcut ([`riccati`]: a Riccati recursion with a guessed, then revised, set of
+//! active thrust bounds, accepted only when it meets the QP's KKT conditions), and otherwise
+//! to Clarabel ([`qp::StageQp`]: sparse multiple-shooting form, sparsity fixed at construction,
+//! data overwritten in place), which also solves every round-thrust (cone) QP. Hessian: the exact Hessian of the Lagrangian, block-diagonal over
 //! `(x_k, u_k)`, each 4x4 block convexified by flooring its eigenvalues. Globalization: a
 //! backtracking line search on the l1 exact-penalty merit function. Stopping: the KKT residual
 //! (stationarity, dynamics defect, complementarity; infinity norms) below `kkt_tol`, or

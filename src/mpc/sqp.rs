@@ -5,8 +5,10 @@
 //! 1. linearize every interval: `Phi_k`, `A_k`, `B_k` and the curvature
 //!    `C_k = sum_i lambda_{k,i} d^2 Phi_{k,i} / dw dw` over `w_k = (x_k, u_k)`;
 //! 2. KKT residual `max(|grad_w L|_inf, |c|_inf, |nu o s|_inf)`; stop below `kkt_tol`;
-//! 3. QP with the exact Lagrangian Hessian `H_k = cost_k + C_k`, each 4x4 block made positive
-//!    definite by flooring its eigenvalues at [`EIG_FLOOR`] (measured: fewer iterations than reflection);
+//! 3. QP with the exact Lagrangian Hessian `H_k = cost_k + C_k`: by the active-set shortcut
+//!    ([`riccati`]) with `H_k` as is (it needs only the reduced Hessians positive definite),
+//!    else by the shortcut or Clarabel with each 4x4 block made positive definite by flooring
+//!    its eigenvalues at [`EIG_FLOOR`] (measured: fewer iterations than reflecting them);
 //! 4. backtracking (Armijo) line search on the l1 merit `f + mu |c|_1`, `mu >= |lambda_QP|_inf`;
 //! 5. `z += alpha p`, multipliers `+= alpha (QP duals - multipliers)`.
 //!
