@@ -59,6 +59,12 @@ pub trait FlowField: Sync {
     fn domain(&self) -> Domain;
     /// The largest speed the field reaches (for scaling and sanity checks).
     fn max_speed(&self) -> f64;
+    /// Advects passive drifters `(xs[i], ys[i])` in place from `t0` over `duration` by RK4
+    /// with `ceil(|duration| / step)` equal steps. The default goes point by point; a model
+    /// may override it with a faster batch kernel giving the same numbers to round-off.
+    fn advect(&self, xs: &mut [f64], ys: &mut [f64], t0: f64, duration: f64, step: f64) {
+        crate::ftle::advect_pointwise(self, xs, ys, t0, duration, step)
+    }
 }
 
 /// The periodically forced double gyre. Defaults are the seed paper's (Shadden 2005).
@@ -157,6 +163,153 @@ impl FlowField for DoubleGyre {
         // |v_x| <= pi A; |v_y| <= pi A max|df/dx| = pi A (1 + 2 eps) on [0, 2].
         std::f64::consts::PI * self.amplitude.abs() * (1.0 + 2.0 * self.epsilon.abs())
     }
+
+    fn advect(&self, xs: &mut [f64], ys: &mut [f64], t0: f64, duration: f64, step: f64) {
+        gyre_advect(self, xs, ys, t0, duration, step)
+    }
+}
+
+/// `(sin(pi z), cos(pi z))` without branches or library calls, so that loops over it
+/// vectorize: `z = n + r` with `n` the nearest integer and `|r| <= 1/2`, then polynomials in
+/// `r` of degree 11 (sin, odd) and 10 (cos, even), least-squares fits on Chebyshev nodes of
+/// `[-1/2, 1/2]`: largest error 1.4e-11 (sin) and 2.3e-10 (cos), far below what the FTLE
+/// fields resolve. Valid for `|z| < 2^50`.
+#[inline(always)]
+pub fn sin_cos_pi(z: f64) -> (f64, f64) {
+    sin_cos_pi_with::<false>(z)
+}
+
+/// `a * b + c`, fused (one rounding) when `FMA`; only used where the CPU has FMA, since
+/// without it `mul_add` is a library call.
+#[inline(always)]
+fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+/// [`sin_cos_pi`] with the polynomials evaluated by fused multiply-adds if `FMA`.
+#[inline(always)]
+fn sin_cos_pi_with<const FMA: bool>(z: f64) -> (f64, f64) {
+    const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52: (z + ROUND) - ROUND rounds z
+    let n = (z + ROUND) - ROUND;
+    let r = z - n;
+    let half = 0.5 * n;
+    let odd = (half - ((half + ROUND) - ROUND)).abs(); // 0 for even n, 1/2 for odd n
+    let sign = 1.0 - 4.0 * odd;
+    let (s, c) = sin_cos_pi_reduced::<FMA>(r);
+    (sign * s, sign * c)
+}
+
+/// `(sin(pi r), cos(pi r))` for `|r| <= 1/2` (the polynomials of [`sin_cos_pi`]).
+#[inline(always)]
+fn sin_cos_pi_reduced<const FMA: bool>(r: f64) -> (f64, f64) {
+    let r2 = r * r;
+    const S: [f64; 6] = [
+        3.141_592_653_242_731_6,
+        -5.167_712_741_137_706,
+        2.550_162_792_794_800_3,
+        -0.599_247_386_856_604_2,
+        0.082_031_156_209_773_72,
+        -0.007_000_390_293_810_319,
+    ];
+    const C: [f64; 6] = [
+        0.999_999_999_779_796_5,
+        -4.934_802_137_052_738,
+        4.058_709_158_582_382,
+        -1.335_211_990_583_757,
+        0.234_937_249_700_645_58,
+        -0.024_396_210_365_786_07,
+    ];
+    let mut ps = S[5];
+    let mut pc = C[5];
+    for k in (0..5).rev() {
+        ps = madd::<FMA>(ps, r2, S[k]);
+        pc = madd::<FMA>(pc, r2, C[k]);
+    }
+    (r * ps, pc)
+}
+
+/// Double-gyre velocity at one instant with the vectorizable `sin_cos_pi`.
+#[inline(always)]
+fn gyre_velocity_fast<const FMA: bool>(g: &GyreInstant, x: f64, y: f64) -> (f64, f64) {
+    let f = g.a * x * x + g.b * x;
+    let df = 2.0 * g.a * x + g.b;
+    let (sf, cf) = sin_cos_pi_with::<FMA>(f);
+    // Drifters of the gyre stay in 0 <= y <= 1 (the walls are invariant), so with
+    // r = y - 1/2 no range reduction is needed: sin(pi y) = cos(pi r), cos(pi y) = -sin(pi r).
+    let (sr, cr) = sin_cos_pi_reduced::<FMA>(y - 0.5);
+    let (sy, cy) = (cr, -sr);
+    (-g.pi_a * sf * cy, g.pi_a * cf * sy * df)
+}
+
+/// RK4 over a batch of drifters with the time terms evaluated once per stage.
+#[inline(always)]
+fn gyre_advect_kernel<const FMA: bool>(
+    gyre: &DoubleGyre,
+    xs: &mut [f64],
+    ys: &mut [f64],
+    t0: f64,
+    duration: f64,
+    step: f64,
+) {
+    let n = (duration.abs() / step).ceil().max(1.0) as usize;
+    let h = duration / n as f64;
+    let m = xs.len().min(ys.len());
+    let (xs, ys) = (&mut xs[..m], &mut ys[..m]);
+    for s in 0..n {
+        let t = t0 + s as f64 * h;
+        let g1 = gyre.instant(t);
+        let g2 = gyre.instant(t + 0.5 * h);
+        let g3 = gyre.instant(t + h);
+        for (x, y) in xs.iter_mut().zip(ys.iter_mut()) {
+            let (x0, y0) = (*x, *y);
+            let (k1x, k1y) = gyre_velocity_fast::<FMA>(&g1, x0, y0);
+            let (k2x, k2y) = gyre_velocity_fast::<FMA>(&g2, x0 + 0.5 * h * k1x, y0 + 0.5 * h * k1y);
+            let (k3x, k3y) = gyre_velocity_fast::<FMA>(&g2, x0 + 0.5 * h * k2x, y0 + 0.5 * h * k2y);
+            let (k4x, k4y) = gyre_velocity_fast::<FMA>(&g3, x0 + h * k3x, y0 + h * k3y);
+            *x = x0 + h / 6.0 * k1x + h / 3.0 * k2x + h / 3.0 * k3x + h / 6.0 * k4x;
+            *y = y0 + h / 6.0 * k1y + h / 3.0 * k2y + h / 3.0 * k3y + h / 6.0 * k4y;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn gyre_advect_avx2(
+    gyre: &DoubleGyre,
+    xs: &mut [f64],
+    ys: &mut [f64],
+    t0: f64,
+    duration: f64,
+    step: f64,
+) {
+    gyre_advect_kernel::<true>(gyre, xs, ys, t0, duration, step)
+}
+
+/// The double gyre's batch advection: AVX2 + FMA where the CPU has them, else the portable
+/// kernel. The two differ in the last bits (fused multiply-adds in the polynomials); each is
+/// deterministic on its own.
+fn gyre_advect(
+    gyre: &DoubleGyre,
+    xs: &mut [f64],
+    ys: &mut [f64],
+    t0: f64,
+    duration: f64,
+    step: f64,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+            unsafe { gyre_advect_avx2(gyre, xs, ys, t0, duration, step) };
+            return;
+        }
+    }
+    gyre_advect_kernel::<false>(gyre, xs, ys, t0, duration, step)
 }
 
 /// Velocity, Jacobian and (if `HESS`) second derivatives of the double gyre.
@@ -293,6 +446,41 @@ mod tests {
                     "corner {c:?}: {v:?}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn fast_sin_cos_pi_matches_the_library() {
+        for k in -4000..=4000 {
+            let z = k as f64 * 0.00137 + 1e-3;
+            let (s, c) = sin_cos_pi(z);
+            let (s0, c0) = (std::f64::consts::PI * z).sin_cos();
+            assert!(
+                (s - s0).abs() < 2e-11 && (c - c0).abs() < 3e-10,
+                "z = {z}: {s} {s0} {c} {c0}"
+            );
+        }
+        let (s, c) = sin_cos_pi(0.0);
+        assert!(s == 0.0 && (c - 1.0).abs() < 3e-10);
+        let (s, c) = sin_cos_pi(1.0);
+        assert!(s.abs() < 1e-15 && (c + 1.0).abs() < 3e-10);
+    }
+
+    #[test]
+    fn batch_advection_matches_the_pointwise_rk4() {
+        let g = DoubleGyre::default();
+        let mut xs: Vec<f64> = (0..37).map(|i| 0.05 * i as f64 + 0.01).collect();
+        let mut ys: Vec<f64> = (0..37).map(|i| (0.027 * i as f64 + 0.02) % 1.0).collect();
+        let (mut px, mut py) = (xs.clone(), ys.clone());
+        g.advect(&mut xs, &mut ys, 0.3, 6.0, 0.05);
+        crate::ftle::advect_pointwise(&g, &mut px, &mut py, 0.3, 6.0, 0.05);
+        for i in 0..xs.len() {
+            // Polynomial sines (~1e-12) against the library's, amplified by 6 time units of
+            // chaotic advection.
+            assert!(
+                (xs[i] - px[i]).abs() < 1e-8 && (ys[i] - py[i]).abs() < 1e-8,
+                "drifter {i}"
+            );
         }
     }
 

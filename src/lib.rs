@@ -15,6 +15,7 @@
 //! | [`dynamics`] | RK4 discrete dynamics `x+ = Phi(x, u, t)` and its exact derivatives |
 //! | [`mpc`] | the MPC problem, SQP / RTI on Clarabel, the receding-horizon controller |
 //! | [`sim`] | the offline closed loop and its metrics |
+//! | [`ftle`] | flow maps of drifter grids and finite-time Lyapunov exponent fields |
 //! | [`config`] | the TOML configuration, validated, with the paper's defaults |
 //!
 //! The edge (files, clocks, terminals) is [`cli`]: `flowguide simulate`, its JSON / CSV
@@ -47,5 +48,6 @@ pub mod cli;
 pub mod config;
 pub mod dynamics;
 pub mod flow;
+pub mod ftle;
 pub mod mpc;
 pub mod sim;

@@ -5,6 +5,7 @@
 //! Outputs are written atomically (a temporary file renamed into place), so a failed run
 //! leaves no half-written file behind.
 
+pub mod ftle;
 pub mod output;
 pub mod plot;
 pub mod simulate;
@@ -30,6 +31,8 @@ pub struct Cli {
 pub enum Command {
     /// Run the closed loop (MPC + simulated vehicle) and write its trajectory and metrics.
     Simulate(simulate::SimulateArgs),
+    /// Compute FTLE fields of the double gyre (forward: repelling, backward: attracting).
+    Ftle(ftle::FtleArgs),
 }
 
 /// Why a command failed.
@@ -105,5 +108,6 @@ fn flag_for(field: &str) -> Option<&'static str> {
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Simulate(args) => simulate::run(&args),
+        Command::Ftle(args) => ftle::run(&args),
     }
 }

@@ -178,6 +178,132 @@ pub fn trajectory_png(cfg: &Config, records: &[StepRecord]) -> Result<Vec<u8>, C
     encode_png(&buf, WIDTH, HEIGHT)
 }
 
+/// White to `dark` by `s` in [0, 1].
+fn ramp(s: f64, dark: (f64, f64, f64)) -> (f64, f64, f64) {
+    let s = if s.is_finite() {
+        s.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (
+        255.0 + s * (dark.0 - 255.0),
+        255.0 + s * (dark.1 - 255.0),
+        255.0 + s * (dark.2 - 255.0),
+    )
+}
+
+const FTLE_BLUE: (f64, f64, f64) = (8.0, 48.0, 107.0);
+const FTLE_RED: (f64, f64, f64) = (103.0, 0.0, 13.0);
+
+/// FTLE fields as the seed draws them: forward (repelling) in blue, backward (attracting) in
+/// red, overlaid multiplicatively when both are given; one colour bar per direction.
+pub fn ftle_png(fields: &[crate::ftle::FtleField], t0: f64) -> Result<Vec<u8>, CliError> {
+    let (w, h) = (1100u32, 560u32);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let bars = fields.len() as u32;
+        let (main, bar_area) = root.split_horizontally(w - 110 * bars);
+        let g = fields[0].grid;
+        let dirs: Vec<String> = fields
+            .iter()
+            .map(|f| {
+                let kind = if f.duration > 0.0 {
+                    "forward (repelling, blue)"
+                } else {
+                    "backward (attracting, red)"
+                };
+                format!("{kind}, T = {}", f.duration)
+            })
+            .collect();
+        let mut chart = ChartBuilder::on(&main)
+            .caption(
+                format!("FTLE at t0 = {t0}: {}", dirs.join("; ")),
+                ("sans-serif", 17),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(g.x_min..g.x_max, g.y_min..g.y_max)
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .label_style(("sans-serif", 13))
+            .x_desc("x (east)")
+            .y_desc("y (north)")
+            .draw()
+            .map_err(draw_err)?;
+        let maxes: Vec<f64> = fields.iter().map(|f| f.max().max(1e-12)).collect();
+        let area = chart.plotting_area().strip_coord_spec();
+        let (pw, ph) = area.dim_in_pixel();
+        for py in 0..ph {
+            let j = ((1.0 - (py as f64 + 0.5) / ph as f64) * (g.ny - 1) as f64).round() as usize;
+            for px in 0..pw {
+                let i = ((px as f64 + 0.5) / pw as f64 * (g.nx - 1) as f64).round() as usize;
+                let mut c = (255.0, 255.0, 255.0);
+                for (f, m) in fields.iter().zip(&maxes) {
+                    let dark = if f.duration > 0.0 {
+                        FTLE_BLUE
+                    } else {
+                        FTLE_RED
+                    };
+                    let r = ramp(f.sigma[j * g.nx + i] / m, dark);
+                    c = (c.0 * r.0 / 255.0, c.1 * r.1 / 255.0, c.2 * r.2 / 255.0);
+                }
+                area.draw_pixel(
+                    (px as i32, py as i32),
+                    &RGBColor(c.0 as u8, c.1 as u8, c.2 as u8),
+                )
+                .map_err(draw_err)?;
+            }
+        }
+        let parts = bar_area.split_evenly((1, fields.len()));
+        for ((part, f), m) in parts.iter().zip(fields).zip(&maxes) {
+            let dark = if f.duration > 0.0 {
+                FTLE_BLUE
+            } else {
+                FTLE_RED
+            };
+            let mut cb = ChartBuilder::on(part)
+                .margin_top(40)
+                .margin_bottom(45)
+                .margin_left(5)
+                .margin_right(5)
+                .y_label_area_size(0)
+                .right_y_label_area_size(60)
+                .caption(
+                    if f.duration > 0.0 { "fwd" } else { "bwd" },
+                    ("sans-serif", 15),
+                )
+                .build_cartesian_2d(0.0..1.0, 0.0..*m)
+                .map_err(draw_err)?;
+            cb.configure_mesh()
+                .disable_mesh()
+                .disable_x_axis()
+                .y_labels(6)
+                .label_style(("sans-serif", 13))
+                .y_label_formatter(&|v| format!("{v:.2}"))
+                .draw()
+                .map_err(draw_err)?;
+            let steps = 100;
+            cb.draw_series((0..steps).map(|k| {
+                let lo = m * k as f64 / steps as f64;
+                let hi = m * (k + 1) as f64 / steps as f64;
+                let c = ramp(k as f64 / steps as f64, dark);
+                Rectangle::new(
+                    [(0.0, lo), (1.0, hi)],
+                    RGBColor(c.0 as u8, c.1 as u8, c.2 as u8).filled(),
+                )
+            }))
+            .map_err(draw_err)?;
+        }
+        root.present().map_err(draw_err)?;
+    }
+    encode_png(&buf, w, h)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -88,7 +88,7 @@ pub struct SimulateArgs {
 }
 
 /// `X,Y` as two finite numbers.
-fn parse_point(s: &str) -> Result<Vec2, String> {
+pub(crate) fn parse_point(s: &str) -> Result<Vec2, String> {
     let parts: Vec<&str> = s.split(',').collect();
     if parts.len() != 2 {
         return Err(format!("expected X,Y, got `{s}`"));

@@ -1,0 +1,223 @@
+//! `flowguide ftle`: FTLE fields of the double gyre to `.npy` (and a PNG).
+//!
+//! Output shape (little-endian float64, C order, row `j` = `y_j`): `(ny, nx)`; with `--both`
+//! `(2, ny, nx)` = [forward (repelling), backward (attracting)]; with `--frames K` a leading
+//! axis `K` (frame `k` starts at `t0 + k * frame_step`).
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::output::write_atomic;
+use super::{plot, CliError};
+use crate::config::{validate_flow, Config, ConfigError};
+use crate::flow::{FlowField, Vec2};
+use crate::ftle::{ftle, validate_times, FtleField, Grid, DEFAULT_STEP};
+
+/// Arguments of `flowguide ftle`.
+#[derive(Debug, Clone, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct FtleArgs {
+    /// TOML config; only its `[flow]` section is used.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Start time t0 (model time).
+    #[arg(long)]
+    pub t0: f64,
+    /// Integration time T (negative: backward FTLE).
+    #[arg(long)]
+    pub duration: f64,
+    /// Compute both directions: forward over |T| and backward over -|T|.
+    #[arg(long)]
+    pub both: bool,
+    /// Nodes in x.
+    #[arg(long, default_value_t = 1001)]
+    pub nx: usize,
+    /// Nodes in y.
+    #[arg(long, default_value_t = 501)]
+    pub ny: usize,
+    /// Grid x range X0,X1 (default: the domain).
+    #[arg(long = "x-range", value_parser = super::simulate::parse_point)]
+    pub x_range: Option<Vec2>,
+    /// Grid y range Y0,Y1 (default: the domain).
+    #[arg(long = "y-range", value_parser = super::simulate::parse_point)]
+    pub y_range: Option<Vec2>,
+    /// RK4 step of the drifters (model time).
+    #[arg(long, default_value_t = DEFAULT_STEP)]
+    pub step: f64,
+    /// Double-gyre amplitude A.
+    #[arg(long)]
+    pub amplitude: Option<f64>,
+    /// Double-gyre epsilon.
+    #[arg(long)]
+    pub epsilon: Option<f64>,
+    /// Double-gyre omega.
+    #[arg(long)]
+    pub omega: Option<f64>,
+    /// Number of frames (start times t0, t0 + frame_step, ...).
+    #[arg(long)]
+    pub frames: Option<usize>,
+    /// Time between frames.
+    #[arg(long = "frame-step", default_value_t = 0.1)]
+    pub frame_step: f64,
+    /// Draw the (first frame's) field to this PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// The `.npy` output.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// The `.npy` (format 1.0) encoding of a C-order float64 array of `shape`.
+pub fn npy_bytes(shape: &[usize], data: &[f64]) -> Vec<u8> {
+    assert_eq!(
+        shape.iter().product::<usize>(),
+        data.len(),
+        "shape does not fit the data"
+    );
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let shape_txt = if dims.len() == 1 {
+        format!("({},)", dims[0])
+    } else {
+        format!("({})", dims.join(", "))
+    };
+    let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape_txt}, }}");
+    // magic (6) + version (2) + length (2) + header + '\n', padded to a multiple of 64.
+    let unpadded = 10 + header.len() + 1;
+    header.push_str(&" ".repeat((64 - unpadded % 64) % 64));
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + 8 * data.len());
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for v in data {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+/// Runs `flowguide ftle`.
+pub fn run(a: &FtleArgs) -> Result<(), CliError> {
+    let mut cfg = match &a.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+                path: path.display().to_string(),
+                source,
+            })?;
+            Config::from_toml_str(&text, &path.display().to_string())?
+        }
+        None => Config::default(),
+    };
+    if let Some(v) = a.amplitude {
+        cfg.flow.amplitude = v;
+    }
+    if let Some(v) = a.epsilon {
+        cfg.flow.epsilon = v;
+    }
+    if let Some(v) = a.omega {
+        cfg.flow.omega = v;
+    }
+    validate_flow(&cfg.flow)?;
+    let flow = cfg.flow;
+    let domain = flow.domain();
+    let mut grid = Grid::over(domain, a.nx, a.ny);
+    if let Some([x0, x1]) = a.x_range {
+        grid.x_min = x0;
+        grid.x_max = x1;
+    }
+    if let Some([y0, y1]) = a.y_range {
+        grid.y_min = y0;
+        grid.y_max = y1;
+    }
+    grid.validate(&domain)?;
+    validate_times(a.t0, a.duration, a.step)?;
+    let frames = a.frames.unwrap_or(1);
+    if frames == 0 || frames > 100_000 {
+        return Err(CliError::Input(
+            "invalid `--frames`: must be in 1..=100000".into(),
+        ));
+    }
+    if a.frames.is_some() {
+        crate::config::check_min("ftle.frame_step", a.frame_step, f64::NEG_INFINITY, false)?;
+    }
+    let durations: Vec<f64> = if a.both {
+        vec![a.duration.abs(), -a.duration.abs()]
+    } else {
+        vec![a.duration]
+    };
+    tracing::info!(
+        nx = grid.nx,
+        ny = grid.ny,
+        t0 = a.t0,
+        duration = a.duration,
+        frames,
+        "ftle"
+    );
+    let bar = indicatif::ProgressBar::new((frames * durations.len()) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} fields  {per_sec}  eta {eta}",
+        )
+        .expect("static template"),
+    );
+    if frames == 1 && durations.len() == 1 {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let mut data = Vec::with_capacity(frames * durations.len() * grid.nx * grid.ny);
+    let mut first: Vec<FtleField> = Vec::new();
+    for k in 0..frames {
+        let t0 = a.t0 + k as f64 * a.frame_step;
+        for &d in &durations {
+            let f = ftle(&flow, &grid, t0, d, a.step);
+            data.extend_from_slice(&f.sigma);
+            if k == 0 {
+                first.push(f);
+            }
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    let mut shape = Vec::new();
+    if a.frames.is_some() {
+        shape.push(frames);
+    }
+    if a.both {
+        shape.push(2);
+    }
+    shape.extend([grid.ny, grid.nx]);
+    write_atomic(&a.out, &npy_bytes(&shape, &data))?;
+    if let Some(path) = &a.plot {
+        let png = plot::ftle_png(&first, a.t0)?;
+        write_atomic(path, &png)?;
+    }
+    let maxes: Vec<String> = first.iter().map(|f| format!("{:.4}", f.max())).collect();
+    println!(
+        "wrote {} (shape {:?}); max sigma at t0 = {}: {}",
+        a.out.display(),
+        shape,
+        a.t0,
+        maxes.join(" / ")
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn npy_header_is_aligned_and_describes_the_data() {
+        let b = npy_bytes(&[2, 3], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        assert_eq!(&b[..8], b"\x93NUMPY\x01\x00");
+        let hlen = u16::from_le_bytes([b[8], b[9]]) as usize;
+        assert_eq!((10 + hlen) % 64, 0);
+        let header = std::str::from_utf8(&b[10..10 + hlen]).unwrap();
+        assert!(header.starts_with("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 3), }"));
+        assert!(header.ends_with('\n'));
+        assert_eq!(b.len(), 10 + hlen + 48);
+        assert_eq!(
+            f64::from_le_bytes(b[10 + hlen..18 + hlen].try_into().unwrap()),
+            1.0
+        );
+    }
+}

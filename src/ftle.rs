@@ -1,0 +1,347 @@
+//! Finite-time Lyapunov exponents of a flow on a grid of drifters.
+//!
+//! Drifters start on the nodes `x_i = x_min + i (x_max - x_min) / (nx - 1)`, `y_j` likewise
+//! (row-major storage, index `j * nx + i`: row `j` is `y_j`), at model time `t0`, and are
+//! advected over `T` (`T < 0`: backward) by fixed-step classical RK4 with step `h`
+//! (`n = ceil(|T| / h)` steps of `T / n`). Then, as in the seed paper:
+//!
+//! ```text
+//! DPhi  by central differences over the drifter grid (one-sided on the border)
+//! C     = DPhi' DPhi                         (right Cauchy-Green tensor)
+//! sigma = ln(sqrt(lambda_max(C))) / |T|      (closed-form 2x2 eigenvalues)
+//! ```
+//!
+//! and the dominant eigenvector `xi_max` of `C` (needed for ridges). Forward FTLE (`T > 0`)
+//! marks repelling structures, backward (`T < 0`) attracting ones. Units: model units; sigma in
+//! 1 / model time.
+//!
+//! Speed: drifters are advected in rows (rayon, one task per block of rows). The double gyre
+//! overrides [`FlowField::advect`] with a kernel that evaluates the time terms once per stage
+//! for a whole row and uses a branch-free polynomial `sin(pi z)` / `cos(pi z)`, so the inner
+//! loop vectorizes (AVX2 + FMA chosen at run time where the CPU has them).
+
+use rayon::prelude::*;
+
+use crate::config::{check_min, invalid, InvalidField};
+use crate::flow::{Domain, FlowField};
+
+/// A regular grid of drifters.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Grid {
+    pub x_min: f64,
+    pub x_max: f64,
+    pub nx: usize,
+    pub y_min: f64,
+    pub y_max: f64,
+    pub ny: usize,
+}
+
+impl Grid {
+    /// The whole domain with `nx x ny` nodes.
+    pub fn over(d: Domain, nx: usize, ny: usize) -> Self {
+        Self {
+            x_min: d.x_min,
+            x_max: d.x_max,
+            nx,
+            y_min: d.y_min,
+            y_max: d.y_max,
+            ny,
+        }
+    }
+    /// Node spacing in x.
+    pub fn dx(&self) -> f64 {
+        (self.x_max - self.x_min) / (self.nx - 1) as f64
+    }
+    /// Node spacing in y.
+    pub fn dy(&self) -> f64 {
+        (self.y_max - self.y_min) / (self.ny - 1) as f64
+    }
+    /// `x_i`.
+    pub fn x(&self, i: usize) -> f64 {
+        self.x_min + i as f64 * self.dx()
+    }
+    /// `y_j`.
+    pub fn y(&self, j: usize) -> f64 {
+        self.y_min + j as f64 * self.dy()
+    }
+    /// Checks the grid: at least 3 nodes per axis, finite, ordered, inside `domain`.
+    pub fn validate(&self, domain: &Domain) -> Result<(), InvalidField> {
+        if self.nx < 3 {
+            return Err(invalid("ftle.nx", format!("must be >= 3, got {}", self.nx)));
+        }
+        if self.ny < 3 {
+            return Err(invalid("ftle.ny", format!("must be >= 3, got {}", self.ny)));
+        }
+        if self.nx.saturating_mul(self.ny) > 50_000_000 {
+            return Err(invalid("ftle.nx", "nx * ny must be <= 5e7"));
+        }
+        for (name, v) in [
+            ("ftle.x_min", self.x_min),
+            ("ftle.x_max", self.x_max),
+            ("ftle.y_min", self.y_min),
+            ("ftle.y_max", self.y_max),
+        ] {
+            check_min(name, v, f64::NEG_INFINITY, false)?;
+        }
+        if self.x_max <= self.x_min || self.y_max <= self.y_min {
+            return Err(invalid(
+                "ftle.x_max",
+                "the grid must have x_max > x_min and y_max > y_min",
+            ));
+        }
+        let inside =
+            domain.contains([self.x_min, self.y_min]) && domain.contains([self.x_max, self.y_max]);
+        if !inside {
+            return Err(invalid(
+                "ftle.grid",
+                format!(
+                    "[{}, {}] x [{}, {}] is outside the flow domain [{}, {}] x [{}, {}]",
+                    self.x_min,
+                    self.x_max,
+                    self.y_min,
+                    self.y_max,
+                    domain.x_min,
+                    domain.x_max,
+                    domain.y_min,
+                    domain.y_max
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Integration step `h` of the flow maps (model time). Default 0.1: on the double gyre at
+/// T = 15 it changes sigma by at most 3e-4 on the sharpest ridges and 2.4e-6 elsewhere against
+/// h = 0.0125 (201 x 101 grid; `docs/ftle.md`).
+pub const DEFAULT_STEP: f64 = 0.1;
+
+/// Final drifter positions on a grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlowMap {
+    pub grid: Grid,
+    /// `x` of each drifter after the advection, row-major.
+    pub x: Vec<f64>,
+    /// `y` likewise.
+    pub y: Vec<f64>,
+}
+
+/// Advects the grid's drifters through `flow` from `t0` over `duration` with RK4 steps of at
+/// most `step`.
+pub fn flow_map<F: FlowField + ?Sized>(
+    flow: &F,
+    grid: &Grid,
+    t0: f64,
+    duration: f64,
+    step: f64,
+) -> FlowMap {
+    let n = grid.nx * grid.ny;
+    let mut xs = vec![0.0; n];
+    let mut ys = vec![0.0; n];
+    // Blocks of rows: enough tasks to balance two to a few dozen cores, long enough rows for
+    // the vector kernel.
+    let rows_per_task = (grid.ny / 64).max(1);
+    xs.par_chunks_mut(grid.nx * rows_per_task)
+        .zip(ys.par_chunks_mut(grid.nx * rows_per_task))
+        .enumerate()
+        .for_each(|(b, (bx, by))| {
+            for (r, (rx, ry)) in bx
+                .chunks_mut(grid.nx)
+                .zip(by.chunks_mut(grid.nx))
+                .enumerate()
+            {
+                let y = grid.y(b * rows_per_task + r);
+                for (i, (px, py)) in rx.iter_mut().zip(ry.iter_mut()).enumerate() {
+                    *px = grid.x(i);
+                    *py = y;
+                }
+                flow.advect(rx, ry, t0, duration, step);
+            }
+        });
+    FlowMap {
+        grid: *grid,
+        x: xs,
+        y: ys,
+    }
+}
+
+/// An FTLE field and the dominant Cauchy-Green eigenvectors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FtleField {
+    pub grid: Grid,
+    /// Integration time `T` (negative: backward).
+    pub duration: f64,
+    /// `sigma`, row-major (1 / model time).
+    pub sigma: Vec<f64>,
+    /// Unit dominant eigenvector of `C` at each node.
+    pub xi: Vec<[f64; 2]>,
+}
+
+impl FtleField {
+    /// The largest finite value.
+    pub fn max(&self) -> f64 {
+        self.sigma
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// Central difference of `f` along one axis at index `k` of `n` (one-sided at the ends).
+#[inline]
+fn diff(f: impl Fn(usize) -> f64, k: usize, n: usize, h: f64) -> f64 {
+    if k == 0 {
+        (f(1) - f(0)) / h
+    } else if k == n - 1 {
+        (f(n - 1) - f(n - 2)) / h
+    } else {
+        (f(k + 1) - f(k - 1)) / (2.0 * h)
+    }
+}
+
+/// The largest eigenvalue of a symmetric 2x2 `[[a, b], [b, d]]` and its unit eigenvector.
+#[inline]
+pub fn dominant_eigen(a: f64, b: f64, d: f64) -> (f64, [f64; 2]) {
+    let half_tr = 0.5 * (a + d);
+    let disc = (0.25 * (a - d) * (a - d) + b * b).sqrt();
+    let lam = half_tr + disc;
+    // (b, lam - a) and (lam - d, b) both solve the eigen-equation; take the longer.
+    let v1 = [b, lam - a];
+    let v2 = [lam - d, b];
+    let (n1, n2) = (v1[0].hypot(v1[1]), v2[0].hypot(v2[1]));
+    let v = if n1 >= n2 { v1 } else { v2 };
+    let nv = n1.max(n2);
+    if nv > 0.0 {
+        (lam, [v[0] / nv, v[1] / nv])
+    } else {
+        (lam, [1.0, 0.0])
+    }
+}
+
+/// FTLE from a flow map over `duration`.
+pub fn ftle_from_map(map: &FlowMap, duration: f64) -> FtleField {
+    let g = map.grid;
+    let (nx, ny) = (g.nx, g.ny);
+    let (hx, hy) = (g.dx(), g.dy());
+    let inv_t = 1.0 / duration.abs();
+    let mut sigma = vec![0.0; nx * ny];
+    let mut xi = vec![[0.0; 2]; nx * ny];
+    sigma
+        .par_chunks_mut(nx)
+        .zip(xi.par_chunks_mut(nx))
+        .enumerate()
+        .for_each(|(j, (srow, xrow))| {
+            for i in 0..nx {
+                let at = |ii: usize, jj: usize| jj * nx + ii;
+                let dxdx = diff(|k| map.x[at(k, j)], i, nx, hx);
+                let dydx = diff(|k| map.y[at(k, j)], i, nx, hx);
+                let dxdy = diff(|k| map.x[at(i, k)], j, ny, hy);
+                let dydy = diff(|k| map.y[at(i, k)], j, ny, hy);
+                // C = F' F with F = [[dxdx, dxdy], [dydx, dydy]].
+                let c11 = dxdx * dxdx + dydx * dydx;
+                let c12 = dxdx * dxdy + dydx * dydy;
+                let c22 = dxdy * dxdy + dydy * dydy;
+                let (lam, v) = dominant_eigen(c11, c12, c22);
+                srow[i] = 0.5 * lam.ln() * inv_t;
+                xrow[i] = v;
+            }
+        });
+    FtleField {
+        grid: g,
+        duration,
+        sigma,
+        xi,
+    }
+}
+
+/// The FTLE field of `flow` on `grid` from `t0` over `duration`.
+pub fn ftle<F: FlowField + ?Sized>(
+    flow: &F,
+    grid: &Grid,
+    t0: f64,
+    duration: f64,
+    step: f64,
+) -> FtleField {
+    ftle_from_map(&flow_map(flow, grid, t0, duration, step), duration)
+}
+
+/// Checks the FTLE time parameters.
+pub fn validate_times(t0: f64, duration: f64, step: f64) -> Result<(), InvalidField> {
+    check_min("ftle.t0", t0, f64::NEG_INFINITY, false)?;
+    if !duration.is_finite() || duration == 0.0 {
+        return Err(invalid(
+            "ftle.duration",
+            format!("must be finite and non-zero, got {duration}"),
+        ));
+    }
+    check_min("ftle.step", step, 0.0, true)?;
+    if duration.abs() / step > 1e7 {
+        return Err(invalid("ftle.step", "|duration| / step must be <= 1e7"));
+    }
+    Ok(())
+}
+
+/// Generic RK4 advection of a batch of drifters, point by point (the default of
+/// [`FlowField::advect`]).
+pub fn advect_pointwise<F: FlowField + ?Sized>(
+    flow: &F,
+    xs: &mut [f64],
+    ys: &mut [f64],
+    t0: f64,
+    duration: f64,
+    step: f64,
+) {
+    let n = (duration.abs() / step).ceil().max(1.0) as usize;
+    let h = duration / n as f64;
+    for (x, y) in xs.iter_mut().zip(ys.iter_mut()) {
+        let mut p = [*x, *y];
+        for s in 0..n {
+            p = crate::dynamics::step(flow, p, [0.0, 0.0], t0 + s as f64 * h, h, 1);
+        }
+        *x = p[0];
+        *y = p[1];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dominant_eigen_of_known_matrices() {
+        let (l, v) = dominant_eigen(3.0, 0.0, 1.0);
+        assert_eq!(l, 3.0);
+        assert_eq!(v, [1.0, 0.0]);
+        let (l, v) = dominant_eigen(1.0, 0.0, 3.0);
+        assert_eq!(l, 3.0);
+        assert!((v[0].abs()) < 1e-15 && (v[1].abs() - 1.0).abs() < 1e-15);
+        let (l, v) = dominant_eigen(2.0, 1.0, 2.0);
+        assert!((l - 3.0).abs() < 1e-15);
+        assert!((v[0] - v[1]).abs() < 1e-15);
+    }
+
+    #[test]
+    fn grid_validation_names_fields() {
+        let d = crate::flow::DoubleGyre::default().domain();
+        assert_eq!(
+            Grid::over(d, 2, 10).validate(&d).unwrap_err().field,
+            "ftle.nx"
+        );
+        assert_eq!(
+            Grid::over(d, 10, 1).validate(&d).unwrap_err().field,
+            "ftle.ny"
+        );
+        let mut g = Grid::over(d, 10, 10);
+        g.x_max = 2.5;
+        assert_eq!(g.validate(&d).unwrap_err().field, "ftle.grid");
+        assert_eq!(
+            validate_times(0.0, 0.0, 0.05).unwrap_err().field,
+            "ftle.duration"
+        );
+        assert_eq!(
+            validate_times(f64::NAN, 1.0, 0.05).unwrap_err().field,
+            "ftle.t0"
+        );
+    }
+}

@@ -1,0 +1,154 @@
+//! `flowguide ftle`: the `.npy` holds the field the library computes, in numpy's format;
+//! bad input exits with code 2 naming the field and writes nothing.
+
+use std::process::Command;
+
+use flowguide::flow::{DoubleGyre, FlowField};
+use flowguide::ftle::{ftle, Grid};
+
+fn run(args: &[&str], out: &std::path::Path) -> (i32, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_flowguide"))
+        .arg("ftle")
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("flowguide runs");
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).to_string(),
+    )
+}
+
+/// Parses a `.npy` file: (shape, data).
+fn read_npy(bytes: &[u8]) -> (Vec<usize>, Vec<f64>) {
+    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
+    let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header = std::str::from_utf8(&bytes[10..10 + hlen]).unwrap();
+    assert!(header.contains("'descr': '<f8'") && header.contains("'fortran_order': False"));
+    let inner = &header[header.find("'shape': (").unwrap() + 10..];
+    let inner = &inner[..inner.find(')').unwrap()];
+    let shape: Vec<usize> = inner
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| s.trim().parse().unwrap())
+        .collect();
+    let data: Vec<f64> = bytes[10 + hlen..]
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    assert_eq!(shape.iter().product::<usize>(), data.len());
+    (shape, data)
+}
+
+#[test]
+fn npy_holds_the_library_field_forward_then_backward() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("f.npy");
+    let (code, err) = run(
+        &[
+            "--t0",
+            "0.5",
+            "--duration",
+            "5",
+            "--nx",
+            "41",
+            "--ny",
+            "21",
+            "--both",
+        ],
+        &out,
+    );
+    assert_eq!(code, 0, "{err}");
+    let (shape, data) = read_npy(&std::fs::read(&out).unwrap());
+    assert_eq!(shape, vec![2, 21, 41]);
+    let g = DoubleGyre::default();
+    let grid = Grid::over(g.domain(), 41, 21);
+    let fwd = ftle(&g, &grid, 0.5, 5.0, 0.1);
+    let bwd = ftle(&g, &grid, 0.5, -5.0, 0.1);
+    assert_eq!(&data[..41 * 21], &fwd.sigma[..]);
+    assert_eq!(&data[41 * 21..], &bwd.sigma[..]);
+    // Row j is y_j: the bottom wall row first.
+    assert_eq!(data[0], fwd.sigma[0]);
+
+    let again = dir.path().join("g.npy");
+    run(
+        &[
+            "--t0",
+            "0.5",
+            "--duration",
+            "5",
+            "--nx",
+            "41",
+            "--ny",
+            "21",
+            "--both",
+        ],
+        &again,
+    );
+    assert_eq!(
+        std::fs::read(&out).unwrap(),
+        std::fs::read(&again).unwrap(),
+        "deterministic"
+    );
+}
+
+#[test]
+fn frames_add_a_leading_axis() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("f.npy");
+    let (code, err) = run(
+        &[
+            "--t0",
+            "0",
+            "--duration",
+            "-3",
+            "--nx",
+            "11",
+            "--ny",
+            "6",
+            "--frames",
+            "3",
+            "--frame-step",
+            "0.5",
+        ],
+        &out,
+    );
+    assert_eq!(code, 0, "{err}");
+    let (shape, data) = read_npy(&std::fs::read(&out).unwrap());
+    assert_eq!(shape, vec![3, 6, 11]);
+    let g = DoubleGyre::default();
+    let grid = Grid::over(g.domain(), 11, 6);
+    assert_eq!(&data[2 * 66..], &ftle(&g, &grid, 1.0, -3.0, 0.1).sigma[..]);
+}
+
+#[test]
+fn bad_input_is_refused_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("f.npy");
+    let cases: &[(&[&str], &str)] = &[
+        (&["--t0", "0", "--duration", "5", "--nx", "2"], "ftle.nx"),
+        (&["--t0", "0", "--duration", "5", "--ny", "1"], "ftle.ny"),
+        (&["--t0", "0", "--duration", "0"], "ftle.duration"),
+        (&["--t0", "nan", "--duration", "5"], "ftle.t0"),
+        (
+            &["--t0", "0", "--duration", "5", "--omega", "nan"],
+            "flow.omega",
+        ),
+        (
+            &["--t0", "0", "--duration", "5", "--x-range", "0,2.5"],
+            "ftle.grid",
+        ),
+        (
+            &["--t0", "0", "--duration", "5", "--step", "0"],
+            "ftle.step",
+        ),
+        (&["--duration", "5"], "--t0"),
+    ];
+    for (args, field) in cases {
+        let (code, err) = run(args, &out);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(field), "{args:?} must name {field}: {err}");
+        assert!(!out.exists(), "{args:?} wrote a file");
+    }
+}
