@@ -16,6 +16,7 @@
 //! | [`mpc`] | the MPC problem, SQP / RTI on Clarabel, the receding-horizon controller |
 //! | [`sim`] | the offline closed loop and its metrics |
 //! | [`ftle`] | flow maps of drifter grids and finite-time Lyapunov exponent fields |
+//! | [`ridges`] | FTLE ridges (repelling / attracting LCS) as polylines |
 //! | [`config`] | the TOML configuration, validated, with the paper's defaults |
 //!
 //! The edge (files, clocks, terminals) is [`cli`]: `flowguide simulate`, its JSON / CSV
@@ -50,4 +51,5 @@ pub mod dynamics;
 pub mod flow;
 pub mod ftle;
 pub mod mpc;
+pub mod ridges;
 pub mod sim;

@@ -13,6 +13,7 @@ use super::{plot, CliError};
 use crate::config::{validate_flow, Config, ConfigError};
 use crate::flow::{FlowField, Vec2};
 use crate::ftle::{ftle, validate_times, FtleField, Grid, DEFAULT_STEP};
+use crate::ridges::{extract, Ridge, RidgeSettings};
 
 /// Arguments of `flowguide ftle`.
 #[derive(Debug, Clone, Args)]
@@ -60,6 +61,10 @@ pub struct FtleArgs {
     /// Time between frames.
     #[arg(long = "frame-step", default_value_t = 0.1)]
     pub frame_step: f64,
+    /// Write the first frame's ridges (repelling from the forward field, attracting from the
+    /// backward one) to this JSON file.
+    #[arg(long)]
+    pub ridges: Option<PathBuf>,
     /// Draw the (first frame's) field to this PNG.
     #[arg(long)]
     pub plot: Option<PathBuf>,
@@ -186,8 +191,35 @@ pub fn run(a: &FtleArgs) -> Result<(), CliError> {
     }
     shape.extend([grid.ny, grid.nx]);
     write_atomic(&a.out, &npy_bytes(&shape, &data))?;
+    let settings = RidgeSettings::default();
+    let ridges: Vec<Vec<Ridge>> = if a.ridges.is_some() {
+        first.iter().map(|f| extract(f, &settings)).collect()
+    } else {
+        Vec::new()
+    };
+    if let Some(path) = &a.ridges {
+        let mut doc = serde_json::Map::new();
+        doc.insert("t0".into(), serde_json::json!(a.t0));
+        doc.insert(
+            "settings".into(),
+            serde_json::to_value(settings).expect("plain struct"),
+        );
+        for (f, r) in first.iter().zip(&ridges) {
+            let key = if f.duration > 0.0 {
+                "repelling"
+            } else {
+                "attracting"
+            };
+            doc.insert(
+                key.into(),
+                serde_json::json!({ "duration": f.duration, "ridges": r }),
+            );
+        }
+        let bytes = serde_json::to_vec_pretty(&doc).map_err(|e| CliError::Other(e.to_string()))?;
+        write_atomic(path, &bytes)?;
+    }
     if let Some(path) = &a.plot {
-        let png = plot::ftle_png(&first, a.t0)?;
+        let png = plot::ftle_png(&first, &ridges, a.t0)?;
         write_atomic(path, &png)?;
     }
     let maxes: Vec<String> = first.iter().map(|f| format!("{:.4}", f.max())).collect();

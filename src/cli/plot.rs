@@ -196,8 +196,13 @@ const FTLE_BLUE: (f64, f64, f64) = (8.0, 48.0, 107.0);
 const FTLE_RED: (f64, f64, f64) = (103.0, 0.0, 13.0);
 
 /// FTLE fields as the seed draws them: forward (repelling) in blue, backward (attracting) in
-/// red, overlaid multiplicatively when both are given; one colour bar per direction.
-pub fn ftle_png(fields: &[crate::ftle::FtleField], t0: f64) -> Result<Vec<u8>, CliError> {
+/// red, overlaid multiplicatively when both are given; one colour bar per direction; ridges,
+/// if given, in black.
+pub fn ftle_png(
+    fields: &[crate::ftle::FtleField],
+    ridges: &[Vec<crate::ridges::Ridge>],
+    t0: f64,
+) -> Result<Vec<u8>, CliError> {
     let (w, h) = (1100u32, 560u32);
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
@@ -257,6 +262,18 @@ pub fn ftle_png(fields: &[crate::ftle::FtleField], t0: f64) -> Result<Vec<u8>, C
                     &RGBColor(c.0 as u8, c.1 as u8, c.2 as u8),
                 )
                 .map_err(draw_err)?;
+            }
+        }
+        // Ridges (one list per field, if given) as black polylines.
+        for list in ridges {
+            for r in list {
+                let pts: Vec<(f64, f64)> = r.points.iter().map(|p| (p[0], p[1])).collect();
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        pts,
+                        BLACK.stroke_width(1),
+                    )))
+                    .map_err(draw_err)?;
             }
         }
         let parts = bar_area.split_evenly((1, fields.len()));
