@@ -255,8 +255,7 @@ fn gyre_advect_kernel<const FMA: bool>(
     duration: f64,
     step: f64,
 ) {
-    let n = (duration.abs() / step).ceil().max(1.0) as usize;
-    let h = duration / n as f64;
+    let (n, h) = crate::ftle::rk4_steps(duration, step);
     let m = xs.len().min(ys.len());
     let (xs, ys) = (&mut xs[..m], &mut ys[..m]);
     for s in 0..n {

@@ -282,6 +282,13 @@ pub fn validate_times(t0: f64, duration: f64, step: f64) -> Result<(), InvalidFi
     Ok(())
 }
 
+/// The RK4 steps of an advection: `n = ceil(|duration| / step)` (at least 1) steps of
+/// `duration / n`.
+pub fn rk4_steps(duration: f64, step: f64) -> (usize, f64) {
+    let n = (duration.abs() / step).ceil().max(1.0) as usize;
+    (n, duration / n as f64)
+}
+
 /// Generic RK4 advection of a batch of drifters, point by point (the default of
 /// [`FlowField::advect`]).
 pub fn advect_pointwise<F: FlowField + ?Sized>(
@@ -292,8 +299,7 @@ pub fn advect_pointwise<F: FlowField + ?Sized>(
     duration: f64,
     step: f64,
 ) {
-    let n = (duration.abs() / step).ceil().max(1.0) as usize;
-    let h = duration / n as f64;
+    let (n, h) = rk4_steps(duration, step);
     for (x, y) in xs.iter_mut().zip(ys.iter_mut()) {
         let mut p = [*x, *y];
         for s in 0..n {

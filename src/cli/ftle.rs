@@ -10,7 +10,7 @@ use clap::Args;
 
 use super::output::write_atomic;
 use super::{plot, CliError};
-use crate::config::{validate_flow, Config, ConfigError};
+use crate::config::validate_flow;
 use crate::flow::{FlowField, Vec2};
 use crate::ftle::{ftle, validate_times, FtleField, Grid, DEFAULT_STEP};
 use crate::ridges::{extract, Ridge, RidgeSettings};
@@ -103,16 +103,7 @@ pub fn npy_bytes(shape: &[usize], data: &[f64]) -> Vec<u8> {
 
 /// Runs `flowguide ftle`.
 pub fn run(a: &FtleArgs) -> Result<(), CliError> {
-    let mut cfg = match &a.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-                path: path.display().to_string(),
-                source,
-            })?;
-            Config::from_toml_str(&text, &path.display().to_string())?
-        }
-        None => Config::default(),
-    };
+    let mut cfg = super::load_config(a.config.as_deref())?;
     if let Some(v) = a.amplitude {
         cfg.flow.amplitude = v;
     }

@@ -104,6 +104,23 @@ fn flag_for(field: &str) -> Option<&'static str> {
     })
 }
 
+/// The config file at `path`, or the defaults; unknown keys are errors (not yet validated).
+pub fn load_config(path: Option<&std::path::Path>) -> Result<crate::config::Config, CliError> {
+    match path {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+                path: path.display().to_string(),
+                source,
+            })?;
+            Ok(crate::config::Config::from_toml_str(
+                &text,
+                &path.display().to_string(),
+            )?)
+        }
+        None => Ok(crate::config::Config::default()),
+    }
+}
+
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {

@@ -41,6 +41,46 @@ fn draw_err<E: std::fmt::Debug>(e: E) -> CliError {
     CliError::Other(format!("cannot draw the plot: {e:?}"))
 }
 
+/// A vertical colour bar from 0 to `max` in `area`, coloured by `colour(fraction)`.
+fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    max: f64,
+    label_width: u32,
+    label: impl Fn(&f64) -> String,
+    colour: impl Fn(f64) -> RGBColor,
+) -> Result<(), CliError> {
+    let mut cb = ChartBuilder::on(area)
+        .margin_top(40)
+        .margin_bottom(45)
+        .margin_left(5)
+        .margin_right(5)
+        .y_label_area_size(0)
+        .right_y_label_area_size(label_width)
+        .caption(caption, ("sans-serif", 15))
+        .build_cartesian_2d(0.0..1.0, 0.0..max)
+        .map_err(draw_err)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_labels(6)
+        .label_style(("sans-serif", 13))
+        .y_label_formatter(&label)
+        .draw()
+        .map_err(draw_err)?;
+    let steps = 100;
+    cb.draw_series((0..steps).map(|k| {
+        let lo = max * k as f64 / steps as f64;
+        let hi = max * (k + 1) as f64 / steps as f64;
+        Rectangle::new(
+            [(0.0, lo), (1.0, hi)],
+            colour(k as f64 / steps as f64).filled(),
+        )
+    }))
+    .map_err(draw_err)?;
+    Ok(())
+}
+
 /// Encodes an RGB buffer as PNG.
 pub fn encode_png(buf: &[u8], w: u32, h: u32) -> Result<Vec<u8>, CliError> {
     let mut out = Vec::new();
@@ -144,35 +184,7 @@ pub fn trajectory_png(cfg: &Config, records: &[StepRecord]) -> Result<Vec<u8>, C
             .draw()
             .map_err(draw_err)?;
 
-        // Colour bar.
-        let mut cb = ChartBuilder::on(&bar)
-            .margin_top(40)
-            .margin_bottom(45)
-            .margin_left(5)
-            .margin_right(5)
-            .y_label_area_size(0)
-            .right_y_label_area_size(70)
-            .caption("|u|^2", ("sans-serif", 15))
-            .build_cartesian_2d(0.0..1.0, 0.0..emax)
-            .map_err(draw_err)?;
-        cb.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_labels(6)
-            .label_style(("sans-serif", 13))
-            .y_label_formatter(&|v| format!("{v:.1e}"))
-            .draw()
-            .map_err(draw_err)?;
-        let steps = 100;
-        cb.draw_series((0..steps).map(|k| {
-            let lo = emax * k as f64 / steps as f64;
-            let hi = emax * (k + 1) as f64 / steps as f64;
-            Rectangle::new(
-                [(0.0, lo), (1.0, hi)],
-                viridis(k as f64 / steps as f64).filled(),
-            )
-        }))
-        .map_err(draw_err)?;
+        colour_bar(&bar, "|u|^2", emax, 70, |v| format!("{v:.1e}"), viridis)?;
         root.present().map_err(draw_err)?;
     }
     encode_png(&buf, WIDTH, HEIGHT)
@@ -283,38 +295,18 @@ pub fn ftle_png(
             } else {
                 FTLE_RED
             };
-            let mut cb = ChartBuilder::on(part)
-                .margin_top(40)
-                .margin_bottom(45)
-                .margin_left(5)
-                .margin_right(5)
-                .y_label_area_size(0)
-                .right_y_label_area_size(60)
-                .caption(
-                    if f.duration > 0.0 { "fwd" } else { "bwd" },
-                    ("sans-serif", 15),
-                )
-                .build_cartesian_2d(0.0..1.0, 0.0..*m)
-                .map_err(draw_err)?;
-            cb.configure_mesh()
-                .disable_mesh()
-                .disable_x_axis()
-                .y_labels(6)
-                .label_style(("sans-serif", 13))
-                .y_label_formatter(&|v| format!("{v:.2}"))
-                .draw()
-                .map_err(draw_err)?;
-            let steps = 100;
-            cb.draw_series((0..steps).map(|k| {
-                let lo = m * k as f64 / steps as f64;
-                let hi = m * (k + 1) as f64 / steps as f64;
-                let c = ramp(k as f64 / steps as f64, dark);
-                Rectangle::new(
-                    [(0.0, lo), (1.0, hi)],
-                    RGBColor(c.0 as u8, c.1 as u8, c.2 as u8).filled(),
-                )
-            }))
-            .map_err(draw_err)?;
+            let caption = if f.duration > 0.0 { "fwd" } else { "bwd" };
+            colour_bar(
+                part,
+                caption,
+                *m,
+                60,
+                |v| format!("{v:.2}"),
+                |s| {
+                    let c = ramp(s, dark);
+                    RGBColor(c.0 as u8, c.1 as u8, c.2 as u8)
+                },
+            )?;
         }
         root.present().map_err(draw_err)?;
     }

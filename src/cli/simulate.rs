@@ -7,7 +7,7 @@ use clap::Args;
 
 use super::output::{run_json, trajectory_csv, write_atomic};
 use super::{plot, CliError};
-use crate::config::{Config, ConfigError};
+use crate::config::Config;
 use crate::flow::Vec2;
 use crate::mpc::{Clock, Hessian, Mode, NoClock, Thrust};
 use crate::sim::{simulate, step_count};
@@ -105,16 +105,7 @@ pub(crate) fn parse_point(s: &str) -> Result<Vec2, String> {
 
 /// The config file (or the defaults) with the flags applied, validated.
 pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
-    let mut cfg = match &args.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-                path: path.display().to_string(),
-                source,
-            })?;
-            Config::from_toml_str(&text, &path.display().to_string())?
-        }
-        None => Config::default(),
-    };
+    let mut cfg = super::load_config(args.config.as_deref())?;
     let m = &mut cfg.mpc;
     macro_rules! set {
         ($dst:expr, $src:expr) => {

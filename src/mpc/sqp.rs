@@ -639,6 +639,18 @@ mod shortcut_tests {
     /// where the shortcut puts the control on it.)
     const QP_AGREE_TOL: f64 = 1e-5;
 
+    /// The shortcut's view of the QP `sqp` last built, with the convexified Hessian.
+    fn convexified<'a>(sqp: &'a Sqp, it: &'a Iterate) -> riccati::StageData<'a> {
+        riccati::StageData {
+            h: &sqp.h,
+            g: &sqp.g,
+            lin: &sqp.lin,
+            defect: &sqp.defect,
+            u: &it.u,
+            umax: sqp.settings.umax,
+        }
+    }
+
     /// Warm starts met along the paper's closed loop (some with bounds active, some not).
     fn warm_starts(cfg: &Config) -> Vec<(f64, Iterate)> {
         let mut s = cfg.mpc.clone();
@@ -669,15 +681,7 @@ mod shortcut_tests {
         for (t, it) in warm_starts(&cfg) {
             assert!(sqp.linearize(&cfg.flow, t, &it));
             sqp.build_stages(cfg.scenario.goal, &it);
-            let data = riccati::StageData {
-                h: &sqp.h,
-                g: &sqp.g,
-                lin: &sqp.lin,
-                defect: &sqp.defect,
-                u: &it.u,
-                umax: cfg.mpc.umax,
-            };
-            let Some(fast) = riccati::solve(&data, 1) else {
+            let Some(fast) = riccati::solve(&convexified(&sqp, &it), 1) else {
                 refused += 1;
                 continue;
             };
@@ -720,14 +724,7 @@ mod shortcut_tests {
         let it = Iterate::cold(&cfg.flow, &cfg.mpc, [1.5, 0.8], 0.0);
         assert!(sqp.linearize(&cfg.flow, 0.0, &it));
         sqp.build_stages(cfg.scenario.goal, &it);
-        let data = riccati::StageData {
-            h: &sqp.h,
-            g: &sqp.g,
-            lin: &sqp.lin,
-            defect: &sqp.defect,
-            u: &it.u,
-            umax: cfg.mpc.umax,
-        };
+        let data = convexified(&sqp, &it);
         assert!(riccati::solve(&data, 1).is_none());
         // Active-set revisions find the QP's solution, Clarabel's.
         let fast = riccati::solve(&data, SHORTCUT_TRIES).expect("revisions converge");
