@@ -17,6 +17,7 @@
 //! | [`sim`] | the offline closed loop and its metrics |
 //! | [`ftle`] | flow maps of drifter grids and finite-time Lyapunov exponent fields |
 //! | [`ridges`] | FTLE ridges (repelling / attracting LCS) as polylines |
+//! | [`along`] | FTLE sampled along a trajectory, and its ridge crossings |
 //! | [`config`] | the TOML configuration, validated, with the paper's defaults |
 //!
 //! The edge (files, clocks, terminals) is [`cli`]: `flowguide simulate`, its JSON / CSV
@@ -45,6 +46,7 @@
 // Index loops over small fixed-size matrices read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod along;
 pub mod cli;
 pub mod config;
 pub mod dynamics;

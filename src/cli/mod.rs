@@ -5,6 +5,7 @@
 //! Outputs are written atomically (a temporary file renamed into place), so a failed run
 //! leaves no half-written file behind.
 
+pub mod along;
 pub mod ftle;
 pub mod output;
 pub mod plot;
@@ -33,6 +34,8 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Compute FTLE fields of the double gyre (forward: repelling, backward: attracting).
     Ftle(ftle::FtleArgs),
+    /// Sample forward / backward FTLE along a simulated run and find its ridge crossings.
+    FtleAlong(along::AlongArgs),
 }
 
 /// Why a command failed.
@@ -126,5 +129,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Ftle(args) => ftle::run(&args),
+        Command::FtleAlong(args) => along::run(&args),
     }
 }
