@@ -46,15 +46,8 @@ pub struct FtleArgs {
     /// RK4 step of the drifters (model time).
     #[arg(long, default_value_t = DEFAULT_STEP)]
     pub step: f64,
-    /// Double-gyre amplitude A.
-    #[arg(long)]
-    pub amplitude: Option<f64>,
-    /// Double-gyre epsilon.
-    #[arg(long)]
-    pub epsilon: Option<f64>,
-    /// Double-gyre omega.
-    #[arg(long)]
-    pub omega: Option<f64>,
+    #[command(flatten)]
+    pub flow: super::FlowArgs,
     /// Number of frames (start times t0, t0 + frame_step, ...).
     #[arg(long)]
     pub frames: Option<usize>,
@@ -104,15 +97,7 @@ pub fn npy_bytes(shape: &[usize], data: &[f64]) -> Vec<u8> {
 /// Runs `flowguide ftle`.
 pub fn run(a: &FtleArgs) -> Result<(), CliError> {
     let mut cfg = super::load_config(a.config.as_deref())?;
-    if let Some(v) = a.amplitude {
-        cfg.flow.amplitude = v;
-    }
-    if let Some(v) = a.epsilon {
-        cfg.flow.epsilon = v;
-    }
-    if let Some(v) = a.omega {
-        cfg.flow.omega = v;
-    }
+    a.flow.apply(&mut cfg.flow);
     validate_flow(&cfg.flow)?;
     let flow = cfg.flow;
     let domain = flow.domain();

@@ -107,6 +107,35 @@ fn flag_for(field: &str) -> Option<&'static str> {
     })
 }
 
+/// The double-gyre flags shared by the subcommands; each overrides the config's `[flow]`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FlowArgs {
+    /// Double-gyre amplitude A.
+    #[arg(long)]
+    pub amplitude: Option<f64>,
+    /// Double-gyre epsilon.
+    #[arg(long)]
+    pub epsilon: Option<f64>,
+    /// Double-gyre angular frequency omega (rad / model time).
+    #[arg(long)]
+    pub omega: Option<f64>,
+}
+
+impl FlowArgs {
+    /// Applies the given flags to `flow`.
+    pub fn apply(&self, flow: &mut crate::flow::DoubleGyre) {
+        if let Some(v) = self.amplitude {
+            flow.amplitude = v;
+        }
+        if let Some(v) = self.epsilon {
+            flow.epsilon = v;
+        }
+        if let Some(v) = self.omega {
+            flow.omega = v;
+        }
+    }
+}
+
 /// The config file at `path`, or the defaults; unknown keys are errors (not yet validated).
 pub fn load_config(path: Option<&std::path::Path>) -> Result<crate::config::Config, CliError> {
     match path {

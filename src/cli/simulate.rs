@@ -40,15 +40,8 @@ pub struct SimulateArgs {
     /// Thrust limit shape: box (|u_x|,|u_y| <= umax) or round (|u| <= umax).
     #[arg(long)]
     pub thrust: Option<Thrust>,
-    /// Double-gyre amplitude A.
-    #[arg(long)]
-    pub amplitude: Option<f64>,
-    /// Double-gyre epsilon.
-    #[arg(long)]
-    pub epsilon: Option<f64>,
-    /// Double-gyre angular frequency omega (rad / model time).
-    #[arg(long)]
-    pub omega: Option<f64>,
+    #[command(flatten)]
+    pub flow: super::FlowArgs,
     /// Run length (model time).
     #[arg(long)]
     pub duration: Option<f64>,
@@ -126,9 +119,7 @@ pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
     if args.no_qp_shortcut {
         m.qp_shortcut = false;
     }
-    set!(cfg.flow.amplitude, args.amplitude);
-    set!(cfg.flow.epsilon, args.epsilon);
-    set!(cfg.flow.omega, args.omega);
+    args.flow.apply(&mut cfg.flow);
     set!(cfg.scenario.duration, args.duration);
     set!(cfg.scenario.start, args.start);
     set!(cfg.scenario.goal, args.goal);
