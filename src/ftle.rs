@@ -219,6 +219,71 @@ pub fn dominant_eigen(a: f64, b: f64, d: f64) -> (f64, [f64; 2]) {
     }
 }
 
+/// `sigma` and the dominant eigenvector of `C = F' F` for a flow-map gradient `F`
+/// (`f[i][j] = d Phi_i / d x_j`), `inv_t = 1 / |T|`.
+#[inline]
+fn from_gradient(f: [[f64; 2]; 2], inv_t: f64) -> (f64, [f64; 2]) {
+    let c11 = f[0][0] * f[0][0] + f[1][0] * f[1][0];
+    let c12 = f[0][0] * f[0][1] + f[1][0] * f[1][1];
+    let c22 = f[0][1] * f[0][1] + f[1][1] * f[1][1];
+    let (lam, v) = dominant_eigen(c11, c12, c22);
+    (0.5 * lam.ln() * inv_t, v)
+}
+
+/// FTLE with the flow-map gradient from an auxiliary stencil: four extra drifters at
+/// `(x +- delta, y)` and `(x, y +- delta)` around each node (pulled inside the flow's domain
+/// at the walls), so the gradient no longer depends on the grid spacing. Costs four times the
+/// drifters; for coarse grids.
+pub fn ftle_aux<F: FlowField + ?Sized>(
+    flow: &F,
+    grid: &Grid,
+    t0: f64,
+    duration: f64,
+    step: f64,
+    delta: f64,
+) -> FtleField {
+    let d = flow.domain();
+    let (nx, ny) = (grid.nx, grid.ny);
+    let inv_t = 1.0 / duration.abs();
+    let mut sigma = vec![0.0; nx * ny];
+    let mut xi = vec![[0.0; 2]; nx * ny];
+    sigma
+        .par_chunks_mut(nx)
+        .zip(xi.par_chunks_mut(nx))
+        .enumerate()
+        .for_each(|(j, (srow, xrow))| {
+            let y = grid.y(j);
+            let (yd, yu) = ((y - delta).max(d.y_min), (y + delta).min(d.y_max));
+            // Per node: left, right, down, up.
+            let mut xs = Vec::with_capacity(4 * nx);
+            let mut ys = Vec::with_capacity(4 * nx);
+            let mut spans = Vec::with_capacity(nx);
+            for i in 0..nx {
+                let x = grid.x(i);
+                let (xl, xr) = ((x - delta).max(d.x_min), (x + delta).min(d.x_max));
+                xs.extend([xl, xr, x, x]);
+                ys.extend([y, y, yd, yu]);
+                spans.push((xr - xl, yu - yd));
+            }
+            flow.advect(&mut xs, &mut ys, t0, duration, step);
+            for i in 0..nx {
+                let k = 4 * i;
+                let (sx, sy) = spans[i];
+                let f = [
+                    [(xs[k + 1] - xs[k]) / sx, (xs[k + 3] - xs[k + 2]) / sy],
+                    [(ys[k + 1] - ys[k]) / sx, (ys[k + 3] - ys[k + 2]) / sy],
+                ];
+                (srow[i], xrow[i]) = from_gradient(f, inv_t);
+            }
+        });
+    FtleField {
+        grid: *grid,
+        duration,
+        sigma,
+        xi,
+    }
+}
+
 /// FTLE from a flow map over `duration`.
 pub fn ftle_from_map(map: &FlowMap, duration: f64) -> FtleField {
     let g = map.grid;
@@ -238,13 +303,7 @@ pub fn ftle_from_map(map: &FlowMap, duration: f64) -> FtleField {
                 let dydx = diff(|k| map.y[at(k, j)], i, nx, hx);
                 let dxdy = diff(|k| map.x[at(i, k)], j, ny, hy);
                 let dydy = diff(|k| map.y[at(i, k)], j, ny, hy);
-                // C = F' F with F = [[dxdx, dxdy], [dydx, dydy]].
-                let c11 = dxdx * dxdx + dydx * dydx;
-                let c12 = dxdx * dxdy + dydx * dydy;
-                let c22 = dxdy * dxdy + dydy * dydy;
-                let (lam, v) = dominant_eigen(c11, c12, c22);
-                srow[i] = 0.5 * lam.ln() * inv_t;
-                xrow[i] = v;
+                (srow[i], xrow[i]) = from_gradient([[dxdx, dxdy], [dydx, dydy]], inv_t);
             }
         });
     FtleField {

@@ -2,7 +2,7 @@
 //! symmetry, and the `.npy` output.
 
 use flowguide::flow::{Domain, DoubleGyre, FlowField, Hess2, Mat2, Vec2};
-use flowguide::ftle::{ftle, Grid};
+use flowguide::ftle::{ftle, ftle_aux, Grid};
 
 /// Agreement with the closed-form FTLE of the linear saddle.
 const SADDLE_TOL: f64 = 1e-7;
@@ -112,4 +112,29 @@ fn the_fine_field_peaks_near_the_known_maximum() {
         (interior_max - 0.44).abs() < 0.01,
         "interior max {interior_max}"
     );
+}
+
+#[test]
+fn auxiliary_stencil_recovers_the_fine_field_on_a_coarse_grid() {
+    // 101 x 51 nodes coincide with every 10th node of 1001 x 501. With the auxiliary stencil
+    // the coarse field is closer to the fine one there than plain grid differences are.
+    let g = DoubleGyre::default();
+    let fine = ftle(&g, &Grid::over(g.domain(), 1001, 501), 0.0, 15.0, 0.1);
+    let coarse_grid = Grid::over(g.domain(), 101, 51);
+    let plain = ftle(&g, &coarse_grid, 0.0, 15.0, 0.1);
+    let aux = ftle_aux(&g, &coarse_grid, 0.0, 15.0, 0.1, 1e-3);
+    let (mut e_plain, mut e_aux) = (0.0, 0.0);
+    for j in 1..50 {
+        for i in 1..100 {
+            let f = fine.sigma[(10 * j) * 1001 + 10 * i];
+            e_plain += (plain.sigma[j * 101 + i] - f).abs();
+            e_aux += (aux.sigma[j * 101 + i] - f).abs();
+        }
+    }
+    eprintln!(
+        "mean error: aux {:.2e}, plain {:.2e}",
+        e_aux / 4851.0,
+        e_plain / 4851.0
+    );
+    assert!(e_aux < 0.5 * e_plain, "aux {e_aux} vs plain {e_plain}");
 }

@@ -144,6 +144,23 @@ fn bad_input_is_refused_naming_the_field() {
             "ftle.step",
         ),
         (&["--duration", "5"], "--t0"),
+        (
+            &["--t0", "0", "--duration", "5", "--aux-delta", "-1"],
+            "ftle.aux_delta",
+        ),
+        (
+            &[
+                "--t0",
+                "0",
+                "--duration",
+                "5",
+                "--nx",
+                "11",
+                "--aux-delta",
+                "0.5",
+            ],
+            "ftle.aux_delta",
+        ),
     ];
     for (args, field) in cases {
         let (code, err) = run(args, &out);

@@ -12,7 +12,7 @@ use super::output::write_atomic;
 use super::{plot, CliError};
 use crate::config::validate_flow;
 use crate::flow::{FlowField, Vec2};
-use crate::ftle::{ftle, validate_times, FtleField, Grid, DEFAULT_STEP};
+use crate::ftle::{ftle, ftle_aux, validate_times, FtleField, Grid, DEFAULT_STEP};
 use crate::ridges::{extract, Ridge, RidgeSettings};
 
 /// Arguments of `flowguide ftle`.
@@ -43,6 +43,10 @@ pub struct FtleArgs {
     /// Grid y range Y0,Y1 (default: the domain).
     #[arg(long = "y-range", value_parser = super::simulate::parse_point)]
     pub y_range: Option<Vec2>,
+    /// Flow-map gradient from an auxiliary stencil of this half-width around each node
+    /// (four extra drifters per node; for coarse grids) instead of grid differences.
+    #[arg(long = "aux-delta")]
+    pub aux_delta: Option<f64>,
     /// RK4 step of the drifters (model time).
     #[arg(long, default_value_t = DEFAULT_STEP)]
     pub step: f64,
@@ -112,6 +116,14 @@ pub fn run(a: &FtleArgs) -> Result<(), CliError> {
     }
     grid.validate(&domain)?;
     validate_times(a.t0, a.duration, a.step)?;
+    if let Some(delta) = a.aux_delta {
+        crate::config::check_min("ftle.aux_delta", delta, 0.0, true)?;
+        if delta > 0.5 * grid.dx().min(grid.dy()) {
+            return Err(CliError::Input(format!(
+                "invalid `ftle.aux_delta`: must be at most half the grid spacing, got {delta}"
+            )));
+        }
+    }
     let frames = a.frames.unwrap_or(1);
     if frames == 0 || frames > 100_000 {
         return Err(CliError::Input(
@@ -149,7 +161,10 @@ pub fn run(a: &FtleArgs) -> Result<(), CliError> {
     for k in 0..frames {
         let t0 = a.t0 + k as f64 * a.frame_step;
         for &d in &durations {
-            let f = ftle(&flow, &grid, t0, d, a.step);
+            let f = match a.aux_delta {
+                Some(delta) => ftle_aux(&flow, &grid, t0, d, a.step, delta),
+                None => ftle(&flow, &grid, t0, d, a.step),
+            };
             data.extend_from_slice(&f.sigma);
             if k == 0 {
                 first.push(f);
