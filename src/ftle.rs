@@ -230,6 +230,36 @@ fn from_gradient(f: [[f64; 2]; 2], inv_t: f64) -> (f64, [f64; 2]) {
     (0.5 * lam.ln() * inv_t, v)
 }
 
+/// An FTLE field from per-row flow-map gradients: `row(j, out)` fills `out[i]` with the
+/// gradient at node `(i, j)`; rows run in parallel.
+fn field_from_gradients(
+    grid: &Grid,
+    duration: f64,
+    row: impl Fn(usize, &mut [[[f64; 2]; 2]]) + Sync,
+) -> FtleField {
+    let nx = grid.nx;
+    let inv_t = 1.0 / duration.abs();
+    let mut sigma = vec![0.0; nx * grid.ny];
+    let mut xi = vec![[0.0; 2]; nx * grid.ny];
+    sigma
+        .par_chunks_mut(nx)
+        .zip(xi.par_chunks_mut(nx))
+        .enumerate()
+        .for_each(|(j, (srow, xrow))| {
+            let mut grads = vec![[[0.0; 2]; 2]; nx];
+            row(j, &mut grads);
+            for (i, f) in grads.iter().enumerate() {
+                (srow[i], xrow[i]) = from_gradient(*f, inv_t);
+            }
+        });
+    FtleField {
+        grid: *grid,
+        duration,
+        sigma,
+        xi,
+    }
+}
+
 /// FTLE with the flow-map gradient from an auxiliary stencil: four extra drifters at
 /// `(x +- delta, y)` and `(x, y +- delta)` around each node (pulled inside the flow's domain
 /// at the walls), so the gradient no longer depends on the grid spacing. Costs four times the
@@ -243,45 +273,30 @@ pub fn ftle_aux<F: FlowField + ?Sized>(
     delta: f64,
 ) -> FtleField {
     let d = flow.domain();
-    let (nx, ny) = (grid.nx, grid.ny);
-    let inv_t = 1.0 / duration.abs();
-    let mut sigma = vec![0.0; nx * ny];
-    let mut xi = vec![[0.0; 2]; nx * ny];
-    sigma
-        .par_chunks_mut(nx)
-        .zip(xi.par_chunks_mut(nx))
-        .enumerate()
-        .for_each(|(j, (srow, xrow))| {
-            let y = grid.y(j);
-            let (yd, yu) = ((y - delta).max(d.y_min), (y + delta).min(d.y_max));
-            // Per node: left, right, down, up.
-            let mut xs = Vec::with_capacity(4 * nx);
-            let mut ys = Vec::with_capacity(4 * nx);
-            let mut spans = Vec::with_capacity(nx);
-            for i in 0..nx {
-                let x = grid.x(i);
-                let (xl, xr) = ((x - delta).max(d.x_min), (x + delta).min(d.x_max));
-                xs.extend([xl, xr, x, x]);
-                ys.extend([y, y, yd, yu]);
-                spans.push((xr - xl, yu - yd));
-            }
-            flow.advect(&mut xs, &mut ys, t0, duration, step);
-            for i in 0..nx {
-                let k = 4 * i;
-                let (sx, sy) = spans[i];
-                let f = [
-                    [(xs[k + 1] - xs[k]) / sx, (xs[k + 3] - xs[k + 2]) / sy],
-                    [(ys[k + 1] - ys[k]) / sx, (ys[k + 3] - ys[k + 2]) / sy],
-                ];
-                (srow[i], xrow[i]) = from_gradient(f, inv_t);
-            }
-        });
-    FtleField {
-        grid: *grid,
-        duration,
-        sigma,
-        xi,
-    }
+    let nx = grid.nx;
+    field_from_gradients(grid, duration, |j, grads| {
+        let y = grid.y(j);
+        let (yd, yu) = ((y - delta).max(d.y_min), (y + delta).min(d.y_max));
+        // Per node: left, right, down, up.
+        let mut xs = Vec::with_capacity(4 * nx);
+        let mut ys = Vec::with_capacity(4 * nx);
+        let mut spans = Vec::with_capacity(nx);
+        for i in 0..nx {
+            let x = grid.x(i);
+            let (xl, xr) = ((x - delta).max(d.x_min), (x + delta).min(d.x_max));
+            xs.extend([xl, xr, x, x]);
+            ys.extend([y, y, yd, yu]);
+            spans.push((xr - xl, yu - yd));
+        }
+        flow.advect(&mut xs, &mut ys, t0, duration, step);
+        for (i, (g, (sx, sy))) in grads.iter_mut().zip(spans).enumerate() {
+            let k = 4 * i;
+            *g = [
+                [(xs[k + 1] - xs[k]) / sx, (xs[k + 3] - xs[k + 2]) / sy],
+                [(ys[k + 1] - ys[k]) / sx, (ys[k + 3] - ys[k + 2]) / sy],
+            ];
+        }
+    })
 }
 
 /// FTLE from a flow map over `duration`.
@@ -289,29 +304,21 @@ pub fn ftle_from_map(map: &FlowMap, duration: f64) -> FtleField {
     let g = map.grid;
     let (nx, ny) = (g.nx, g.ny);
     let (hx, hy) = (g.dx(), g.dy());
-    let inv_t = 1.0 / duration.abs();
-    let mut sigma = vec![0.0; nx * ny];
-    let mut xi = vec![[0.0; 2]; nx * ny];
-    sigma
-        .par_chunks_mut(nx)
-        .zip(xi.par_chunks_mut(nx))
-        .enumerate()
-        .for_each(|(j, (srow, xrow))| {
-            for i in 0..nx {
-                let at = |ii: usize, jj: usize| jj * nx + ii;
-                let dxdx = diff(|k| map.x[at(k, j)], i, nx, hx);
-                let dydx = diff(|k| map.y[at(k, j)], i, nx, hx);
-                let dxdy = diff(|k| map.x[at(i, k)], j, ny, hy);
-                let dydy = diff(|k| map.y[at(i, k)], j, ny, hy);
-                (srow[i], xrow[i]) = from_gradient([[dxdx, dxdy], [dydx, dydy]], inv_t);
-            }
-        });
-    FtleField {
-        grid: g,
-        duration,
-        sigma,
-        xi,
-    }
+    let at = |i: usize, j: usize| j * nx + i;
+    field_from_gradients(&g, duration, |j, grads| {
+        for (i, f) in grads.iter_mut().enumerate() {
+            *f = [
+                [
+                    diff(|k| map.x[at(k, j)], i, nx, hx),
+                    diff(|k| map.x[at(i, k)], j, ny, hy),
+                ],
+                [
+                    diff(|k| map.y[at(k, j)], i, nx, hx),
+                    diff(|k| map.y[at(i, k)], j, ny, hy),
+                ],
+            ];
+        }
+    })
 }
 
 /// The FTLE field of `flow` on `grid` from `t0` over `duration`.

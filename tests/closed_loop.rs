@@ -67,22 +67,14 @@ fn round_thrust_limit_holds_and_keeps_station() {
     cfg.scenario.start = [0.5, 0.5];
     let r = run(&cfg);
     assert_eq!(r.summary.fallbacks, 0);
-    let mut saturated = 0;
     for p in &r.records {
         let m = p.ux.hypot(p.uy);
         assert!(m <= cfg.mpc.umax * (1.0 + 1e-12), "|u| = {m}");
-        if m > 0.99 * cfg.mpc.umax {
-            saturated += 1;
-        }
     }
     assert!(
         r.summary.final_error < FINAL_ERROR_TOL,
         "{}",
         r.summary.final_error
-    );
-    eprintln!(
-        "round thrust: {saturated} of {} steps near the limit",
-        r.records.len()
     );
 }
 

@@ -41,81 +41,62 @@ fn read_npy(bytes: &[u8]) -> (Vec<usize>, Vec<f64>) {
     (shape, data)
 }
 
+/// Runs `flowguide ftle ARGS --out DIR/NAME`, which must succeed; the file's bytes and its
+/// parsed (shape, data).
+fn ftle_npy(dir: &std::path::Path, name: &str, args: &[&str]) -> (Vec<u8>, Vec<usize>, Vec<f64>) {
+    let out = dir.join(name);
+    let (code, err) = run(args, &out);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(&out).unwrap();
+    let (shape, data) = read_npy(&bytes);
+    (bytes, shape, data)
+}
+
 #[test]
 fn npy_holds_the_library_field_forward_then_backward() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("f.npy");
-    let (code, err) = run(
-        &[
-            "--t0",
-            "0.5",
-            "--duration",
-            "5",
-            "--nx",
-            "41",
-            "--ny",
-            "21",
-            "--both",
-        ],
-        &out,
-    );
-    assert_eq!(code, 0, "{err}");
-    let (shape, data) = read_npy(&std::fs::read(&out).unwrap());
+    let args = [
+        "--t0",
+        "0.5",
+        "--duration",
+        "5",
+        "--nx",
+        "41",
+        "--ny",
+        "21",
+        "--both",
+    ];
+    let (bytes, shape, data) = ftle_npy(dir.path(), "f.npy", &args);
     assert_eq!(shape, vec![2, 21, 41]);
     let g = DoubleGyre::default();
     let grid = Grid::over(g.domain(), 41, 21);
     let fwd = ftle(&g, &grid, 0.5, 5.0, 0.1);
     let bwd = ftle(&g, &grid, 0.5, -5.0, 0.1);
+    // Row-major with row j = y_j, forward then backward.
     assert_eq!(&data[..41 * 21], &fwd.sigma[..]);
     assert_eq!(&data[41 * 21..], &bwd.sigma[..]);
-    // Row j is y_j: the bottom wall row first.
-    assert_eq!(data[0], fwd.sigma[0]);
-
-    let again = dir.path().join("g.npy");
-    run(
-        &[
-            "--t0",
-            "0.5",
-            "--duration",
-            "5",
-            "--nx",
-            "41",
-            "--ny",
-            "21",
-            "--both",
-        ],
-        &again,
-    );
-    assert_eq!(
-        std::fs::read(&out).unwrap(),
-        std::fs::read(&again).unwrap(),
-        "deterministic"
-    );
+    let (again, _, _) = ftle_npy(dir.path(), "g.npy", &args);
+    assert_eq!(bytes, again, "deterministic");
 }
 
 #[test]
 fn frames_add_a_leading_axis() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("f.npy");
-    let (code, err) = run(
-        &[
-            "--t0",
-            "0",
-            "--duration",
-            "-3",
-            "--nx",
-            "11",
-            "--ny",
-            "6",
-            "--frames",
-            "3",
-            "--frame-step",
-            "0.5",
-        ],
-        &out,
-    );
-    assert_eq!(code, 0, "{err}");
-    let (shape, data) = read_npy(&std::fs::read(&out).unwrap());
+    let args = [
+        "--t0",
+        "0",
+        "--duration",
+        "-3",
+        "--nx",
+        "11",
+        "--ny",
+        "6",
+        "--frames",
+        "3",
+        "--frame-step",
+        "0.5",
+    ];
+    let (_, shape, data) = ftle_npy(dir.path(), "f.npy", &args);
     assert_eq!(shape, vec![3, 6, 11]);
     let g = DoubleGyre::default();
     let grid = Grid::over(g.domain(), 11, 6);

@@ -42,6 +42,14 @@ use crate::flow::Vec2;
 pub use controller::{Clock, Controller, NoClock};
 pub use sqp::{Iterate, Sqp, SqpOutcome, SqpStatus};
 
+/// Parses a unit enum variant by its serde name, so the names are written once (in the
+/// `rename_all` attribute) for TOML and the command line alike.
+fn variant_from_str<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, String> {
+    use serde::de::IntoDeserializer;
+    let de: serde::de::value::StrDeserializer<'_, serde::de::value::Error> = s.into_deserializer();
+    T::deserialize(de).map_err(|e| e.to_string())
+}
+
 /// The shape of the thrust limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -55,11 +63,7 @@ pub enum Thrust {
 impl std::str::FromStr for Thrust {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "box" => Ok(Thrust::Box),
-            "round" => Ok(Thrust::Round),
-            other => Err(format!("expected `box` or `round`, got `{other}`")),
-        }
+        variant_from_str(s)
     }
 }
 
@@ -77,11 +81,7 @@ pub enum Mode {
 impl std::str::FromStr for Mode {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "sqp" => Ok(Mode::Sqp),
-            "rti" => Ok(Mode::Rti),
-            other => Err(format!("expected `sqp` or `rti`, got `{other}`")),
-        }
+        variant_from_str(s)
     }
 }
 
@@ -99,11 +99,7 @@ pub enum Hessian {
 impl std::str::FromStr for Hessian {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "exact" => Ok(Hessian::Exact),
-            "gauss-newton" => Ok(Hessian::GaussNewton),
-            other => Err(format!("expected `exact` or `gauss-newton`, got `{other}`")),
-        }
+        variant_from_str(s)
     }
 }
 
@@ -287,6 +283,15 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(s.intervals(), 3);
+    }
+
+    #[test]
+    fn variants_parse_by_their_config_names() {
+        assert_eq!("round".parse::<Thrust>(), Ok(Thrust::Round));
+        assert_eq!("rti".parse::<Mode>(), Ok(Mode::Rti));
+        assert_eq!("gauss-newton".parse::<Hessian>(), Ok(Hessian::GaussNewton));
+        let e = "square".parse::<Thrust>().unwrap_err();
+        assert!(e.contains("box") && e.contains("round"), "{e}");
     }
 
     #[test]
