@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::flow::{DoubleGyre, FlowField, Vec2};
+use crate::frames::ModelFrame;
 use crate::mpc::MpcSettings;
 
 /// A configuration value that is out of range.
@@ -35,7 +36,7 @@ pub enum ConfigError {
     Invalid(#[from] InvalidField),
 }
 
-pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> InvalidField {
+pub fn invalid(field: &str, reason: impl Into<String>) -> InvalidField {
     InvalidField {
         field: field.to_string(),
         reason: reason.into(),
@@ -43,12 +44,7 @@ pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> InvalidField {
 }
 
 /// Checks that `value` is finite and above `min` (strictly if `strict`).
-pub(crate) fn check_min(
-    field: &str,
-    value: f64,
-    min: f64,
-    strict: bool,
-) -> Result<(), InvalidField> {
+pub fn check_min(field: &str, value: f64, min: f64, strict: bool) -> Result<(), InvalidField> {
     if !value.is_finite() {
         return Err(invalid(
             field,
@@ -100,6 +96,103 @@ pub struct Config {
     pub mpc: MpcSettings,
     /// The closed-loop run.
     pub scenario: Scenario,
+    /// Scales and origin tying the model frame to the vehicle's (MAVLink edge only).
+    pub frames: ModelFrame,
+    /// The bundled SITL vehicle.
+    pub vehicle: VehicleSettings,
+    /// The MAVLink guidance process.
+    pub guidance: GuidanceSettings,
+}
+
+/// The bundled SITL vehicle (`flowguide-sitl`). Times are vehicle seconds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VehicleSettings {
+    /// Fixed physics step (vehicle s). Default 0.02 (50 Hz).
+    pub physics_step_s: f64,
+    /// Setpoints older than this stop the thrust (vehicle s). Default 3, as ArduPilot's GUID_TIMEOUT.
+    pub setpoint_timeout_s: f64,
+    /// Vehicle time per wall-clock time. Default 100.
+    pub speedup: f64,
+    /// LOCAL_POSITION_NED and GLOBAL_POSITION_INT rate (Hz, vehicle time). Default 5.
+    pub position_rate_hz: f64,
+    /// NAMED_VALUE_FLOAT ENERGY / FLOW_N / FLOW_E rate (Hz, vehicle time). Default 5.
+    pub named_value_rate_hz: f64,
+}
+
+impl Default for VehicleSettings {
+    fn default() -> Self {
+        Self {
+            physics_step_s: 0.02,
+            setpoint_timeout_s: 3.0,
+            speedup: 100.0,
+            position_rate_hz: 5.0,
+            named_value_rate_hz: 5.0,
+        }
+    }
+}
+
+impl VehicleSettings {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), InvalidField> {
+        check_min("vehicle.physics_step_s", self.physics_step_s, 1e-4, false)?;
+        if self.physics_step_s > 1.0 {
+            return Err(invalid("vehicle.physics_step_s", "must be <= 1 s"));
+        }
+        check_min(
+            "vehicle.setpoint_timeout_s",
+            self.setpoint_timeout_s,
+            0.0,
+            true,
+        )?;
+        check_min("vehicle.speedup", self.speedup, 0.0, true)?;
+        if self.speedup > 10_000.0 {
+            return Err(invalid("vehicle.speedup", "must be <= 10000"));
+        }
+        check_min("vehicle.position_rate_hz", self.position_rate_hz, 0.0, true)?;
+        check_min(
+            "vehicle.named_value_rate_hz",
+            self.named_value_rate_hz,
+            0.0,
+            true,
+        )?;
+        Ok(())
+    }
+}
+
+/// The MAVLink guidance (`flowguide guide`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GuidanceSettings {
+    /// Waypoint acceptance radius when a mission item gives none (m). Default 5.
+    pub waypoint_radius_m: f64,
+    /// Where the mission and the parameters are persisted. Default `flowguide-state`.
+    pub state_dir: String,
+}
+
+impl Default for GuidanceSettings {
+    fn default() -> Self {
+        Self {
+            waypoint_radius_m: 5.0,
+            state_dir: "flowguide-state".into(),
+        }
+    }
+}
+
+impl GuidanceSettings {
+    /// Checks every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), InvalidField> {
+        check_min(
+            "guidance.waypoint_radius_m",
+            self.waypoint_radius_m,
+            0.0,
+            true,
+        )?;
+        if self.state_dir.is_empty() {
+            return Err(invalid("guidance.state_dir", "must not be empty"));
+        }
+        Ok(())
+    }
 }
 
 impl Config {
@@ -146,6 +239,9 @@ impl Config {
         if s.plant_substeps == 0 || s.plant_substeps > 10_000 {
             return Err(invalid("scenario.plant_substeps", "must be in 1..=10000"));
         }
+        self.frames.validate()?;
+        self.vehicle.validate()?;
+        self.guidance.validate()?;
         Ok(())
     }
 }

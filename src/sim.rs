@@ -83,7 +83,7 @@ impl Spread {
 }
 
 /// Iteration counts: median and maximum.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct IterationSpread {
     pub median: f64,
     pub max: u32,

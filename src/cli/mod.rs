@@ -7,6 +7,7 @@
 
 pub mod along;
 pub mod ftle;
+pub mod guide;
 pub mod output;
 pub mod plot;
 pub mod simulate;
@@ -36,6 +37,8 @@ pub enum Command {
     Ftle(ftle::FtleArgs),
     /// Sample forward / backward FTLE along a simulated run and find its ridge crossings.
     FtleAlong(along::AlongArgs),
+    /// Run the MAVLink guidance (companion computer) against a vehicle, e.g. flowguide-sitl.
+    Guide(guide::GuideArgs),
 }
 
 /// Why a command failed.
@@ -159,5 +162,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Simulate(args) => simulate::run(&args),
         Command::Ftle(args) => ftle::run(&args),
         Command::FtleAlong(args) => along::run(&args),
+        Command::Guide(args) => guide::run(&args),
     }
 }

@@ -5,8 +5,7 @@
 //! ux, uy, vx, vy, iterations, solve_ms, status[, predicted]}, ...]}`. Numbers are model units;
 //! `solve_ms` milliseconds.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::Serialize;
 
@@ -14,37 +13,12 @@ use super::CliError;
 use crate::config::Config;
 use crate::sim::{Run, StepRecord, Summary};
 
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename, so
-/// the path holds either nothing new or the whole file.
+/// Writes `bytes` to `path` atomically ([`crate::fsio::write_atomic`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| CliError::Input(format!("not a file path: {}", path.display())))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let io = |context: String| move |source| CliError::Io { context, source };
-    let result = (|| {
-        let mut f =
-            std::fs::File::create(&tmp).map_err(io(format!("cannot create {}", tmp.display())))?;
-        f.write_all(bytes)
-            .map_err(io(format!("cannot write {}", tmp.display())))?;
-        f.sync_all()
-            .map_err(io(format!("cannot sync {}", tmp.display())))?;
-        std::fs::rename(&tmp, path)
-            .map_err(io(format!("cannot move into place {}", path.display())))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    crate::fsio::write_atomic(path, bytes).map_err(|source| CliError::Io {
+        context: format!("cannot write {}", path.display()),
+        source,
+    })
 }
 
 /// The resolved parameters as written into the run document.

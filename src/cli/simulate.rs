@@ -1,7 +1,7 @@
 //! `flowguide simulate`: load and override the config, run the closed loop, write the results.
 
+use crate::wallclock::WallClock;
 use std::path::PathBuf;
-use std::time::Instant;
 
 use clap::Args;
 
@@ -126,27 +126,6 @@ pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
     set!(cfg.scenario.plant_substeps, args.plant_substeps);
     cfg.validate()?;
     Ok(cfg)
-}
-
-/// The process's monotonic clock.
-pub struct WallClock(Instant);
-
-impl WallClock {
-    pub fn new() -> Self {
-        Self(Instant::now())
-    }
-}
-
-impl Default for WallClock {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Clock for WallClock {
-    fn now_s(&self) -> f64 {
-        self.0.elapsed().as_secs_f64()
-    }
 }
 
 /// Runs `flowguide simulate`.

@@ -1,0 +1,745 @@
+//! One command, one whole SITL mission: the bundled vehicle, the guidance and a ground-station
+//! role in one process, talking MAVLink over local UDP exactly as separate processes would.
+//!
+//! 1. The vehicle starts with its GCS links (the user's, default `udpout:127.0.0.1:14550`, so
+//!    QGroundControl / MAVProxy / pymavlink can watch, plus the runner's own) and a companion
+//!    link; the guidance connects to the companion link with a fresh state directory.
+//! 2. The runner (system 255, component 190) waits for both heartbeats, uploads the mission to
+//!    the guidance (mission protocol, with resends), sets GUIDED, arms and sends
+//!    MAV_CMD_MISSION_START, then watches for `duration` model time units of vehicle time.
+//! 3. It stops both, reads the vehicle's `.tlog` and scores the run exactly as
+//!    `flowguide simulate` scores its own (see [`score`]), runs `flowguide simulate` from the
+//!    same start state and model time for the reference, and writes `summary.json`, `track.png`,
+//!    `vehicle.tlog` and `guidance.tlog`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use flowguide::cli::plot::trajectory_png;
+use flowguide::config::{check_min, Config, InvalidField};
+use flowguide::flow::{FlowField, Vec2};
+use flowguide::frames::Ned;
+use flowguide::link::codec::{decode, DecodeStats, Frame};
+use flowguide::link::out::{text_of, Identity};
+use flowguide::link::tlog::{self, TlogWriter};
+use flowguide::link::udp::{Endpoint, UdpLink};
+use flowguide::mpc::NoClock;
+use flowguide::node::guidance::{GUIDANCE_COMP, MODE_GUIDED};
+use flowguide::node::store::Store;
+use flowguide::node::Guidance;
+use flowguide::sim::{simulate, StepRecord, Summary};
+use mavlink::dialects::common::*;
+use serde::{Deserialize, Serialize};
+use tokio::sync::{mpsc, watch};
+
+use crate::node::{self, Links, RunOptions, VehicleReport};
+
+/// Ground-station identity of the runner.
+pub const GCS_SYS: u8 = 255;
+pub const GCS_COMP: u8 = 190;
+
+/// One mission item as written in a mission file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ItemSpec {
+    /// `waypoint`, `loiter_time` or `loiter_unlim`.
+    pub command: String,
+    /// The point in the model frame `[x east, y north]` (model units) ...
+    pub model: Option<Vec2>,
+    /// ... or in LOCAL_NED metres `[north, east]` ...
+    pub ned_m: Option<[f64; 2]>,
+    /// ... or as `[lat, lon]` degrees.
+    pub latlon: Option<[f64; 2]>,
+    /// Acceptance radius (m); 0 or absent = the guidance's default.
+    #[serde(default)]
+    pub radius_m: f64,
+    /// Station-keeping time of `loiter_time` (vehicle s).
+    #[serde(default)]
+    pub hold_s: f64,
+}
+
+/// A mission file (`config/missions/*.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionFile {
+    /// Model time units to fly after MISSION_START.
+    pub duration: f64,
+    /// The items, in order.
+    pub item: Vec<ItemSpec>,
+}
+
+impl MissionFile {
+    /// Parses a mission TOML.
+    pub fn from_toml_str(text: &str) -> Result<Self, String> {
+        toml::from_str(text).map_err(|e| e.to_string())
+    }
+
+    /// Checks every item; the error names the first bad field.
+    pub fn validate(&self, cfg: &Config) -> Result<(), InvalidField> {
+        let bad = |field: String, reason: &str| InvalidField {
+            field,
+            reason: reason.to_string(),
+        };
+        check_min("duration", self.duration, 0.0, true)?;
+        if self.item.is_empty() {
+            return Err(bad("item".into(), "a mission needs at least one item"));
+        }
+        for (i, it) in self.item.iter().enumerate() {
+            let f = |name: &str| format!("item[{i}].{name}");
+            if !matches!(
+                it.command.as_str(),
+                "waypoint" | "loiter_time" | "loiter_unlim"
+            ) {
+                return Err(bad(
+                    f("command"),
+                    "must be waypoint, loiter_time or loiter_unlim",
+                ));
+            }
+            let given = [it.model.is_some(), it.ned_m.is_some(), it.latlon.is_some()];
+            if given.iter().filter(|&&g| g).count() != 1 {
+                return Err(bad(f("model"), "give exactly one of model, ned_m, latlon"));
+            }
+            check_min(&f("radius_m"), it.radius_m, 0.0, false)?;
+            check_min(&f("hold_s"), it.hold_s, 0.0, false)?;
+            let p = self.target(i, cfg);
+            if !(p[0].is_finite() && p[1].is_finite() && cfg.flow.domain().contains(p)) {
+                return Err(bad(f("model"), "the point is outside the flow domain"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Item `i`'s point in the model frame.
+    pub fn target(&self, i: usize, cfg: &Config) -> Vec2 {
+        let it = &self.item[i];
+        let fr = &cfg.frames;
+        if let Some(p) = it.model {
+            p
+        } else if let Some([n, e]) = it.ned_m {
+            fr.ned_to_model(Ned { north: n, east: e })
+        } else if let Some([lat, lon]) = it.latlon {
+            fr.global_to_model(lat, lon)
+        } else {
+            [f64::NAN, f64::NAN]
+        }
+    }
+
+    /// Item `i` as MISSION_ITEM_INT (local NED unless given as lat/lon).
+    pub fn wire(&self, i: usize, cfg: &Config) -> MISSION_ITEM_INT_DATA {
+        let it = &self.item[i];
+        let command = match it.command.as_str() {
+            "waypoint" => MavCmd::MAV_CMD_NAV_WAYPOINT,
+            "loiter_time" => MavCmd::MAV_CMD_NAV_LOITER_TIME,
+            _ => MavCmd::MAV_CMD_NAV_LOITER_UNLIM,
+        };
+        let (frame, x, y) = match it.latlon {
+            Some([lat, lon]) => (
+                global_int_frame(),
+                (lat * 1e7).round() as i32,
+                (lon * 1e7).round() as i32,
+            ),
+            None => {
+                let n = cfg.frames.model_to_ned(self.target(i, cfg));
+                (
+                    MavFrame::MAV_FRAME_LOCAL_NED,
+                    (n.north * 1e4).round() as i32,
+                    (n.east * 1e4).round() as i32,
+                )
+            }
+        };
+        MISSION_ITEM_INT_DATA {
+            param1: if command == MavCmd::MAV_CMD_NAV_LOITER_TIME {
+                it.hold_s as f32
+            } else {
+                0.0
+            },
+            param2: if command == MavCmd::MAV_CMD_NAV_WAYPOINT {
+                it.radius_m as f32
+            } else {
+                0.0
+            },
+            x,
+            y,
+            seq: i as u16,
+            command,
+            target_system: 1,
+            target_component: GUIDANCE_COMP,
+            frame,
+            current: (i == 0) as u8,
+            autocontinue: 1,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            ..Default::default()
+        }
+    }
+}
+
+#[allow(deprecated)]
+fn global_int_frame() -> MavFrame {
+    MavFrame::MAV_FRAME_GLOBAL_INT
+}
+
+/// How the runner is set up.
+#[derive(Debug, Clone)]
+pub struct RunnerOptions {
+    /// Extra GCS links of the vehicle (default `udpout:127.0.0.1:14550`).
+    pub gcs: Vec<Endpoint>,
+    /// Output directory (tlogs, summary, PNG, the guidance's state).
+    pub out_dir: PathBuf,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// Why a mission run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("{context}: {source}")]
+    Io {
+        context: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("mission run: {0}")]
+    Protocol(String),
+    #[error("{0}")]
+    Other(String),
+}
+
+fn io(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> RunError {
+    let context = context.into();
+    move |source| RunError::Io { context, source }
+}
+
+/// The scores of a flown mission, as `flowguide simulate` scores a run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Score {
+    /// Model time of the first MPC step (the report the first setpoint was planned from).
+    pub t_start: f64,
+    /// Position there.
+    pub start: Vec2,
+    pub summary: Summary,
+}
+
+/// Everything a mission run reports (`summary.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct MissionSummary {
+    pub mission: Score,
+    /// `flowguide simulate` from the same start state and model time (when every item has the
+    /// same point, so that the two runs steer to the same goal).
+    pub reference: Option<Summary>,
+    /// `mission.j_total / reference.j_total`.
+    pub j_total_ratio: Option<f64>,
+    pub guidance: flowguide::node::GuidanceStats,
+    pub vehicle: VehicleReport,
+    /// (item, vehicle time s) of each MISSION_ITEM_REACHED.
+    pub reached: Vec<(u16, f64)>,
+    pub statustext: Vec<String>,
+}
+
+/// Scores a run from the vehicle's tlog: the tick states `x_m` (LOCAL_POSITION_NED at the
+/// vehicle times `tau_0 + m dt T_s`, `tau_0` the report the first setpoint was planned from),
+/// the thrust `u_m` (the setpoint planned from that report), the goal in force (MISSION_CURRENT
+/// as the vehicle saw it), and the energy from the vehicle's own ENERGY integral.
+pub fn score(
+    cfg: &Config,
+    targets: &[Vec2],
+    frames: &[(u64, Frame)],
+    duration: f64,
+) -> Result<(Score, Vec<StepRecord>), RunError> {
+    let fr = &cfg.frames;
+    let mut pos: BTreeMap<u32, Vec2> = BTreeMap::new();
+    let mut energy: BTreeMap<u32, f64> = BTreeMap::new();
+    let mut setpoints: BTreeMap<u32, Vec2> = BTreeMap::new();
+    let mut goal_at: BTreeMap<u32, usize> = BTreeMap::new();
+    let mut current = 0usize;
+    let mut last_ms = 0u32;
+    for (_, f) in frames {
+        let vehicle = f.sys() == node::SYS && f.comp() == node::COMP;
+        match &f.msg {
+            MavMessage::LOCAL_POSITION_NED(p) if vehicle => {
+                let n = Ned {
+                    north: p.x as f64,
+                    east: p.y as f64,
+                };
+                pos.insert(p.time_boot_ms, fr.ned_to_model(n));
+                goal_at.insert(p.time_boot_ms, current);
+                last_ms = p.time_boot_ms;
+            }
+            MavMessage::NAMED_VALUE_FLOAT(v) if vehicle && text_of(&v.name[..]) == "ENERGY" => {
+                energy.insert(v.time_boot_ms, v.value as f64);
+            }
+            MavMessage::MISSION_CURRENT(c) if f.comp() == GUIDANCE_COMP => {
+                current = c.seq as usize;
+                goal_at.insert(last_ms, current);
+            }
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) if f.comp() == GUIDANCE_COMP => {
+                let u = fr.ned_velocity_to_model(Ned {
+                    north: s.vx as f64,
+                    east: s.vy as f64,
+                });
+                setpoints.entry(s.time_boot_ms).or_insert(u);
+            }
+            _ => {}
+        }
+    }
+    let Some((&tau0_ms, _)) = setpoints.iter().find(|(_, u)| u[0] != 0.0 || u[1] != 0.0) else {
+        return Err(RunError::Protocol(
+            "the vehicle received no setpoint".into(),
+        ));
+    };
+    let step_ms = (cfg.mpc.dt * fr.time_scale_s * 1e3).round() as u32;
+    let m_total = (duration / cfg.mpc.dt).round() as usize;
+    let at = |map: &BTreeMap<u32, Vec2>, ms: u32| -> Option<Vec2> {
+        if let Some(p) = map.get(&ms) {
+            return Some(*p);
+        }
+        let (&a, pa) = map.range(..ms).next_back()?;
+        let (&b, pb) = map.range(ms..).next()?;
+        let w = (ms - a) as f64 / (b - a) as f64;
+        Some([pa[0] + w * (pb[0] - pa[0]), pa[1] + w * (pb[1] - pa[1])])
+    };
+    let scalar = |map: &BTreeMap<u32, f64>, ms: u32| -> Option<f64> {
+        let (&a, &va) = map.range(..=ms).next_back()?;
+        let Some((&b, &vb)) = map.range(ms..).next() else {
+            return (a == ms).then_some(va);
+        };
+        if a == b {
+            return Some(va);
+        }
+        Some(va + (ms - a) as f64 / (b - a) as f64 * (vb - va))
+    };
+    let end_ms = tau0_ms + m_total as u32 * step_ms;
+    let short = || RunError::Protocol("the vehicle's log ends before the mission's end".into());
+    let mut records = Vec::with_capacity(m_total);
+    let mut state_error = 0.0;
+    let mut u_held = [0.0, 0.0];
+    for m in 0..m_total {
+        let ms = tau0_ms + m as u32 * step_ms;
+        let x = at(&pos, ms).ok_or_else(short)?;
+        let item = goal_at
+            .range(..=ms)
+            .next_back()
+            .map(|(_, &c)| c)
+            .unwrap_or(0);
+        let g = targets[item.min(targets.len() - 1)];
+        state_error += cfg.mpc.dt * ((x[0] - g[0]).powi(2) + (x[1] - g[1]).powi(2));
+        if let Some(u) = setpoints.get(&ms) {
+            u_held = *u;
+        }
+        let t = fr.model_time(ms as f64 * 1e-3);
+        let v = cfg.flow.velocity(x, t);
+        records.push(StepRecord {
+            t,
+            x: x[0],
+            y: x[1],
+            ux: u_held[0],
+            uy: u_held[1],
+            vx: v[0],
+            vy: v[1],
+            iterations: 0,
+            solve_ms: 0.0,
+            status: "mavlink".into(),
+            predicted: None,
+        });
+    }
+    let e0 = scalar(&energy, tau0_ms).unwrap_or(0.0);
+    let e1 = scalar(&energy, end_ms).ok_or_else(short)?;
+    let energy_used = e1 - e0;
+    let final_state = at(&pos, end_ms).ok_or_else(short)?;
+    let g_end = targets[goal_at
+        .range(..=end_ms)
+        .next_back()
+        .map(|(_, &c)| c)
+        .unwrap_or(0)
+        .min(targets.len() - 1)];
+    let j_state = cfg.mpc.q * state_error;
+    let j_control = cfg.mpc.r() * energy_used;
+    let start = at(&pos, tau0_ms).ok_or_else(short)?;
+    let summary = Summary {
+        j_total: j_state + j_control,
+        j_state,
+        j_control,
+        state_error,
+        energy: energy_used,
+        steps: m_total,
+        final_state,
+        final_error: (final_state[0] - g_end[0]).hypot(final_state[1] - g_end[1]),
+        fallbacks: 0,
+        iteration_limits: 0,
+        solve_ms: flowguide::sim::Spread::of(&[]),
+        sqp_iterations: Default::default(),
+        qp_iterations_total: 0,
+        qp_shortcuts_total: 0,
+        qps_total: 0,
+    };
+    Ok((
+        Score {
+            t_start: fr.model_time(tau0_ms as f64 * 1e-3),
+            start,
+            summary,
+        },
+        records,
+    ))
+}
+
+struct Gcs {
+    link: std::sync::Arc<UdpLink>,
+    rx: mpsc::Receiver<Frame>,
+    id: Identity,
+    reached: Vec<(u16, f64)>,
+    statustext: Vec<String>,
+    tau_s: f64,
+}
+
+impl Gcs {
+    async fn send(&mut self, msg: &MavMessage) -> Result<(), RunError> {
+        let b = self.id.frame(msg);
+        self.link.send(&b).await.map_err(io("runner link"))?;
+        Ok(())
+    }
+
+    fn note(&mut self, f: &Frame) {
+        match &f.msg {
+            MavMessage::STATUSTEXT(s) => {
+                let t = format!("[{}:{}] {}", f.sys(), f.comp(), text_of(&s.text[..]));
+                tracing::info!(text = %t, "statustext");
+                self.statustext.push(t);
+            }
+            MavMessage::MISSION_ITEM_REACHED(r) => self.reached.push((r.seq, self.tau_s)),
+            MavMessage::LOCAL_POSITION_NED(p) if f.comp() == node::COMP => {
+                self.tau_s = p.time_boot_ms as f64 * 1e-3;
+            }
+            _ => {}
+        }
+    }
+
+    /// The next frame satisfying `want`, within `timeout` (wall).
+    async fn wait<T>(
+        &mut self,
+        timeout: Duration,
+        what: &str,
+        mut want: impl FnMut(&Frame) -> Option<T>,
+    ) -> Result<T, RunError> {
+        let deadline = tokio::time::Instant::now() + timeout;
+        loop {
+            let f = tokio::time::timeout_at(deadline, self.rx.recv())
+                .await
+                .map_err(|_| RunError::Protocol(format!("timed out waiting for {what}")))?
+                .ok_or_else(|| RunError::Protocol("runner link closed".into()))?;
+            self.note(&f);
+            if let Some(t) = want(&f) {
+                return Ok(t);
+            }
+        }
+    }
+
+    async fn command(&mut self, comp: u8, cmd: MavCmd, p: [f32; 7]) -> Result<(), RunError> {
+        for _attempt in 0..5 {
+            self.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+                param1: p[0],
+                param2: p[1],
+                param3: p[2],
+                param4: p[3],
+                param5: p[4],
+                param6: p[5],
+                param7: p[6],
+                command: cmd,
+                target_system: 1,
+                target_component: comp,
+                confirmation: 0,
+            }))
+            .await?;
+            let r = self
+                .wait(Duration::from_secs(1), "COMMAND_ACK", |f| match &f.msg {
+                    MavMessage::COMMAND_ACK(a) if a.command == cmd && f.comp() == comp => {
+                        Some(a.result)
+                    }
+                    _ => None,
+                })
+                .await;
+            match r {
+                Ok(MavResult::MAV_RESULT_ACCEPTED) => return Ok(()),
+                Ok(other) => return Err(RunError::Protocol(format!("{cmd:?} answered {other:?}"))),
+                Err(_) => continue,
+            }
+        }
+        Err(RunError::Protocol(format!(
+            "{cmd:?} was never acknowledged"
+        )))
+    }
+
+    async fn upload(&mut self, items: &[MISSION_ITEM_INT_DATA]) -> Result<(), RunError> {
+        let count = MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+            count: items.len() as u16,
+            target_system: 1,
+            target_component: GUIDANCE_COMP,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            opaque_id: 0,
+        });
+        self.send(&count).await?;
+        loop {
+            enum Next {
+                Item(u16),
+                Ack(MavMissionResult),
+            }
+            let n = self
+                .wait(
+                    Duration::from_secs(10),
+                    "the mission upload",
+                    |f| match &f.msg {
+                        MavMessage::MISSION_REQUEST_INT(r) if f.comp() == GUIDANCE_COMP => {
+                            Some(Next::Item(r.seq))
+                        }
+                        MavMessage::MISSION_ACK(a) if f.comp() == GUIDANCE_COMP => {
+                            Some(Next::Ack(a.mavtype))
+                        }
+                        _ => None,
+                    },
+                )
+                .await?;
+            match n {
+                Next::Item(seq) => {
+                    let it = items.get(seq as usize).ok_or_else(|| {
+                        RunError::Protocol(format!("the guidance asked for item {seq}"))
+                    })?;
+                    self.send(&MavMessage::MISSION_ITEM_INT(it.clone())).await?;
+                }
+                Next::Ack(MavMissionResult::MAV_MISSION_ACCEPTED) => return Ok(()),
+                Next::Ack(r) => return Err(RunError::Protocol(format!("mission refused: {r:?}"))),
+            }
+        }
+    }
+}
+
+/// Flies `mission` with `cfg` (validated) and writes the outputs into `opts.out_dir`.
+pub async fn run(
+    cfg: &Config,
+    mission: &MissionFile,
+    opts: &RunnerOptions,
+) -> Result<MissionSummary, RunError> {
+    let out = &opts.out_dir;
+    std::fs::create_dir_all(out).map_err(io(format!("cannot create {}", out.display())))?;
+    let state_dir = out.join("state");
+    if state_dir.exists() {
+        std::fs::remove_dir_all(&state_dir).map_err(io("cannot reset the state directory"))?;
+    }
+    let runner = UdpLink::bind(local("udpin:127.0.0.1:0"))
+        .await
+        .map_err(io("runner link"))?;
+    let runner_port = runner.local_addr().map_err(io("runner link"))?.port();
+    let companion_port = free_udp_port().map_err(io("companion link"))?;
+    let gcs_eps: Vec<Endpoint> = opts
+        .gcs
+        .iter()
+        .cloned()
+        .chain([local(&format!("udpout:127.0.0.1:{runner_port}"))])
+        .collect();
+    let vehicle_tlog = out.join("vehicle.tlog");
+    let guidance_tlog = out.join("guidance.tlog");
+    let vt = TlogWriter::create(&vehicle_tlog).map_err(io("cannot create vehicle.tlog"))?;
+    let gt = TlogWriter::create(&guidance_tlog).map_err(io("cannot create guidance.tlog"))?;
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let stopped = |mut rx: watch::Receiver<bool>| async move {
+        let _ = rx.wait_for(|&s| s).await;
+    };
+
+    // Vehicle and guidance each get a thread and a runtime of their own, as separate
+    // processes would, so neither's work delays the other's clock.
+    let vcfg = cfg.clone();
+    let vstop = stopped(stop_rx.clone());
+    let (gcs_eps, comp_port) = (gcs_eps, companion_port);
+    let vehicle = std::thread::spawn(move || {
+        own_runtime().block_on(async move {
+            let mut gcs_links = Vec::new();
+            for e in gcs_eps {
+                gcs_links.push(UdpLink::bind(e).await?);
+            }
+            let companion = UdpLink::bind(local(&format!("udpin:127.0.0.1:{comp_port}"))).await?;
+            let links = Links {
+                gcs: gcs_links,
+                companion: Some(companion),
+            };
+            let options = RunOptions {
+                late_after_s: vcfg.mpc.dt * vcfg.frames.time_scale_s,
+            };
+            let flow = vcfg.flow;
+            Ok::<_, std::io::Error>(node::run(&flow, &vcfg, links, Some(vt), options, vstop).await)
+        })
+    });
+
+    let store = Store::open(&state_dir).map_err(|e| RunError::Other(e.to_string()))?;
+    let g =
+        Guidance::new(cfg.flow, cfg, Some(store)).map_err(|e| RunError::Other(e.to_string()))?;
+    let gstop = stopped(stop_rx.clone());
+    let guidance = std::thread::spawn(move || {
+        own_runtime().block_on(async move {
+            let glink = UdpLink::bind(local(&format!("udpout:127.0.0.1:{companion_port}")))
+                .await
+                .map_err(|e| RunError::Other(format!("guidance link: {e}")))?;
+            flowguide::node::run(g, glink, Some(gt), gstop)
+                .await
+                .map_err(|e| RunError::Other(e.to_string()))
+        })
+    });
+
+    let link = std::sync::Arc::new(runner);
+    let (tx, rx) = mpsc::channel(8192);
+    let reader = {
+        let link = link.clone();
+        tokio::spawn(async move {
+            let mut buf = vec![0u8; 65_536];
+            let mut st = DecodeStats::default();
+            while let Ok(n) = link.recv(&mut buf).await {
+                for f in decode(&buf[..n], &mut st) {
+                    if tx.send(f).await.is_err() {
+                        return;
+                    }
+                }
+            }
+        })
+    };
+    let mut gcs = Gcs {
+        link,
+        rx,
+        id: Identity::new(GCS_SYS, GCS_COMP),
+        reached: Vec::new(),
+        statustext: Vec::new(),
+        tau_s: 0.0,
+    };
+    let flown = fly(&mut gcs, cfg, mission, opts.progress).await;
+    let _ = stop_tx.send(true);
+    reader.abort();
+    let vreport = join(vehicle, "vehicle")?.map_err(io("vehicle link"))?;
+    let greport = join(guidance, "guidance")??;
+    flown?;
+
+    let (frames, _) = tlog::read(&vehicle_tlog).map_err(io("cannot read vehicle.tlog"))?;
+    let targets: Vec<Vec2> = (0..mission.item.len())
+        .map(|i| mission.target(i, cfg))
+        .collect();
+    let (score, records) = score(cfg, &targets, &frames, mission.duration)?;
+    let same_goal = targets.iter().all(|t| t == &targets[0]);
+    let reference = same_goal.then(|| {
+        let mut rc = cfg.clone();
+        rc.scenario.start = score.start;
+        rc.scenario.t0 = score.t_start;
+        rc.scenario.goal = targets[0];
+        rc.scenario.duration = mission.duration;
+        simulate(&cfg.flow, &rc, &NoClock, false, &mut |_, _| {}).summary
+    });
+    let j_total_ratio = reference
+        .as_ref()
+        .map(|r| score.summary.j_total / r.j_total);
+    let png = trajectory_png(cfg, &records).map_err(|e| RunError::Other(e.to_string()))?;
+    write(&out.join("track.png"), &png)?;
+    let summary = MissionSummary {
+        mission: score,
+        reference,
+        j_total_ratio,
+        guidance: greport.guidance,
+        vehicle: vreport,
+        reached: gcs.reached.clone(),
+        statustext: gcs.statustext.clone(),
+    };
+    let json = serde_json::to_vec_pretty(&summary).expect("summary serializes");
+    write(&out.join("summary.json"), &json)?;
+    Ok(summary)
+}
+
+fn local(p: &str) -> Endpoint {
+    p.parse().expect("literal endpoint")
+}
+
+fn own_runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("a current-thread runtime builds")
+}
+
+/// A UDP port free right now on 127.0.0.1 (the vehicle binds it a moment later).
+fn free_udp_port() -> std::io::Result<u16> {
+    Ok(std::net::UdpSocket::bind("127.0.0.1:0")?
+        .local_addr()?
+        .port())
+}
+
+fn join<T>(h: std::thread::JoinHandle<T>, what: &str) -> Result<T, RunError> {
+    h.join()
+        .map_err(|_| RunError::Other(format!("the {what} thread panicked")))
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+    flowguide::fsio::write_atomic(path, bytes)
+        .map_err(io(format!("cannot write {}", path.display())))
+}
+
+async fn fly(
+    gcs: &mut Gcs,
+    cfg: &Config,
+    mission: &MissionFile,
+    progress: bool,
+) -> Result<(), RunError> {
+    let boot = Duration::from_secs(10);
+    gcs.wait(boot, "the vehicle's heartbeat", |f| {
+        matches!(f.msg, MavMessage::HEARTBEAT(_) if f.comp() == node::COMP).then_some(())
+    })
+    .await?;
+    gcs.wait(boot, "the guidance's heartbeat", |f| {
+        matches!(f.msg, MavMessage::HEARTBEAT(_) if f.comp() == GUIDANCE_COMP).then_some(())
+    })
+    .await?;
+    let items: Vec<_> = (0..mission.item.len())
+        .map(|i| mission.wire(i, cfg))
+        .collect();
+    gcs.upload(&items).await?;
+    let custom = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;
+    gcs.command(
+        node::COMP,
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [custom, MODE_GUIDED as f32, 0., 0., 0., 0., 0.],
+    )
+    .await?;
+    gcs.command(
+        node::COMP,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        [1., 0., 0., 0., 0., 0., 0.],
+    )
+    .await?;
+    gcs.command(GUIDANCE_COMP, MavCmd::MAV_CMD_MISSION_START, [0.; 7])
+        .await?;
+    let start_s = gcs.tau_s;
+    let span_s = cfg.frames.vehicle_time(cfg.frames.t0 + mission.duration);
+    // One MPC step beyond the end, so the last tick's report and energy are in the log.
+    let end_s = start_s + span_s + 2.0 * cfg.mpc.dt * cfg.frames.time_scale_s;
+    let bar = if progress {
+        indicatif::ProgressBar::new(span_s.ceil() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} vehicle s  {msg}")
+            .expect("valid template"),
+    );
+    let wall_limit = Duration::from_secs_f64((span_s / cfg.vehicle.speedup) * 3.0 + 30.0);
+    let mut last_msg = String::new();
+    gcs.wait(wall_limit, "the end of the mission", |f| {
+        if let MavMessage::NAMED_VALUE_FLOAT(v) = &f.msg {
+            if text_of(&v.name[..]) == "GOAL_DIST" {
+                last_msg = format!("goal {:.1} m", v.value);
+            }
+        }
+        match &f.msg {
+            MavMessage::LOCAL_POSITION_NED(p) if f.comp() == node::COMP => {
+                let tau = p.time_boot_ms as f64 * 1e-3;
+                bar.set_position((tau - start_s).clamp(0.0, span_s) as u64);
+                bar.set_message(last_msg.clone());
+                (tau >= end_s).then_some(())
+            }
+            _ => None,
+        }
+    })
+    .await?;
+    bar.finish_and_clear();
+    Ok(())
+}

@@ -1,0 +1,614 @@
+//! The vehicle's MAVLink side: links, routing, command handling, telemetry, the clock.
+//!
+//! Vehicle time advances in fixed physics steps, `speedup` times faster than the wall clock;
+//! every telemetry rate, timeout and timestamp is in vehicle time. Telemetry is scheduled at
+//! exact multiples of each message's interval, so a 5 Hz report lands on every 0.2 s of
+//! vehicle time.
+//!
+//! Identity: system 1, component 1, HEARTBEAT type SURFACE_BOAT, autopilot ARDUPILOTMEGA,
+//! base_mode CUSTOM_MODE_ENABLED (| SAFETY_ARMED when armed), custom_mode the Rover mode.
+//!
+//! Links: `gcs` links (several) and one `companion` link. Frames are routed between them by
+//! the rules of [`flowguide::link::route`]; frames addressed to the vehicle are handled here.
+
+use std::collections::BTreeMap;
+use std::future::Future;
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use flowguide::config::Config;
+use flowguide::flow::FlowField;
+use flowguide::frames::{deg_e7, Ned};
+use flowguide::link::codec::{decode, DecodeStats, Frame};
+use flowguide::link::out::{named_value, statustext, Identity};
+use flowguide::link::route::{is_for, Routes};
+use flowguide::link::tlog::TlogWriter;
+use flowguide::link::udp::UdpLink;
+use mavlink::dialects::common::*;
+use tokio::sync::mpsc;
+
+use crate::vehicle::{mode_name, SetpointOutcome, Vehicle};
+
+/// Vehicle system id.
+pub const SYS: u8 = 1;
+/// Vehicle component id (the autopilot).
+pub const COMP: u8 = 1;
+/// Velocity-only setpoints: position and acceleration bits set (ignored), velocity bits clear.
+const VELOCITY_ONLY_SET: u16 = 0x01C7;
+const VELOCITY_BITS: u16 = 0x0038;
+
+/// Physics steps one clock tick may run; beyond that vehicle time slips (see `run`).
+const MAX_CATCH_UP_STEPS: u64 = 10;
+
+/// Message ids with a stream.
+const STREAMS: &[(u32, f64)] = &[
+    (0, 1.0),   // HEARTBEAT
+    (1, 1.0),   // SYS_STATUS
+    (2, 1.0),   // SYSTEM_TIME
+    (49, 0.2),  // GPS_GLOBAL_ORIGIN
+    (242, 0.2), // HOME_POSITION
+    (32, 5.0),  // LOCAL_POSITION_NED
+    (33, 5.0),  // GLOBAL_POSITION_INT
+    (251, 5.0), // NAMED_VALUE_FLOAT: ENERGY, FLOW_N, FLOW_E, SP_LAG
+    (85, 1.0),  // POSITION_TARGET_LOCAL_NED
+];
+
+/// Counters of one run.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct VehicleReport {
+    /// Vehicle time at the end (s).
+    pub tau_s: f64,
+    pub energy: f64,
+    pub frames_in: u64,
+    pub frames_dropped: u64,
+    pub forwarded: u64,
+    pub setpoints_applied: u64,
+    pub setpoints_not_finite: u64,
+    pub setpoints_ignored: u64,
+    pub setpoint_timeouts: u64,
+    /// Largest vehicle-time delay from the report a setpoint was planned from to its arrival (s).
+    pub max_setpoint_lag_s: f64,
+    /// Setpoints whose lag exceeded `late_after_s`.
+    pub late_setpoints: u64,
+    /// Vehicle time given up because the host could not keep up with the speedup (s).
+    pub slipped_s: f64,
+}
+
+/// The links a vehicle talks on.
+pub struct Links {
+    pub gcs: Vec<UdpLink>,
+    pub companion: Option<UdpLink>,
+}
+
+/// Options beyond the config.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// A setpoint arriving later than this after the report it was planned from counts as
+    /// late (vehicle s). Default: one MPC step, `mpc.dt * T_s`.
+    pub late_after_s: f64,
+}
+
+struct Node<'a, F: FlowField> {
+    flow: &'a F,
+    cfg: &'a Config,
+    v: Vehicle,
+    id: Identity,
+    routes: Routes,
+    links: Vec<Arc<UdpLink>>,
+    intervals_us: BTreeMap<u32, Option<u64>>,
+    next_due_us: BTreeMap<u32, u64>,
+    tlog: Option<TlogWriter>,
+    start_unix_us: u64,
+    stats: DecodeStats,
+    report: VehicleReport,
+    last_planned_ms: Option<u32>,
+    last_lag_s: f64,
+    late_after_s: f64,
+}
+
+fn unix_us() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_micros() as u64)
+        .unwrap_or(0)
+}
+
+fn interval_us(hz: f64) -> u64 {
+    (1e6 / hz).round().max(1.0) as u64
+}
+
+impl<'a, F: FlowField> Node<'a, F> {
+    fn default_interval(&self, id: u32) -> Option<u64> {
+        let s = &self.cfg.vehicle;
+        match id {
+            32 | 33 => Some(interval_us(s.position_rate_hz)),
+            251 => Some(interval_us(s.named_value_rate_hz)),
+            _ => STREAMS
+                .iter()
+                .find(|(m, _)| *m == id)
+                .map(|(_, hz)| interval_us(*hz)),
+        }
+    }
+
+    async fn send_all(&mut self, msg: &MavMessage) {
+        let bytes = self.id.frame(msg);
+        self.log(&bytes);
+        for l in &self.links {
+            if let Err(e) = l.send(&bytes).await {
+                tracing::warn!(link = %l.endpoint, error = %e, "send failed");
+            }
+        }
+    }
+
+    async fn send_to(&mut self, link: usize, msg: &MavMessage) {
+        let bytes = self.id.frame(msg);
+        self.log(&bytes);
+        if let Err(e) = self.links[link].send(&bytes).await {
+            tracing::warn!(link = %self.links[link].endpoint, error = %e, "send failed");
+        }
+    }
+
+    fn log(&mut self, bytes: &[u8]) {
+        if let Some(t) = self.tlog.as_mut() {
+            let ts = self.start_unix_us + self.v.tau_us;
+            if let Err(e) = t.write(ts, bytes) {
+                tracing::error!(error = %e, "tlog write failed; logging stops");
+                self.tlog = None;
+            }
+        }
+    }
+
+    fn telemetry(&self, id: u32) -> Vec<MavMessage> {
+        let v = &self.v;
+        let f = &self.cfg.frames;
+        let ms = (v.tau_us / 1000) as u32;
+        let ned = f.model_to_ned(v.pos);
+        let flow = v.flow_ned(self.flow);
+        let vel = f.model_velocity_to_ned({
+            let w = self.flow.velocity(v.pos, v.model_time());
+            let u = v.thrust();
+            [w[0] + u[0], w[1] + u[1]]
+        });
+        let (lat, lon) = f.ned_to_global(ned);
+        let origin = (
+            deg_e7(f.origin_lat),
+            deg_e7(f.origin_lon),
+            (f.origin_alt_m * 1e3) as i32,
+        );
+        match id {
+            0 => vec![self.heartbeat()],
+            1 => vec![MavMessage::SYS_STATUS(SYS_STATUS_DATA {
+                voltage_battery: u16::MAX,
+                current_battery: -1,
+                battery_remaining: -1,
+                drop_rate_comm: 0,
+                errors_comm: self.stats.dropped().min(u16::MAX as u64) as u16,
+                ..Default::default()
+            })],
+            2 => vec![MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
+                time_unix_usec: self.start_unix_us + v.tau_us,
+                time_boot_ms: ms,
+            })],
+            49 => vec![MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
+                latitude: origin.0,
+                longitude: origin.1,
+                altitude: origin.2,
+                time_usec: v.tau_us,
+            })],
+            242 => vec![MavMessage::HOME_POSITION(HOME_POSITION_DATA {
+                latitude: origin.0,
+                longitude: origin.1,
+                altitude: origin.2,
+                q: [1.0, 0.0, 0.0, 0.0],
+                time_usec: v.tau_us,
+                ..Default::default()
+            })],
+            32 => vec![MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+                time_boot_ms: ms,
+                x: ned.north as f32,
+                y: ned.east as f32,
+                z: 0.0,
+                vx: vel.north as f32,
+                vy: vel.east as f32,
+                vz: 0.0,
+            })],
+            33 => {
+                let hdg = vel.east.atan2(vel.north).to_degrees().rem_euclid(360.0);
+                vec![MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+                    time_boot_ms: ms,
+                    lat: deg_e7(lat),
+                    lon: deg_e7(lon),
+                    alt: origin.2,
+                    relative_alt: 0,
+                    vx: (vel.north * 100.0).round() as i16,
+                    vy: (vel.east * 100.0).round() as i16,
+                    vz: 0,
+                    hdg: (hdg * 100.0).round() as u16,
+                })]
+            }
+            251 => vec![
+                named_value(ms, "ENERGY", v.energy),
+                named_value(ms, "FLOW_N", flow.north),
+                named_value(ms, "FLOW_E", flow.east),
+                named_value(ms, "SP_LAG", self.last_lag_s),
+            ],
+            85 => {
+                let u = f.model_velocity_to_ned(v.thrust());
+                vec![MavMessage::POSITION_TARGET_LOCAL_NED(
+                    POSITION_TARGET_LOCAL_NED_DATA {
+                        time_boot_ms: ms,
+                        vx: u.north as f32,
+                        vy: u.east as f32,
+                        type_mask: PositionTargetTypemask::from_bits_truncate(0x0DC7),
+                        coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+                        ..Default::default()
+                    },
+                )]
+            }
+            _ => vec![],
+        }
+    }
+
+    fn heartbeat(&self) -> MavMessage {
+        let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
+        if self.v.armed {
+            base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+        }
+        if self.v.mode == crate::vehicle::MODE_GUIDED {
+            base |= MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED;
+        }
+        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: self.v.mode,
+            mavtype: MavType::MAV_TYPE_SURFACE_BOAT,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+            base_mode: base,
+            system_status: if self.v.armed {
+                MavState::MAV_STATE_ACTIVE
+            } else {
+                MavState::MAV_STATE_STANDBY
+            },
+            mavlink_version: 3,
+        })
+    }
+
+    /// Advances vehicle time to `target_us` in physics steps, sending what falls due.
+    async fn advance(&mut self, target_us: u64) {
+        let h = (self.cfg.vehicle.physics_step_s * 1e6).round() as u64;
+        while self.v.tau_us + h <= target_us {
+            if self.v.step(self.flow, h) {
+                self.report.setpoint_timeouts += 1;
+                tracing::warn!(tau = self.v.tau_s(), "setpoint timeout");
+                let m = statustext(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    "setpoint timeout: thrust stopped",
+                );
+                self.send_all(&m).await;
+            }
+            let due: Vec<u32> = self
+                .next_due_us
+                .iter()
+                .filter(|(_, &t)| t <= self.v.tau_us)
+                .map(|(&id, _)| id)
+                .collect();
+            for id in due {
+                if let Some(Some(iv)) = self.intervals_us.get(&id).copied() {
+                    // Next multiple of the interval after now.
+                    self.next_due_us.insert(id, (self.v.tau_us / iv + 1) * iv);
+                } else {
+                    self.next_due_us.remove(&id);
+                    continue;
+                }
+                for m in self.telemetry(id) {
+                    self.send_all(&m).await;
+                }
+            }
+        }
+    }
+
+    fn set_interval(&mut self, id: u32, iv: Option<u64>) {
+        self.intervals_us.insert(id, iv);
+        match iv {
+            Some(iv) => {
+                self.next_due_us.insert(id, (self.v.tau_us / iv + 1) * iv);
+            }
+            None => {
+                self.next_due_us.remove(&id);
+            }
+        }
+    }
+
+    async fn on_datagram(&mut self, link: usize, bytes: &[u8]) {
+        let frames = decode(bytes, &mut self.stats);
+        for f in frames {
+            self.report.frames_in += 1;
+            self.log(&f.raw);
+            if !(f.sys() == SYS && f.comp() == COMP) {
+                self.routes.learn(link, f.sys(), f.comp());
+            }
+            for to in self.routes.forward_to(link, &f.msg, self.links.len()) {
+                self.report.forwarded += 1;
+                if let Err(e) = self.links[to].send(&f.raw).await {
+                    tracing::warn!(error = %e, "forward failed");
+                }
+            }
+            if is_for(&f.msg, SYS, COMP) {
+                self.handle(link, &f).await;
+            }
+        }
+    }
+
+    async fn ack(&mut self, link: usize, to: (u8, u8), command: MavCmd, result: MavResult) {
+        let m = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+            command,
+            result,
+            progress: 0,
+            result_param2: 0,
+            target_system: to.0,
+            target_component: to.1,
+        });
+        self.send_to(link, &m).await;
+    }
+
+    async fn set_mode(&mut self, link: usize, to: (u8, u8), mode: u32) -> MavResult {
+        if self.v.set_mode(mode) {
+            let text = format!("mode {}", mode_name(mode));
+            tracing::info!(mode = mode_name(mode), "mode change");
+            self.send_all(&statustext(MavSeverity::MAV_SEVERITY_INFO, &text))
+                .await;
+            self.send_to(link, &self.heartbeat()).await;
+            MavResult::MAV_RESULT_ACCEPTED
+        } else {
+            let _ = to;
+            self.send_to(
+                link,
+                &statustext(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    &format!("unsupported mode {mode}"),
+                ),
+            )
+            .await;
+            MavResult::MAV_RESULT_DENIED
+        }
+    }
+
+    // SET_MODE is deprecated but still what pymavlink's set_mode() and MAVProxy send.
+    #[allow(deprecated)]
+    async fn handle(&mut self, link: usize, f: &Frame) {
+        let from = (f.sys(), f.comp());
+        match &f.msg {
+            MavMessage::SET_MODE(m) if m.target_system == SYS => {
+                let r = self.set_mode(link, from, m.custom_mode).await;
+                self.ack(link, from, MavCmd::MAV_CMD_DO_SET_MODE, r).await;
+            }
+            MavMessage::COMMAND_LONG(c) => {
+                let p = [
+                    c.param1, c.param2, c.param3, c.param4, c.param5, c.param6, c.param7,
+                ];
+                self.command(link, from, c.command, p, c.target_component)
+                    .await;
+            }
+            MavMessage::COMMAND_INT(c) => {
+                let p = [
+                    c.param1, c.param2, c.param3, c.param4, c.x as f32, c.y as f32, c.z,
+                ];
+                self.command(link, from, c.command, p, c.target_component)
+                    .await;
+            }
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => self.on_setpoint(s).await,
+            _ => {}
+        }
+    }
+
+    async fn on_setpoint(&mut self, s: &SET_POSITION_TARGET_LOCAL_NED_DATA) {
+        let mask = s.type_mask.bits();
+        let velocity_only =
+            mask & VELOCITY_ONLY_SET == VELOCITY_ONLY_SET && mask & VELOCITY_BITS == 0;
+        if s.coordinate_frame != MavFrame::MAV_FRAME_LOCAL_NED || !velocity_only {
+            self.report.setpoints_ignored += 1;
+            return;
+        }
+        let v = Ned {
+            north: s.vx as f64,
+            east: s.vy as f64,
+        };
+        match self.v.offer_setpoint(v) {
+            SetpointOutcome::Applied => {
+                self.report.setpoints_applied += 1;
+                if self.last_planned_ms != Some(s.time_boot_ms) {
+                    self.last_planned_ms = Some(s.time_boot_ms);
+                    let lag = self.v.tau_s() - s.time_boot_ms as f64 * 1e-3;
+                    self.last_lag_s = lag;
+                    self.report.max_setpoint_lag_s = self.report.max_setpoint_lag_s.max(lag);
+                    if lag > self.late_after_s {
+                        self.report.late_setpoints += 1;
+                    }
+                }
+            }
+            SetpointOutcome::NotFinite => self.report.setpoints_not_finite += 1,
+            SetpointOutcome::NotGuided => self.report.setpoints_ignored += 1,
+        }
+    }
+
+    async fn command(
+        &mut self,
+        link: usize,
+        from: (u8, u8),
+        cmd: MavCmd,
+        p: [f32; 7],
+        target_comp: u8,
+    ) {
+        use MavCmd::*;
+        let r = match cmd {
+            MAV_CMD_DO_SET_MODE => {
+                if p[0] as u32 & MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as u32 == 0 {
+                    MavResult::MAV_RESULT_DENIED
+                } else {
+                    self.set_mode(link, from, p[1] as u32).await
+                }
+            }
+            MAV_CMD_COMPONENT_ARM_DISARM => {
+                let arm = p[0] == 1.0;
+                if p[0] != 0.0 && p[0] != 1.0 {
+                    MavResult::MAV_RESULT_DENIED
+                } else {
+                    self.v.set_armed(arm);
+                    let text = if arm { "armed" } else { "disarmed" };
+                    tracing::info!(armed = arm, "arming");
+                    self.send_all(&statustext(MavSeverity::MAV_SEVERITY_INFO, text))
+                        .await;
+                    self.send_to(link, &self.heartbeat()).await;
+                    MavResult::MAV_RESULT_ACCEPTED
+                }
+            }
+            MAV_CMD_SET_MESSAGE_INTERVAL => {
+                let id = p[0] as u32;
+                match self.default_interval(id) {
+                    None => MavResult::MAV_RESULT_DENIED,
+                    Some(default) => {
+                        let iv = match p[1] {
+                            -1.0 => None,
+                            0.0 => Some(default),
+                            x if x.is_finite() && x >= 1000.0 => Some(x.round() as u64),
+                            _ => {
+                                return self
+                                    .ack(link, from, cmd, MavResult::MAV_RESULT_DENIED)
+                                    .await
+                            }
+                        };
+                        self.set_interval(id, iv);
+                        MavResult::MAV_RESULT_ACCEPTED
+                    }
+                }
+            }
+            MAV_CMD_REQUEST_MESSAGE => {
+                let msgs = self.telemetry(p[0] as u32);
+                if msgs.is_empty() {
+                    MavResult::MAV_RESULT_DENIED
+                } else {
+                    for m in msgs {
+                        self.send_to(link, &m).await;
+                    }
+                    MavResult::MAV_RESULT_ACCEPTED
+                }
+            }
+            // The guidance's commands, when broadcast to the system: the guidance answers.
+            MAV_CMD_MISSION_START | MAV_CMD_DO_REPOSITION if target_comp == 0 => return,
+            _ => MavResult::MAV_RESULT_UNSUPPORTED,
+        };
+        self.ack(link, from, cmd, r).await;
+    }
+}
+
+/// Runs the vehicle until `shutdown` resolves; returns its counters.
+pub async fn run<F: FlowField + Sync>(
+    flow: &F,
+    cfg: &Config,
+    links: Links,
+    tlog: Option<TlogWriter>,
+    options: RunOptions,
+    shutdown: impl Future<Output = ()>,
+) -> VehicleReport {
+    let mut all: Vec<Arc<UdpLink>> = links.gcs.into_iter().map(Arc::new).collect();
+    if let Some(c) = links.companion {
+        all.push(Arc::new(c));
+    }
+    let (tx, mut rx) = mpsc::channel::<(usize, Vec<u8>)>(4096);
+    let mut readers = Vec::new();
+    for (i, l) in all.iter().enumerate() {
+        let (l, tx) = (l.clone(), tx.clone());
+        readers.push(tokio::spawn(async move {
+            let mut buf = vec![0u8; 65_536];
+            loop {
+                match l.recv(&mut buf).await {
+                    Ok(n) => {
+                        if tx.send((i, buf[..n].to_vec())).await.is_err() {
+                            break;
+                        }
+                    }
+                    Err(e) => {
+                        tracing::error!(link = %l.endpoint, error = %e, "receive failed");
+                        tokio::time::sleep(Duration::from_millis(50)).await;
+                    }
+                }
+            }
+        }));
+    }
+    drop(tx);
+    let v = Vehicle::new(
+        cfg.frames.clone(),
+        cfg.mpc.umax,
+        cfg.vehicle.setpoint_timeout_s,
+        cfg.scenario.start,
+    );
+    let mut node = Node {
+        flow,
+        cfg,
+        v,
+        id: Identity::new(SYS, COMP),
+        routes: Routes::default(),
+        links: all,
+        intervals_us: BTreeMap::new(),
+        next_due_us: BTreeMap::new(),
+        tlog,
+        start_unix_us: unix_us(),
+        stats: DecodeStats::default(),
+        report: VehicleReport::default(),
+        last_planned_ms: None,
+        last_lag_s: 0.0,
+        late_after_s: options.late_after_s,
+    };
+    for &(id, _) in STREAMS {
+        let iv = node.default_interval(id);
+        node.set_interval(id, iv);
+    }
+    // Boot: everything due at time 0 goes out at once.
+    for &(id, _) in STREAMS {
+        node.next_due_us.insert(id, 0);
+    }
+    let speedup = cfg.vehicle.speedup;
+    let h_us = (cfg.vehicle.physics_step_s * 1e6).round() as u64;
+    let max_catch_up_us = MAX_CATCH_UP_STEPS * h_us;
+    let wall0 = Instant::now();
+    // Vehicle time given up because the host fell behind (µs).
+    let mut slipped_us: u64 = 0;
+    let mut tick = tokio::time::interval(Duration::from_millis(1));
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    tokio::pin!(shutdown);
+    tracing::info!(speedup, links = node.links.len(), "vehicle running");
+    loop {
+        tokio::select! {
+            // Frames first: whatever has arrived is applied before vehicle time moves on.
+            biased;
+            _ = &mut shutdown => break,
+            Some((link, bytes)) = rx.recv() => node.on_datagram(link, &bytes).await,
+            _ = tick.tick() => {
+                while let Ok((link, bytes)) = rx.try_recv() {
+                    node.on_datagram(link, &bytes).await;
+                }
+                let mut target = (wall0.elapsed().as_secs_f64() * speedup * 1e6) as u64 - slipped_us;
+                if target > node.v.tau_us + max_catch_up_us {
+                    // Fell behind (host busy): slow vehicle time down rather than race ahead of
+                    // the companion, as a lock-stepped SITL would; the slip is reported.
+                    let behind = target - node.v.tau_us - max_catch_up_us;
+                    slipped_us += behind;
+                    target -= behind;
+                }
+                node.advance(target).await;
+            }
+        }
+    }
+    for r in readers {
+        r.abort();
+    }
+    if let Some(t) = node.tlog.as_mut() {
+        if let Err(e) = t.flush() {
+            tracing::error!(error = %e, "tlog flush failed");
+        }
+    }
+    node.report.tau_s = node.v.tau_s();
+    node.report.slipped_s = slipped_us as f64 * 1e-6;
+    node.report.energy = node.v.energy;
+    node.report.frames_dropped = node.stats.dropped();
+    tracing::info!(report = ?node.report, "vehicle stopped");
+    node.report
+}
