@@ -1,0 +1,46 @@
+#!/usr/bin/env python3
+"""Get or set flowguide guidance parameters (component 191) over MAVLink.
+
+  params.py [--connect URL] get [NAME ...]
+  params.py [--connect URL] set NAME VALUE
+
+Exit 0 on success, 2 if a value is refused (the guidance's reason is printed), 1 otherwise.
+"""
+
+import argparse
+import struct
+import sys
+
+import fgcs
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--connect", default="udpin:127.0.0.1:14550")
+    sub = ap.add_subparsers(dest="op", required=True)
+    g = sub.add_parser("get")
+    g.add_argument("names", nargs="*")
+    s = sub.add_parser("set")
+    s.add_argument("name")
+    s.add_argument("value", type=float)
+    a = ap.parse_args(argv)
+    try:
+        m = fgcs.connect(a.connect)
+        if a.op == "get":
+            values = fgcs.params(m) if not a.names else {n: fgcs.param_get(m, n) for n in a.names}
+            for k in sorted(values):
+                print(f"{k:<16} {values[k]:g}")
+            return 0
+        value, refusal = fgcs.param_set(m, a.name, a.value)
+        if value != struct.unpack("f", struct.pack("f", a.value))[0]:
+            print(f"refused: {refusal or 'value not taken'}; {a.name} stays {value:g}", file=sys.stderr)
+            return 2
+        print(f"{a.name} = {value:g}")
+        return 0
+    except fgcs.GcsError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,108 @@
+"""Fixtures: a bundled SITL vehicle and a flowguide guidance, as separate processes on free
+local UDP ports, the way a user runs them. The binaries come from `cargo build --release
+--workspace` (scripts/test builds them first)."""
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+GCS_DIR = ROOT / "gcs"
+sys.path.insert(0, str(GCS_DIR))
+os.environ["MAVLINK20"] = "1"
+
+TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release"
+SITL = TARGET / "flowguide-sitl"
+GUIDE = TARGET / "flowguide"
+
+# The vehicle starts 10 m east of the station at model (0.5, 0.5), so a flight takes seconds.
+TEST_CONFIG = """
+[mpc]
+horizon = 4.0
+r_over_q = 2.0
+[scenario]
+start = [0.6, 0.5]
+[vehicle]
+speedup = {speedup}
+"""
+
+
+def free_port():
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Sitl:
+    """A running vehicle + guidance pair."""
+
+    def __init__(self, tmp, speedup=100):
+        if not SITL.exists() or not GUIDE.exists():
+            pytest.fail(f"build first: cargo build --release --workspace ({SITL} missing)")
+        self.tmp = tmp
+        self.config = tmp / "sitl.toml"
+        self.config.write_text(TEST_CONFIG.format(speedup=speedup))
+        self.gcs_port, self.companion_port = free_port(), free_port()
+        self.url = f"udpin:127.0.0.1:{self.gcs_port}"
+        self.state_dir = tmp / "state"
+        self.vehicle_tlog = tmp / "vehicle.tlog"
+        self.vehicle = subprocess.Popen(
+            [str(SITL), "--config", str(self.config), "--gcs", f"udpout:127.0.0.1:{self.gcs_port}",
+             "--companion", f"udpin:127.0.0.1:{self.companion_port}", "--tlog", str(self.vehicle_tlog)],
+            stderr=open(tmp / "vehicle.log", "w"))
+        self.guidance = None
+        self.start_guidance()
+
+    def start_guidance(self):
+        self.guidance = subprocess.Popen(
+            [str(GUIDE), "guide", "--config", str(self.config), "--vehicle",
+             f"udpout:127.0.0.1:{self.companion_port}", "--state-dir", str(self.state_dir),
+             "--tlog", str(self.tmp / "guidance.tlog")],
+            stderr=open(self.tmp / "guidance.log", "a"))
+
+    def stop_guidance(self):
+        self.guidance.send_signal(signal.SIGINT)
+        self.guidance.wait(timeout=10)
+
+    def close(self):
+        for p in (self.guidance, self.vehicle):
+            if p is not None and p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in (self.guidance, self.vehicle):
+            if p is not None:
+                try:
+                    p.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+
+
+@pytest.fixture
+def sitl(tmp_path):
+    s = Sitl(tmp_path)
+    yield s
+    s.close()
+
+
+@pytest.fixture
+def gcs(sitl):
+    """A pymavlink connection that has seen the vehicle and the guidance."""
+    import fgcs
+    m = fgcs.connect(sitl.url)
+    fgcs.wait(m, "HEARTBEAT", fgcs.from_guidance, timeout=10, what="the guidance heartbeat")
+    yield m
+    m.close()
+
+
+def wait_until(cond, timeout, step=0.05):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if cond():
+            return True
+        time.sleep(step)
+    return False
