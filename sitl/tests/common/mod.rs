@@ -1,0 +1,174 @@
+//! An in-process vehicle on local UDP ports, and blocking MAVLink clients for the tests.
+
+use std::net::UdpSocket;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use flowguide::config::Config;
+use flowguide::link::codec::{decode, DecodeStats, Frame};
+use flowguide::link::out::Identity;
+use flowguide::link::tlog::TlogWriter;
+use flowguide::link::udp::UdpLink;
+use flowguide::link::MavMessage;
+use flowguide_sitl::node::{run, Links, RunOptions, VehicleReport};
+use tokio::sync::watch;
+
+/// A blocking MAVLink endpoint with an identity.
+pub struct Client {
+    pub sock: UdpSocket,
+    pub id: Identity,
+    stats: DecodeStats,
+    pending: Vec<Frame>,
+    /// Who sent the last datagram (a `udpin`-style reply address).
+    pub peer: Option<std::net::SocketAddr>,
+}
+
+impl Client {
+    /// Listens on a free port (the vehicle's `udpout` GCS link points here).
+    pub fn listen(sys: u8, comp: u8) -> Self {
+        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        sock.set_read_timeout(Some(Duration::from_millis(50)))
+            .unwrap();
+        Self {
+            sock,
+            id: Identity::new(sys, comp),
+            stats: DecodeStats::default(),
+            pending: Vec::new(),
+            peer: None,
+        }
+    }
+
+    pub fn port(&self) -> u16 {
+        self.sock.local_addr().unwrap().port()
+    }
+
+    /// Sends to `port` on 127.0.0.1.
+    pub fn send_to(&mut self, port: u16, msg: &MavMessage) {
+        let b = self.id.frame(msg);
+        self.sock.send_to(&b, ("127.0.0.1", port)).unwrap();
+    }
+
+    /// Replies to the last peer heard (as pymavlink's `udpin:` does).
+    pub fn reply(&mut self, msg: &MavMessage) {
+        let b = self.id.frame(msg);
+        let peer = self.peer.expect("a peer has been heard");
+        self.sock.send_to(&b, peer).unwrap();
+    }
+
+    /// Sends raw bytes to the last peer.
+    pub fn reply_raw(&mut self, bytes: &[u8]) {
+        self.sock
+            .send_to(bytes, self.peer.expect("a peer has been heard"))
+            .unwrap();
+    }
+
+    /// The next frame satisfying `want` within `timeout`.
+    pub fn wait(
+        &mut self,
+        timeout: Duration,
+        mut want: impl FnMut(&Frame) -> bool,
+    ) -> Option<Frame> {
+        let end = Instant::now() + timeout;
+        let mut buf = [0u8; 2048];
+        loop {
+            while !self.pending.is_empty() {
+                let f = self.pending.remove(0);
+                if want(&f) {
+                    return Some(f);
+                }
+            }
+            if Instant::now() > end {
+                return None;
+            }
+            if let Ok((n, from)) = self.sock.recv_from(&mut buf) {
+                self.peer = Some(from);
+                self.pending.extend(decode(&buf[..n], &mut self.stats));
+            }
+        }
+    }
+
+    /// Drops everything received so far.
+    pub fn drain(&mut self) {
+        self.pending.clear();
+        let mut buf = [0u8; 2048];
+        while self.sock.recv_from(&mut buf).is_ok() {}
+    }
+}
+
+/// A vehicle running on its own thread.
+pub struct Vehicle {
+    pub companion_port: u16,
+    stop: watch::Sender<bool>,
+    thread: Option<std::thread::JoinHandle<VehicleReport>>,
+}
+
+impl Vehicle {
+    /// Starts a vehicle with `cfg`, GCS links to `gcs_ports`, and an optional tlog.
+    pub fn start(cfg: Config, gcs_ports: &[u16], tlog: Option<PathBuf>) -> Self {
+        let (stop, rx) = watch::channel(false);
+        let (port_tx, port_rx) = std::sync::mpsc::channel();
+        let ports = gcs_ports.to_vec();
+        let thread = std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .unwrap();
+            rt.block_on(async move {
+                let mut gcs = Vec::new();
+                for p in ports {
+                    gcs.push(
+                        UdpLink::bind(format!("udpout:127.0.0.1:{p}").parse().unwrap())
+                            .await
+                            .unwrap(),
+                    );
+                }
+                let companion = UdpLink::bind("udpin:127.0.0.1:0".parse().unwrap())
+                    .await
+                    .unwrap();
+                port_tx
+                    .send(companion.local_addr().unwrap().port())
+                    .unwrap();
+                let links = Links {
+                    gcs,
+                    companion: Some(companion),
+                };
+                let tlog = tlog.map(|p| TlogWriter::create(&p).unwrap());
+                let options = RunOptions { late_after_s: 8.0 };
+                let mut rx = rx;
+                let flow = cfg.flow;
+                run(&flow, &cfg, links, tlog, options, async move {
+                    let _ = rx.wait_for(|&s| s).await;
+                })
+                .await
+            })
+        });
+        let companion_port = port_rx.recv_timeout(Duration::from_secs(10)).unwrap();
+        Self {
+            companion_port,
+            stop,
+            thread: Some(thread),
+        }
+    }
+
+    /// Stops the vehicle and returns its report.
+    pub fn stop(mut self) -> VehicleReport {
+        let _ = self.stop.send(true);
+        self.thread.take().unwrap().join().unwrap()
+    }
+}
+
+impl Drop for Vehicle {
+    fn drop(&mut self) {
+        let _ = self.stop.send(true);
+    }
+}
+
+/// The default config at a given speedup.
+pub fn config(speedup: f64) -> Config {
+    let mut c = Config::default();
+    c.vehicle.speedup = speedup;
+    c.scenario.start = [1.0, 0.5];
+    c
+}
+
+pub const WAIT: Duration = Duration::from_secs(5);

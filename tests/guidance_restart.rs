@@ -1,0 +1,90 @@
+//! Parameters and the mission persist in the state directory and come back after a restart;
+//! writes leave no partial files behind.
+
+mod common;
+
+use common::from_gcs;
+use flowguide::config::Config;
+use flowguide::link::MavMessage;
+use flowguide::mpc::NoClock;
+use flowguide::node::store::Store;
+use flowguide::node::Guidance;
+use mavlink::dialects::common::*;
+
+fn param_set(name: &str, v: f32) -> MavMessage {
+    MavMessage::PARAM_SET(PARAM_SET_DATA {
+        param_value: v,
+        target_system: 1,
+        target_component: 191,
+        param_id: name.into(),
+        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+    })
+}
+
+fn upload(g: &mut Guidance<flowguide::flow::DoubleGyre>, items: &[(i32, i32)]) -> Vec<MavMessage> {
+    let mut out = g.on_frame_inline(
+        &from_gcs(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+            count: items.len() as u16,
+            target_system: 1,
+            target_component: 191,
+            ..Default::default()
+        })),
+        0.0,
+        &NoClock,
+    );
+    for (seq, &(x, y)) in items.iter().enumerate() {
+        out.extend(g.on_frame_inline(
+            &from_gcs(MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+                seq: seq as u16,
+                command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+                frame: MavFrame::MAV_FRAME_LOCAL_NED,
+                x,
+                y,
+                target_system: 1,
+                target_component: 191,
+                ..Default::default()
+            })),
+            0.0,
+            &NoClock,
+        ));
+    }
+    out
+}
+
+#[test]
+fn params_and_mission_survive_a_restart() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = Config::default();
+    {
+        let mut g = Guidance::new(cfg.flow, &cfg, Some(Store::open(dir.path()).unwrap())).unwrap();
+        g.on_frame_inline(&from_gcs(param_set("MPC_HORIZON", 6.0)), 0.0, &NoClock);
+        g.on_frame_inline(&from_gcs(param_set("MPC_R_OVER_Q", 5.0)), 0.0, &NoClock);
+        let out = upload(&mut g, &[(500_000, 500_000), (500_000, 1_500_000)]);
+        assert!(out.iter().any(|m| matches!(m, MavMessage::MISSION_ACK(a)
+            if a.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED)));
+        // A refused value is not persisted.
+        g.on_frame_inline(&from_gcs(param_set("MPC_DT", -1.0)), 0.0, &NoClock);
+    }
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
+    let g = Guidance::new(cfg.flow, &cfg, Some(Store::open(dir.path()).unwrap())).unwrap();
+    assert_eq!(g.config().mpc.horizon, 6.0);
+    assert_eq!(g.config().mpc.r_over_q, 5.0);
+    assert_eq!(g.config().mpc.dt, cfg.mpc.dt);
+    let targets: Vec<_> = g.mission().items.iter().map(|i| i.target).collect();
+    assert_eq!(targets, vec![[0.5, 0.5], [1.5, 0.5]]);
+}
+
+#[test]
+fn a_damaged_state_file_is_an_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("params.json"), "{ half").unwrap();
+    let cfg = Config::default();
+    let e = Guidance::new(cfg.flow, &cfg, Some(Store::open(dir.path()).unwrap()))
+        .err()
+        .expect("damaged file refused");
+    assert!(e.to_string().contains("params.json"), "{e}");
+}

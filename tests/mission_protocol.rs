@@ -1,0 +1,95 @@
+//! The guidance's side of the mission protocol: requests, resends on silence, giving up,
+//! downloads and answers for requests out of range.
+
+mod common;
+
+use common::from_gcs;
+use flowguide::config::Config;
+use flowguide::link::MavMessage;
+use flowguide::mpc::NoClock;
+use flowguide::node::guidance::{MISSION_RESEND_S, MISSION_RETRIES};
+use flowguide::node::Guidance;
+use mavlink::dialects::common::*;
+
+fn requests(out: &[MavMessage]) -> Vec<u16> {
+    out.iter()
+        .filter_map(|m| match m {
+            MavMessage::MISSION_REQUEST_INT(r) => Some(r.seq),
+            _ => None,
+        })
+        .collect()
+}
+
+fn count(n: u16) -> MavMessage {
+    MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+        count: n,
+        target_system: 1,
+        target_component: 191,
+        ..Default::default()
+    })
+}
+
+#[test]
+fn silence_is_met_with_resends_then_a_cancel() {
+    let cfg = Config::default();
+    let mut g = Guidance::new(cfg.flow, &cfg, None).unwrap();
+    let out = g.on_frame_inline(&from_gcs(count(2)), 0.0, &NoClock);
+    assert_eq!(requests(&out), vec![0]);
+    // Nothing before the resend interval.
+    assert!(g.on_timer(MISSION_RESEND_S * 0.5).is_empty());
+    let mut t = 0.0;
+    for _ in 0..MISSION_RETRIES {
+        t += MISSION_RESEND_S * 1.01;
+        assert_eq!(requests(&g.on_timer(t)), vec![0]);
+    }
+    t += MISSION_RESEND_S * 1.01;
+    let out = g.on_timer(t);
+    assert!(out.iter().any(|m| matches!(m, MavMessage::MISSION_ACK(a)
+        if a.mavtype == MavMissionResult::MAV_MISSION_OPERATION_CANCELLED
+            && a.target_system == 255 && a.target_component == 190)));
+    assert!(g.on_timer(t + 10.0).is_empty(), "given up for good");
+}
+
+#[test]
+fn download_and_out_of_range_requests() {
+    let cfg = Config::default();
+    let mut g = Guidance::new(cfg.flow, &cfg, None).unwrap();
+    g.on_frame_inline(&from_gcs(count(1)), 0.0, &NoClock);
+    let out = g.on_frame_inline(
+        &from_gcs(MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+            seq: 0,
+            command: MavCmd::MAV_CMD_NAV_LOITER_UNLIM,
+            frame: MavFrame::MAV_FRAME_LOCAL_NED,
+            x: 500_000,
+            y: 500_000,
+            target_system: 1,
+            target_component: 191,
+            ..Default::default()
+        })),
+        0.1,
+        &NoClock,
+    );
+    assert!(out.iter().any(|m| matches!(m, MavMessage::MISSION_ACK(a)
+        if a.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED)));
+    let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+        target_system: 1,
+        target_component: 191,
+        ..Default::default()
+    });
+    let out = g.on_frame_inline(&from_gcs(list), 0.2, &NoClock);
+    assert!(matches!(&out[..], [MavMessage::MISSION_COUNT(c)] if c.count == 1));
+    let req = |seq| {
+        from_gcs(MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+            seq,
+            target_system: 1,
+            target_component: 191,
+            ..Default::default()
+        }))
+    };
+    let out = g.on_frame_inline(&req(0), 0.3, &NoClock);
+    assert!(matches!(&out[..], [MavMessage::MISSION_ITEM_INT(i)]
+        if i.x == 500_000 && i.command == MavCmd::MAV_CMD_NAV_LOITER_UNLIM));
+    let out = g.on_frame_inline(&req(5), 0.4, &NoClock);
+    assert!(matches!(&out[..], [MavMessage::MISSION_ACK(a)]
+        if a.mavtype == MavMissionResult::MAV_MISSION_INVALID_SEQUENCE));
+}
