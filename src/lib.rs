@@ -19,9 +19,19 @@
 //! | [`ridges`] | FTLE ridges (repelling / attracting LCS) as polylines |
 //! | [`along`] | FTLE sampled along a trajectory, and its ridge crossings |
 //! | [`config`] | the TOML configuration, validated, with the paper's defaults |
+//! | [`frames`] | the one conversion between the model frame and LOCAL_NED / lat-lon / vehicle time |
 //!
-//! The edge (files, clocks, terminals) is [`cli`]: `flowguide simulate`, its JSON / CSV
-//! outputs and its PNG plot.
+//! The edges (files, clocks, terminals, sockets):
+//!
+//! | module | what it does |
+//! |---|---|
+//! | [`cli`] | `flowguide simulate / ftle / ftle-along / guide`: flags, JSON / CSV / `.npy`, PNG plots |
+//! | [`link`] | MAVLink: frame codec, `udpin:` / `udpout:` links, routing, `.tlog` |
+//! | [`node`] | the guidance (companion computer, component 191): MPC, missions, parameters over MAVLink |
+//! | [`fsio`], [`wallclock`] | atomic file writes; the process clock |
+//!
+//! The bundled SITL vehicle and the one-command mission runner are the `flowguide-sitl` crate
+//! (`sitl/`), which depends on this one.
 //!
 //! ## One MPC step
 //!

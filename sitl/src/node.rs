@@ -178,6 +178,10 @@ impl<'a, F: FlowField> Node<'a, F> {
         match id {
             0 => vec![self.heartbeat()],
             1 => vec![MavMessage::SYS_STATUS(SYS_STATUS_DATA {
+                // No sensors simulated; none unhealthy (so no GCS reports a failed fence etc.).
+                onboard_control_sensors_present: MavSysStatusSensor::empty(),
+                onboard_control_sensors_enabled: MavSysStatusSensor::empty(),
+                onboard_control_sensors_health: MavSysStatusSensor::all(),
                 voltage_battery: u16::MAX,
                 current_battery: -1,
                 battery_remaining: -1,

@@ -106,6 +106,7 @@ fn flag_for(field: &str) -> Option<&'static str> {
         "scenario.start" => "start",
         "scenario.goal" => "goal",
         "scenario.plant_substeps" => "plant-substeps",
+        "vehicle.speedup" => "speedup",
         _ => return None,
     })
 }

@@ -1,5 +1,8 @@
 //! An in-process vehicle on local UDP ports, and blocking MAVLink clients for the tests.
 
+// Each test binary uses a different part of this.
+#![allow(dead_code)]
+
 use std::net::UdpSocket;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -53,13 +56,6 @@ impl Client {
         let b = self.id.frame(msg);
         let peer = self.peer.expect("a peer has been heard");
         self.sock.send_to(&b, peer).unwrap();
-    }
-
-    /// Sends raw bytes to the last peer.
-    pub fn reply_raw(&mut self, bytes: &[u8]) {
-        self.sock
-            .send_to(bytes, self.peer.expect("a peer has been heard"))
-            .unwrap();
     }
 
     /// The next frame satisfying `want` within `timeout`.

@@ -1,0 +1,46 @@
+//! The binaries refuse bad input with exit code 2 and a message naming what is wrong.
+
+use std::process::Command;
+
+fn run(bin: &str, args: &[&str]) -> (i32, String) {
+    let out = Command::new(bin).args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn sitl_bad_flags_and_config() {
+    let bin = env!("CARGO_BIN_EXE_flowguide-sitl");
+    let (code, err) = run(bin, &["--gcs", "tcp:1.2.3.4:5"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--gcs"), "{err}");
+    let (code, err) = run(bin, &["--speedup=-3"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("vehicle.speedup"), "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(&cfg, "[vehicle]\nspeedup = 10\nsped = 3\n").unwrap();
+    let (code, err) = run(bin, &["--config", cfg.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("sped"), "{err}");
+}
+
+#[test]
+fn mission_runner_bad_mission() {
+    let bin = env!("CARGO_BIN_EXE_flowguide-mission");
+    let dir = tempfile::tempdir().unwrap();
+    let m = dir.path().join("m.toml");
+    std::fs::write(
+        &m,
+        "duration = 5\n[[item]]\ncommand = \"waypoint\"\nmodel = [0.5, 1.5]\n",
+    )
+    .unwrap();
+    let (code, err) = run(bin, &[m.to_str().unwrap(), "--no-progress"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("item[0].model"), "{err}");
+    let (code, err) = run(bin, &["/nonexistent/mission.toml"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("/nonexistent/mission.toml"), "{err}");
+}
