@@ -16,6 +16,7 @@
 //! | [`mpc`] | the MPC problem, SQP / RTI on Clarabel, the receding-horizon controller |
 //! | [`sim`] | the offline closed loop and its metrics |
 //! | [`ftle`] | flow maps of drifter grids and finite-time Lyapunov exponent fields |
+//! | [`compose`] | FTLE time series by composition of short flow maps |
 //! | [`ridges`] | FTLE ridges (repelling / attracting LCS) as polylines |
 //! | [`along`] | FTLE sampled along a trajectory, and its ridge crossings |
 //! | [`config`] | the TOML configuration, validated, with the paper's defaults |
@@ -58,6 +59,7 @@
 
 pub mod along;
 pub mod cli;
+pub mod compose;
 pub mod config;
 pub mod dynamics;
 pub mod flow;

@@ -142,6 +142,32 @@ fn bad_input_is_refused_naming_the_field() {
             ],
             "ftle.aux_delta",
         ),
+        (
+            &[
+                "--t0",
+                "0",
+                "--duration",
+                "1.05",
+                "--frames",
+                "2",
+                "--compose",
+            ],
+            "ftle.duration",
+        ),
+        (
+            &[
+                "--t0",
+                "0",
+                "--duration",
+                "1",
+                "--frames",
+                "2",
+                "--compose",
+                "--x-range",
+                "0,1",
+            ],
+            "ftle.x_range",
+        ),
     ];
     for (args, field) in cases {
         let (code, err) = run(args, &out);

@@ -58,6 +58,10 @@ pub struct FtleArgs {
     /// Time between frames.
     #[arg(long = "frame-step", default_value_t = 0.1)]
     pub frame_step: f64,
+    /// Build the frames by composing short flow maps of one frame step (needs the whole
+    /// domain and |T| a whole number of frame steps; see docs/ftle.md for its error).
+    #[arg(long)]
+    pub compose: bool,
     /// Write the first frame's ridges (repelling from the forward field, attracting from the
     /// backward one) to this JSON file.
     #[arg(long)]
@@ -158,18 +162,67 @@ pub fn run(a: &FtleArgs) -> Result<(), CliError> {
     }
     let mut data = Vec::with_capacity(frames * durations.len() * grid.nx * grid.ny);
     let mut first: Vec<FtleField> = Vec::new();
-    for k in 0..frames {
-        let t0 = a.t0 + k as f64 * a.frame_step;
+    if a.compose {
+        if a.aux_delta.is_some() {
+            return Err(CliError::Input(
+                "invalid `--compose`: not with --aux-delta".into(),
+            ));
+        }
         for &d in &durations {
-            let f = match a.aux_delta {
-                Some(delta) => ftle_aux(&flow, &grid, t0, d, a.step, delta),
-                None => ftle(&flow, &grid, t0, d, a.step),
+            crate::compose::validate(&flow, &grid, d, a.frame_step)?;
+        }
+        // Progress in units of work (short maps, doublings, windows), per duration.
+        bar.set_length(0);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} composition steps  eta {eta}",
+            )
+            .expect("static template"),
+        );
+        let mut series = Vec::new();
+        for &d in &durations {
+            let offset = bar.length().unwrap_or(0);
+            let mut seen_total = false;
+            let spec = crate::compose::SeriesSpec {
+                t0: a.t0,
+                frames,
+                frame_step: a.frame_step,
+                duration: d,
+                step: a.step,
             };
-            data.extend_from_slice(&f.sigma);
-            if k == 0 {
-                first.push(f);
+            series.push(crate::compose::series(
+                &flow,
+                &grid,
+                &spec,
+                &mut |done, total| {
+                    if !seen_total {
+                        bar.inc_length(total as u64);
+                        seen_total = true;
+                    }
+                    bar.set_position(offset + done as u64);
+                },
+            ));
+        }
+        for k in 0..frames {
+            for s in &series {
+                data.extend_from_slice(&s[k].sigma);
             }
-            bar.inc(1);
+        }
+        first = series.into_iter().map(|mut s| s.swap_remove(0)).collect();
+    } else {
+        for k in 0..frames {
+            let t0 = a.t0 + k as f64 * a.frame_step;
+            for &d in &durations {
+                let f = match a.aux_delta {
+                    Some(delta) => ftle_aux(&flow, &grid, t0, d, a.step, delta),
+                    None => ftle(&flow, &grid, t0, d, a.step),
+                };
+                data.extend_from_slice(&f.sigma);
+                if k == 0 {
+                    first.push(f);
+                }
+                bar.inc(1);
+            }
         }
     }
     bar.finish_and_clear();
