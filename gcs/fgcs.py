@@ -186,6 +186,23 @@ def position(m, timeout=5.0):
     return wait(m, "LOCAL_POSITION_NED", lambda p: p.get_srcComponent() == AUTOPILOT, timeout)
 
 
+def watch(m, span_s, timeout=60.0):
+    """Follows the vehicle for `span_s` seconds of vehicle time: the track [(tau, north, east)]
+    and the first and last ENERGY values seen."""
+    track, e0, e1 = [], None, None
+    while not track or track[-1][0] - track[0][0] < span_s:
+        msg = wait(m, ["LOCAL_POSITION_NED", "NAMED_VALUE_FLOAT"], timeout=timeout)
+        if msg.get_type() == "LOCAL_POSITION_NED":
+            if msg.get_srcComponent() == AUTOPILOT:
+                track.append((msg.time_boot_ms / 1000, msg.x, msg.y))
+        elif msg.name == "ENERGY":
+            e0 = msg.value if e0 is None else e0
+            e1 = msg.value
+    if e0 is None:
+        raise GcsError("no ENERGY values while watching")
+    return track, e0, e1
+
+
 def named(m, name, timeout=5.0):
     """The next NAMED_VALUE_FLOAT called `name` (any component)."""
     return wait(m, "NAMED_VALUE_FLOAT", lambda v: v.name == name, timeout, what=name)

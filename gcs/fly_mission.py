@@ -53,15 +53,11 @@ def main(argv=None):
         loiter = next(i for i, s in enumerate(specs) if s["command"].startswith("loiter"))
         goal = wires[loiter]
         tau = 0.0
-        e_start = None
         while True:
-            msg = fgcs.wait(m, ["MISSION_ITEM_REACHED", "LOCAL_POSITION_NED", "NAMED_VALUE_FLOAT"],
+            msg = fgcs.wait(m, ["MISSION_ITEM_REACHED", "LOCAL_POSITION_NED"],
                             timeout=a.timeout, what="the loiter item")
             if msg.get_type() == "LOCAL_POSITION_NED":
                 tau = msg.time_boot_ms / 1000
-            elif msg.get_type() == "NAMED_VALUE_FLOAT":
-                if msg.name == "ENERGY" and e_start is None:
-                    e_start = msg.value
             else:
                 print(f"reached item {msg.seq} at vehicle time {tau:.1f} s")
                 if msg.seq == loiter:
@@ -73,15 +69,8 @@ def main(argv=None):
             lat0 = math.radians(origin.latitude * 1e-7)
             gn = math.radians(goal[4] * 1e-7 - origin.latitude * 1e-7) * r
             ge = math.radians(goal[5] * 1e-7 - origin.longitude * 1e-7) * r * math.cos(lat0)
-        dists, t_end, e0, e1 = [], tau + a.watch, None, None
-        while tau < t_end:
-            msg = fgcs.wait(m, ["LOCAL_POSITION_NED", "NAMED_VALUE_FLOAT"], timeout=30)
-            if msg.get_type() == "LOCAL_POSITION_NED":
-                tau = msg.time_boot_ms / 1000
-                dists.append(math.hypot(msg.x - gn, msg.y - ge))
-            elif msg.name == "ENERGY":
-                e0 = msg.value if e0 is None else e0
-                e1 = msg.value
+        track, e0, e1 = fgcs.watch(m, a.watch)
+        dists = [math.hypot(n - gn, e - ge) for _, n, e in track]
         print(f"station-keeping over {a.watch:.0f} s: distance to goal mean {sum(dists) / len(dists):.2f} m, "
               f"max {max(dists):.2f} m; energy {e1 - e0:.6f} (model units), "
               f"total {e1:.6f}")

@@ -67,16 +67,7 @@ def main(argv=None):
             return 1
         print(f"station-keeping at {lat:.7f}, {lon:.7f} (north {north:.1f} m, east {east:.1f} m)")
         span = a.periods * a.gyre_period * tscale
-        track, tau0, e0, e1 = [], None, None, None
-        while tau0 is None or track[-1][0] - tau0 < span:
-            msg = fgcs.wait(m, ["LOCAL_POSITION_NED", "NAMED_VALUE_FLOAT"], timeout=60)
-            if msg.get_type() == "LOCAL_POSITION_NED":
-                t = msg.time_boot_ms / 1000
-                tau0 = t if tau0 is None else tau0
-                track.append((t, msg.x, msg.y))
-            elif msg.name == "ENERGY":
-                e0 = msg.value if e0 is None else e0
-                e1 = msg.value
+        track, e0, e1 = fgcs.watch(m, span)
         mean_r, max_r, period = orbit(track, (north, east))
         per = (e1 - e0) / a.periods
         ptxt = f"{period:.0f} s" if period else "none seen"

@@ -6,11 +6,13 @@
 //! |---|---|
 //! | [`vehicle`] | physics (flow + commanded velocity, RK4, fixed step), modes, arming, setpoints (pure) |
 //! | [`node`] | the vehicle's MAVLink side: links, routing, commands, telemetry, vehicle clock |
+//! | [`args`] | what the binaries parse alike (config with speedup, GCS links) |
 //! | [`mission_run`] | vehicle + guidance + a ground-station role in one process: a whole mission |
 //!
 //! The vehicle identifies like an ArduPilot Rover boat (system 1, component 1) so pymavlink,
 //! MAVProxy and QGroundControl name its modes: MANUAL 0, HOLD 4, GUIDED 15.
 
+pub mod args;
 pub mod mission_run;
 pub mod node;
 pub mod vehicle;

@@ -5,8 +5,10 @@
 use std::path::PathBuf;
 
 use clap::Parser;
+use flowguide::cli::CliError;
 use flowguide::link::tlog::TlogWriter;
 use flowguide::link::udp::{Endpoint, UdpLink};
+use flowguide_sitl::args;
 use flowguide_sitl::node::{run, Links, RunOptions};
 
 /// The bundled SITL vehicle: an ArduPilot-Rover-like surface boat in the double gyre.
@@ -30,20 +32,9 @@ struct Args {
     tlog: Option<PathBuf>,
 }
 
-fn endpoint(flag: &str, url: &str) -> Result<Endpoint, String> {
-    url.parse().map_err(|e| format!("--{flag}: {e}"))
-}
-
 fn main() {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_env("FLOWGUIDE_LOG")
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
-    let args = Args::parse();
-    match real_main(args) {
+    flowguide::cli::init_logging();
+    match real_main(Args::parse()) {
         Ok(()) => {}
         Err((code, e)) => {
             eprintln!("error: {e:#}");
@@ -54,24 +45,13 @@ fn main() {
 
 fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
     let input = |e: String| (2, anyhow::anyhow!(e));
-    let mut cfg = flowguide::cli::load_config(args.config.as_deref())
-        .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?;
-    if let Some(s) = args.speedup {
-        cfg.vehicle.speedup = s;
-    }
-    cfg.validate()
-        .map_err(|e| input(flowguide::cli::CliError::from(e).to_string()))?;
-    let gcs_urls = if args.gcs.is_empty() {
-        vec!["udpout:127.0.0.1:14550".to_string()]
-    } else {
-        args.gcs.clone()
-    };
-    let gcs: Vec<Endpoint> = gcs_urls
-        .iter()
-        .map(|u| endpoint("gcs", u))
-        .collect::<Result<_, _>>()
-        .map_err(input)?;
-    let companion = endpoint("companion", &args.companion).map_err(input)?;
+    let fail = |e: CliError| (e.exit_code(), anyhow::anyhow!(e));
+    let cfg = args::config(args.config.as_deref(), args.speedup).map_err(fail)?;
+    let gcs = args::gcs_endpoints(&args.gcs).map_err(fail)?;
+    let companion: Endpoint = args
+        .companion
+        .parse()
+        .map_err(|e| input(format!("--companion: {e}")))?;
     let tlog = match &args.tlog {
         Some(p) => Some(
             TlogWriter::create(p)

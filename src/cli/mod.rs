@@ -157,6 +157,18 @@ pub fn load_config(path: Option<&std::path::Path>) -> Result<crate::config::Conf
     }
 }
 
+/// Installs the binaries' log subscriber: structured logs on stderr, filtered by the
+/// `FLOWGUIDE_LOG` environment variable (default `warn`). Only binaries call this.
+pub fn init_logging() {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_env("FLOWGUIDE_LOG")
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+}
+
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {

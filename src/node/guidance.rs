@@ -272,13 +272,7 @@ impl<F: FlowField + Clone> Guidance<F> {
 
     fn persist_mission(&self, out: &mut Vec<MavMessage>) {
         if let Some(s) = &self.store {
-            if let Err(e) = s.save_mission(&self.mission) {
-                tracing::error!(error = %e, "cannot persist the mission");
-                out.push(statustext(
-                    MavSeverity::MAV_SEVERITY_ERROR,
-                    "cannot save mission",
-                ));
-            }
+            report_store_error(s.save_mission(&self.mission), "mission", out);
         }
     }
 
@@ -587,13 +581,7 @@ impl<F: FlowField + Clone> Guidance<F> {
                 self.cfg = c;
                 self.cfg_changed = true;
                 if let Some(st) = &self.store {
-                    if let Err(e) = st.save_params(&self.cfg) {
-                        tracing::error!(error = %e, "cannot persist the parameters");
-                        out.push(statustext(
-                            MavSeverity::MAV_SEVERITY_ERROR,
-                            "cannot save params",
-                        ));
-                    }
+                    report_store_error(st.save_params(&self.cfg), "params", out);
                 }
                 tracing::info!(param = %name, value = s.param_value, "parameter set");
             }
@@ -796,6 +784,21 @@ impl<F: FlowField + Clone> Guidance<F> {
 }
 
 use mavlink::dialects::common::MissionState as MissionState_;
+
+/// Logs a failed save and tells the ground station (the state in memory stays in force).
+fn report_store_error(
+    r: Result<(), super::store::StoreError>,
+    what: &str,
+    out: &mut Vec<MavMessage>,
+) {
+    if let Err(e) = r {
+        tracing::error!(error = %e, what, "cannot persist");
+        out.push(statustext(
+            MavSeverity::MAV_SEVERITY_ERROR,
+            &format!("cannot save {what}"),
+        ));
+    }
+}
 
 fn mission_ack(to: (u8, u8), result: MavMissionResult) -> MavMessage {
     MavMessage::MISSION_ACK(MISSION_ACK_DATA {

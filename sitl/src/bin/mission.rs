@@ -6,7 +6,8 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use flowguide::link::udp::Endpoint;
+use flowguide::cli::CliError;
+use flowguide_sitl::args;
 use flowguide_sitl::mission_run::{run, MissionFile, RunnerOptions};
 
 /// Fly a mission file on the bundled SITL vehicle and score it like `flowguide simulate`.
@@ -33,13 +34,7 @@ struct Args {
 }
 
 fn main() {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_env("FLOWGUIDE_LOG")
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    flowguide::cli::init_logging();
     if let Err((code, e)) = real_main(Args::parse()) {
         eprintln!("error: {e:#}");
         std::process::exit(code);
@@ -48,13 +43,8 @@ fn main() {
 
 fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
     let input = |e: String| (2, anyhow::anyhow!(e));
-    let mut cfg = flowguide::cli::load_config(args.config.as_deref())
-        .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?;
-    if let Some(s) = args.speedup {
-        cfg.vehicle.speedup = s;
-    }
-    cfg.validate()
-        .map_err(|e| input(flowguide::cli::CliError::from(e).to_string()))?;
+    let fail = |e: CliError| (e.exit_code(), anyhow::anyhow!(e));
+    let cfg = args::config(args.config.as_deref(), args.speedup).map_err(fail)?;
     let text = std::fs::read_to_string(&args.mission).map_err(|e| {
         (
             2,
@@ -70,18 +60,8 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
     mission
         .validate(&cfg)
         .map_err(|e| input(format!("mission {}: {e}", args.mission.display())))?;
-    let urls = if args.gcs.is_empty() {
-        vec!["udpout:127.0.0.1:14550".to_string()]
-    } else {
-        args.gcs.clone()
-    };
-    let gcs = urls
-        .iter()
-        .map(|u| {
-            u.parse::<Endpoint>()
-                .map_err(|e| input(format!("--gcs: {e}")))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let gcs = args::gcs_endpoints(&args.gcs).map_err(fail)?;
+    let urls: Vec<String> = gcs.iter().map(|e| e.to_string()).collect();
     let opts = RunnerOptions {
         gcs,
         out_dir: args.out.clone(),
