@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{config, Client, Vehicle, WAIT};
+use common::{quiet_config, Client, Vehicle, WAIT};
 use flowguide::link::out::statustext;
 use flowguide::link::MavMessage;
 use mavlink::dialects::common::*;
@@ -21,13 +21,14 @@ fn broadcast_targeted_and_unknown_targets() {
     let mut a = Client::listen(255, 190);
     let mut b = Client::listen(254, 190);
     let mut comp = Client::listen(1, 191);
-    let v = Vehicle::start(config(10.0), &[a.port(), b.port()], None);
+    let v = Vehicle::start(quiet_config(), &[a.port(), b.port()], None);
     // The companion speaks first (udpin learns its peer); the GCSs learn the vehicle's ports.
     comp.send_to(v.companion_port, &heartbeat());
     let from_vehicle = |f: &flowguide::link::codec::Frame| f.comp() == 1;
     a.wait(WAIT, from_vehicle).expect("vehicle heard on link A");
     b.wait(WAIT, from_vehicle).expect("vehicle heard on link B");
     // Both GCSs announce themselves.
+    comp.drain();
     a.reply(&heartbeat());
     b.reply(&heartbeat());
     assert!(comp
@@ -45,6 +46,7 @@ fn broadcast_targeted_and_unknown_targets() {
         target_component: 191,
     });
     b.drain();
+    comp.drain();
     a.reply(&req);
     let got = comp.wait(WAIT, |f| matches!(f.msg, MavMessage::PARAM_REQUEST_LIST(_)));
     assert_eq!(got.expect("forwarded to the companion").sys(), 255);
@@ -56,6 +58,8 @@ fn broadcast_targeted_and_unknown_targets() {
         .is_none());
 
     // A broadcast from the companion reaches both GCSs.
+    a.drain();
+    b.drain();
     comp.send_to(
         v.companion_port,
         &statustext(MavSeverity::MAV_SEVERITY_INFO, "hello all"),
@@ -73,6 +77,8 @@ fn broadcast_targeted_and_unknown_targets() {
         target_component: 190,
         ..Default::default()
     });
+    a.drain();
+    b.drain();
     comp.send_to(v.companion_port, &ack);
     assert!(a
         .wait(WAIT, |f| matches!(f.msg, MavMessage::MISSION_ACK(_)))

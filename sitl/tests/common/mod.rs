@@ -83,11 +83,13 @@ impl Client {
         }
     }
 
-    /// Drops everything received so far.
+    /// Drops everything received so far (what is queued now; never waits).
     pub fn drain(&mut self) {
         self.pending.clear();
         let mut buf = [0u8; 2048];
+        self.sock.set_nonblocking(true).unwrap();
         while self.sock.recv_from(&mut buf).is_ok() {}
+        self.sock.set_nonblocking(false).unwrap();
     }
 }
 
@@ -164,6 +166,15 @@ pub fn config(speedup: f64) -> Config {
     let mut c = Config::default();
     c.vehicle.speedup = speedup;
     c.scenario.start = [1.0, 0.5];
+    c
+}
+
+/// A quiet vehicle (1 Hz position and named values, real time), so that a client socket's
+/// receive queue never overflows while the test reads another one.
+pub fn quiet_config() -> Config {
+    let mut c = config(1.0);
+    c.vehicle.position_rate_hz = 1.0;
+    c.vehicle.named_value_rate_hz = 1.0;
     c
 }
 
