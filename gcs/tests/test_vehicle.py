@@ -51,3 +51,19 @@ def test_telemetry_and_message_intervals(gcs):
                              mav.MAVLINK_MSG_ID_SYSTEM_TIME, 0) == mav.MAV_RESULT_ACCEPTED
     fgcs.wait(gcs, "SYSTEM_TIME", timeout=5)
     assert fgcs.command_long(gcs, 1, mav.MAV_CMD_SET_MESSAGE_INTERVAL, 9999, 1e6) == mav.MAV_RESULT_DENIED
+
+
+def test_vehicle_parameters(gcs):
+    gcs.mav.param_request_list_send(1, 1)
+    got = {}
+    while len(got) < 3:
+        p = fgcs.wait(gcs, "PARAM_VALUE", lambda p: p.get_srcComponent() == 1)
+        got[p.param_id] = p.param_value
+    assert got["SIM_SPEEDUP"] == 100.0 and got["GUID_TIMEOUT"] == 3.0
+    assert abs(got["SIM_UMAX_MS"] - 0.125) < 1e-6
+    gcs.mav.param_set_send(1, 1, b"GUID_TIMEOUT", 5.0, mav.MAV_PARAM_TYPE_REAL32)
+    p = fgcs.wait(gcs, "PARAM_VALUE", lambda p: p.get_srcComponent() == 1 and p.param_id == "GUID_TIMEOUT")
+    assert p.param_value == 5.0
+    gcs.mav.param_set_send(1, 1, b"SIM_SPEEDUP", 1.0, mav.MAV_PARAM_TYPE_REAL32)
+    p = fgcs.wait(gcs, "PARAM_VALUE", lambda p: p.get_srcComponent() == 1 and p.param_id == "SIM_SPEEDUP")
+    assert p.param_value == 100.0
