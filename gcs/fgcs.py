@@ -63,13 +63,19 @@ def from_guidance(msg):
     return msg.get_srcComponent() == GUIDANCE
 
 
-def command_long(m, comp, cmd, *params, timeout=3.0):
-    """Sends COMMAND_LONG to (1, comp) and returns the COMMAND_ACK result."""
+def command_long(m, comp, cmd, *params, timeout=1.5, tries=3):
+    """Sends COMMAND_LONG to (1, comp) and returns the COMMAND_ACK result. UDP may lose a
+    datagram: like any GCS it sends again (confirmation + 1) when no answer comes."""
     p = list(params) + [0.0] * (7 - len(params))
-    m.mav.command_long_send(m.target_system, comp, cmd, 0, *p)
-    ack = wait(m, "COMMAND_ACK", lambda a: a.command == cmd and a.get_srcComponent() == comp,
-               timeout, what=f"COMMAND_ACK for {cmd}")
-    return ack.result
+    for confirmation in range(tries):
+        m.mav.command_long_send(m.target_system, comp, cmd, confirmation, *p)
+        try:
+            ack = wait(m, "COMMAND_ACK", lambda a: a.command == cmd and a.get_srcComponent() == comp,
+                       timeout, what=f"COMMAND_ACK for {cmd}")
+            return ack.result
+        except GcsError:
+            continue
+    raise GcsError(f"no COMMAND_ACK for {cmd} after {tries} tries")
 
 
 def set_guided_and_arm(m, timeout=5.0):
@@ -111,23 +117,25 @@ def param_get(m, name, timeout=3.0, tries=3):
     raise GcsError(f"no PARAM_VALUE for {name} after {tries} requests")
 
 
-def param_set(m, name, value, timeout=3.0):
-    """Sets a parameter. Returns (value now, refusal text or None)."""
-    m.mav.param_set_send(m.target_system, GUIDANCE, name.encode(), float(value),
-                         mav.MAV_PARAM_TYPE_REAL32)
+def param_set(m, name, value, timeout=1.5, tries=3):
+    """Sets a parameter (sent again if no answer comes). Returns (value now, refusal text or
+    None)."""
     refusal = None
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        msg = m.recv_match(type=["PARAM_VALUE", "STATUSTEXT"], blocking=True, timeout=0.5)
-        if msg is None or not from_guidance(msg):
-            continue
-        if msg.get_type() == "STATUSTEXT":
-            if name in msg.text:
-                refusal = msg.text
-        elif msg.param_id == name:
-            # A refusal's STATUSTEXT comes just before the PARAM_VALUE with the old value.
-            return msg.param_value, refusal
-    raise GcsError(f"no PARAM_VALUE for {name}")
+    for _ in range(tries):
+        m.mav.param_set_send(m.target_system, GUIDANCE, name.encode(), float(value),
+                             mav.MAV_PARAM_TYPE_REAL32)
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            msg = m.recv_match(type=["PARAM_VALUE", "STATUSTEXT"], blocking=True, timeout=0.5)
+            if msg is None or not from_guidance(msg):
+                continue
+            if msg.get_type() == "STATUSTEXT":
+                if name in msg.text:
+                    refusal = msg.text
+            elif msg.param_id == name:
+                # A refusal's STATUSTEXT comes just before the PARAM_VALUE with the old value.
+                return msg.param_value, refusal
+    raise GcsError(f"no PARAM_VALUE for {name} after {tries} tries")
 
 
 def load_mission(path):
@@ -155,10 +163,23 @@ def item_wire(i, spec, len_scale):
 
 def upload(m, wires, timeout=5.0):
     """Uploads (frame, command, p1, p2, x, y) items; returns the MISSION_ACK result."""
-    m.mav.mission_count_send(m.target_system, GUIDANCE, len(wires), mav.MAV_MISSION_TYPE_MISSION)
+    first = None
+    for _ in range(3):
+        m.mav.mission_count_send(m.target_system, GUIDANCE, len(wires), mav.MAV_MISSION_TYPE_MISSION)
+        try:
+            first = wait(m, ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"],
+                         from_guidance, 1.5, what="the first mission request")
+            break
+        except GcsError:
+            continue
+    if first is None:
+        raise GcsError("no answer to MISSION_COUNT")
     while True:
-        msg = wait(m, ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"],
-                   from_guidance, timeout, what="the mission upload")
+        if first is not None:
+            msg, first = first, None
+        else:
+            msg = wait(m, ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"],
+                       from_guidance, timeout, what="the mission upload")
         if msg.get_type() == "MISSION_ACK":
             return msg.type
         frame, cmd, p1, p2, x, y = wires[msg.seq]

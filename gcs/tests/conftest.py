@@ -30,6 +30,9 @@ r_over_q = 2.0
 start = [0.6, 0.5]
 [vehicle]
 speedup = {speedup}
+# Fewer named values than the default 5 Hz: at speedup 100 pymavlink on a busy 2-core host
+# must still read everything before its socket queue overflows.
+named_value_rate_hz = 2.0
 """
 
 
