@@ -9,6 +9,7 @@ east = x * L, with L the guidance parameter FG_LEN_SCALE (metres per model unit)
 """
 
 import os
+import sys
 import time
 import tomllib
 
@@ -27,6 +28,17 @@ COMMANDS = {
 
 class GcsError(Exception):
     """A request that was refused or never answered."""
+
+
+def script(main):
+    """Runs a script's `main()` and exits with its code; a GcsError (a request refused or never
+    answered) is printed and exits 1."""
+    try:
+        code = main()
+    except GcsError as e:
+        print(f"error: {e}", file=sys.stderr)
+        code = 1
+    sys.exit(code)
 
 
 def connect(url, timeout=15.0, guidance=True):

@@ -36,49 +36,45 @@ def main(argv=None):
     else:
         specs = [{"command": "waypoint", "model": p} for p in a.point]
         specs.append({"command": "loiter_unlim", "model": a.point[-1]})
-    try:
-        m = fgcs.connect(a.connect)
-        length = fgcs.param_get(m, "FG_LEN_SCALE")
-        wires = [fgcs.item_wire(i, s, length) for i, s in enumerate(specs)]
-        result = fgcs.upload(m, wires)
-        if result != mav.MAV_MISSION_ACCEPTED:
-            print(f"mission refused: {mav.enums['MAV_MISSION_RESULT'][result].name}", file=sys.stderr)
-            return 1
-        print(f"uploaded {len(wires)} items")
-        fgcs.set_guided_and_arm(m)
-        print(f"vehicle: {m.flightmode}, armed")
-        if fgcs.command_long(m, fgcs.GUIDANCE, mav.MAV_CMD_MISSION_START) != mav.MAV_RESULT_ACCEPTED:
-            print("MISSION_START refused", file=sys.stderr)
-            return 1
-        loiter = next(i for i, s in enumerate(specs) if s["command"].startswith("loiter"))
-        goal = wires[loiter]
-        tau = 0.0
-        while True:
-            msg = fgcs.wait(m, ["MISSION_ITEM_REACHED", "LOCAL_POSITION_NED"],
-                            timeout=a.timeout, what="the loiter item")
-            if msg.get_type() == "LOCAL_POSITION_NED":
-                tau = msg.time_boot_ms / 1000
-            else:
-                print(f"reached item {msg.seq} at vehicle time {tau:.1f} s")
-                if msg.seq == loiter:
-                    break
-        gn, ge = goal[4] * 1e-4, goal[5] * 1e-4
-        if goal[0] != mav.MAV_FRAME_LOCAL_NED:
-            origin = fgcs.wait(m, "GPS_GLOBAL_ORIGIN", timeout=10)
-            r = 6371000.0
-            lat0 = math.radians(origin.latitude * 1e-7)
-            gn = math.radians(goal[4] * 1e-7 - origin.latitude * 1e-7) * r
-            ge = math.radians(goal[5] * 1e-7 - origin.longitude * 1e-7) * r * math.cos(lat0)
-        track, e0, e1 = fgcs.watch(m, a.watch)
-        dists = [math.hypot(n - gn, e - ge) for _, n, e in track]
-        print(f"station-keeping over {a.watch:.0f} s: distance to goal mean {sum(dists) / len(dists):.2f} m, "
-              f"max {max(dists):.2f} m; energy {e1 - e0:.6f} (model units), "
-              f"total {e1:.6f}")
-        return 0
-    except fgcs.GcsError as e:
-        print(f"error: {e}", file=sys.stderr)
+    m = fgcs.connect(a.connect)
+    length = fgcs.param_get(m, "FG_LEN_SCALE")
+    wires = [fgcs.item_wire(i, s, length) for i, s in enumerate(specs)]
+    result = fgcs.upload(m, wires)
+    if result != mav.MAV_MISSION_ACCEPTED:
+        print(f"mission refused: {mav.enums['MAV_MISSION_RESULT'][result].name}", file=sys.stderr)
         return 1
+    print(f"uploaded {len(wires)} items")
+    fgcs.set_guided_and_arm(m)
+    print(f"vehicle: {m.flightmode}, armed")
+    if fgcs.command_long(m, fgcs.GUIDANCE, mav.MAV_CMD_MISSION_START) != mav.MAV_RESULT_ACCEPTED:
+        print("MISSION_START refused", file=sys.stderr)
+        return 1
+    loiter = next(i for i, s in enumerate(specs) if s["command"].startswith("loiter"))
+    goal = wires[loiter]
+    tau = 0.0
+    while True:
+        msg = fgcs.wait(m, ["MISSION_ITEM_REACHED", "LOCAL_POSITION_NED"],
+                        timeout=a.timeout, what="the loiter item")
+        if msg.get_type() == "LOCAL_POSITION_NED":
+            tau = msg.time_boot_ms / 1000
+        else:
+            print(f"reached item {msg.seq} at vehicle time {tau:.1f} s")
+            if msg.seq == loiter:
+                break
+    gn, ge = goal[4] * 1e-4, goal[5] * 1e-4
+    if goal[0] != mav.MAV_FRAME_LOCAL_NED:
+        origin = fgcs.wait(m, "GPS_GLOBAL_ORIGIN", timeout=10)
+        r = 6371000.0
+        lat0 = math.radians(origin.latitude * 1e-7)
+        gn = math.radians(goal[4] * 1e-7 - origin.latitude * 1e-7) * r
+        ge = math.radians(goal[5] * 1e-7 - origin.longitude * 1e-7) * r * math.cos(lat0)
+    track, e0, e1 = fgcs.watch(m, a.watch)
+    dists = [math.hypot(n - gn, e - ge) for _, n, e in track]
+    print(f"station-keeping over {a.watch:.0f} s: distance to goal mean {sum(dists) / len(dists):.2f} m, "
+          f"max {max(dists):.2f} m; energy {e1 - e0:.6f} (model units), "
+          f"total {e1:.6f}")
+    return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    fgcs.script(main)

@@ -24,23 +24,19 @@ def main(argv=None):
     s.add_argument("name")
     s.add_argument("value", type=float)
     a = ap.parse_args(argv)
-    try:
-        m = fgcs.connect(a.connect)
-        if a.op == "get":
-            values = fgcs.params(m) if not a.names else {n: fgcs.param_get(m, n) for n in a.names}
-            for k in sorted(values):
-                print(f"{k:<16} {values[k]:g}")
-            return 0
-        value, refusal = fgcs.param_set(m, a.name, a.value)
-        if value != struct.unpack("f", struct.pack("f", a.value))[0]:
-            print(f"refused: {refusal or 'value not taken'}; {a.name} stays {value:g}", file=sys.stderr)
-            return 2
-        print(f"{a.name} = {value:g}")
+    m = fgcs.connect(a.connect)
+    if a.op == "get":
+        values = fgcs.params(m) if not a.names else {n: fgcs.param_get(m, n) for n in a.names}
+        for k in sorted(values):
+            print(f"{k:<16} {values[k]:g}")
         return 0
-    except fgcs.GcsError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
+    value, refusal = fgcs.param_set(m, a.name, a.value)
+    if value != struct.unpack("f", struct.pack("f", a.value))[0]:
+        print(f"refused: {refusal or 'value not taken'}; {a.name} stays {value:g}", file=sys.stderr)
+        return 2
+    print(f"{a.name} = {value:g}")
+    return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    fgcs.script(main)

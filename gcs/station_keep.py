@@ -40,44 +40,40 @@ def main(argv=None):
     ap.add_argument("--gyre-period", type=float, default=10.0, help="model time units")
     ap.add_argument("--arm", action="store_true", help="also set GUIDED and arm")
     a = ap.parse_args(argv)
-    try:
-        m = fgcs.connect(a.connect)
-        length = fgcs.param_get(m, "FG_LEN_SCALE")
-        tscale = fgcs.param_get(m, "FG_TIME_SCALE")
-        m.mav.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN,
-                                0, 0, 0, 0, 0, 0)
-        origin = fgcs.wait(m, "GPS_GLOBAL_ORIGIN", timeout=10)
-        lat0, lon0 = origin.latitude * 1e-7, origin.longitude * 1e-7
-        if a.model:
-            north, east = a.model[1] * length, a.model[0] * length
-            lat = lat0 + math.degrees(north / EARTH_RADIUS_M)
-            lon = lon0 + math.degrees(east / (EARTH_RADIUS_M * math.cos(math.radians(lat0))))
-        else:
-            lat, lon = a.latlon
-        north = math.radians(lat - lat0) * EARTH_RADIUS_M
-        east = math.radians(lon - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0))
-        if a.arm:
-            fgcs.set_guided_and_arm(m)
-        m.mav.command_int_send(1, fgcs.GUIDANCE, mav.MAV_FRAME_GLOBAL, mav.MAV_CMD_DO_REPOSITION, 0, 0,
-                               -1, 0, 0, float("nan"), round(lat * 1e7), round(lon * 1e7), 0.0)
-        ack = fgcs.wait(m, "COMMAND_ACK", lambda k: k.command == mav.MAV_CMD_DO_REPOSITION
-                        and fgcs.from_guidance(k), timeout=5)
-        if ack.result != mav.MAV_RESULT_ACCEPTED:
-            print(f"DO_REPOSITION refused ({ack.result})", file=sys.stderr)
-            return 1
-        print(f"station-keeping at {lat:.7f}, {lon:.7f} (north {north:.1f} m, east {east:.1f} m)")
-        span = a.periods * a.gyre_period * tscale
-        track, e0, e1 = fgcs.watch(m, span)
-        mean_r, max_r, period = orbit(track, (north, east))
-        per = (e1 - e0) / a.periods
-        ptxt = f"{period:.0f} s" if period else "none seen"
-        print(f"orbit over {a.periods:g} gyre periods: radius mean {mean_r:.2f} m, max {max_r:.2f} m; "
-              f"period {ptxt}; energy per gyre period {per:.6f} (model units)")
-        return 0
-    except fgcs.GcsError as e:
-        print(f"error: {e}", file=sys.stderr)
+    m = fgcs.connect(a.connect)
+    length = fgcs.param_get(m, "FG_LEN_SCALE")
+    tscale = fgcs.param_get(m, "FG_TIME_SCALE")
+    m.mav.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN,
+                            0, 0, 0, 0, 0, 0)
+    origin = fgcs.wait(m, "GPS_GLOBAL_ORIGIN", timeout=10)
+    lat0, lon0 = origin.latitude * 1e-7, origin.longitude * 1e-7
+    if a.model:
+        north, east = a.model[1] * length, a.model[0] * length
+        lat = lat0 + math.degrees(north / EARTH_RADIUS_M)
+        lon = lon0 + math.degrees(east / (EARTH_RADIUS_M * math.cos(math.radians(lat0))))
+    else:
+        lat, lon = a.latlon
+    north = math.radians(lat - lat0) * EARTH_RADIUS_M
+    east = math.radians(lon - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0))
+    if a.arm:
+        fgcs.set_guided_and_arm(m)
+    m.mav.command_int_send(1, fgcs.GUIDANCE, mav.MAV_FRAME_GLOBAL, mav.MAV_CMD_DO_REPOSITION, 0, 0,
+                           -1, 0, 0, float("nan"), round(lat * 1e7), round(lon * 1e7), 0.0)
+    ack = fgcs.wait(m, "COMMAND_ACK", lambda k: k.command == mav.MAV_CMD_DO_REPOSITION
+                    and fgcs.from_guidance(k), timeout=5)
+    if ack.result != mav.MAV_RESULT_ACCEPTED:
+        print(f"DO_REPOSITION refused ({ack.result})", file=sys.stderr)
         return 1
+    print(f"station-keeping at {lat:.7f}, {lon:.7f} (north {north:.1f} m, east {east:.1f} m)")
+    span = a.periods * a.gyre_period * tscale
+    track, e0, e1 = fgcs.watch(m, span)
+    mean_r, max_r, period = orbit(track, (north, east))
+    per = (e1 - e0) / a.periods
+    ptxt = f"{period:.0f} s" if period else "none seen"
+    print(f"orbit over {a.periods:g} gyre periods: radius mean {mean_r:.2f} m, max {max_r:.2f} m; "
+          f"period {ptxt}; energy per gyre period {per:.6f} (model units)")
+    return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    fgcs.script(main)

@@ -168,13 +168,12 @@ impl<'a, F: FlowField> Node<'a, F> {
         let f = &self.cfg.frames;
         let ms = (v.tau_us / 1000) as u32;
         let ned = f.model_to_ned(v.pos);
-        let flow = v.flow_ned(self.flow);
-        let vel = f.model_velocity_to_ned({
+        // Flow evaluations only for the messages that report them (this runs per message).
+        let ground_velocity = || {
             let w = self.flow.velocity(v.pos, v.model_time());
             let u = v.thrust();
-            [w[0] + u[0], w[1] + u[1]]
-        });
-        let (lat, lon) = f.ned_to_global(ned);
+            f.model_velocity_to_ned([w[0] + u[0], w[1] + u[1]])
+        };
         let origin = (
             deg_e7(f.origin_lat),
             deg_e7(f.origin_lon),
@@ -212,16 +211,21 @@ impl<'a, F: FlowField> Node<'a, F> {
                 time_usec: v.tau_us,
                 ..Default::default()
             })],
-            32 => vec![MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
-                time_boot_ms: ms,
-                x: ned.north as f32,
-                y: ned.east as f32,
-                z: 0.0,
-                vx: vel.north as f32,
-                vy: vel.east as f32,
-                vz: 0.0,
-            })],
+            32 => {
+                let vel = ground_velocity();
+                vec![MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+                    time_boot_ms: ms,
+                    x: ned.north as f32,
+                    y: ned.east as f32,
+                    z: 0.0,
+                    vx: vel.north as f32,
+                    vy: vel.east as f32,
+                    vz: 0.0,
+                })]
+            }
             33 => {
+                let vel = ground_velocity();
+                let (lat, lon) = f.ned_to_global(ned);
                 let hdg = vel.east.atan2(vel.north).to_degrees().rem_euclid(360.0);
                 vec![MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
                     time_boot_ms: ms,
@@ -235,12 +239,15 @@ impl<'a, F: FlowField> Node<'a, F> {
                     hdg: (hdg * 100.0).round() as u16,
                 })]
             }
-            251 => vec![
-                named_value(ms, "ENERGY", v.energy),
-                named_value(ms, "FLOW_N", flow.north),
-                named_value(ms, "FLOW_E", flow.east),
-                named_value(ms, "SP_LAG", self.last_lag_s),
-            ],
+            251 => {
+                let flow = v.flow_ned(self.flow);
+                vec![
+                    named_value(ms, "ENERGY", v.energy),
+                    named_value(ms, "FLOW_N", flow.north),
+                    named_value(ms, "FLOW_E", flow.east),
+                    named_value(ms, "SP_LAG", self.last_lag_s),
+                ]
+            }
             85 => {
                 let u = f.model_velocity_to_ned(v.thrust());
                 vec![MavMessage::POSITION_TARGET_LOCAL_NED(
@@ -373,7 +380,7 @@ impl<'a, F: FlowField> Node<'a, F> {
         self.send_to(link, &m).await;
     }
 
-    async fn set_mode(&mut self, link: usize, to: (u8, u8), mode: u32) -> MavResult {
+    async fn set_mode(&mut self, link: usize, mode: u32) -> MavResult {
         if self.v.set_mode(mode) {
             let text = format!("mode {}", mode_name(mode));
             tracing::info!(mode = mode_name(mode), "mode change");
@@ -382,7 +389,6 @@ impl<'a, F: FlowField> Node<'a, F> {
             self.send_to(link, &self.heartbeat()).await;
             MavResult::MAV_RESULT_ACCEPTED
         } else {
-            let _ = to;
             self.send_to(
                 link,
                 &statustext(
@@ -401,7 +407,7 @@ impl<'a, F: FlowField> Node<'a, F> {
         let from = (f.sys(), f.comp());
         match &f.msg {
             MavMessage::SET_MODE(m) if m.target_system == SYS => {
-                let r = self.set_mode(link, from, m.custom_mode).await;
+                let r = self.set_mode(link, m.custom_mode).await;
                 self.ack(link, from, MavCmd::MAV_CMD_DO_SET_MODE, r).await;
             }
             MavMessage::COMMAND_LONG(c) => {
@@ -503,7 +509,7 @@ impl<'a, F: FlowField> Node<'a, F> {
                 if p[0] as u32 & MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as u32 == 0 {
                     MavResult::MAV_RESULT_DENIED
                 } else {
-                    self.set_mode(link, from, p[1] as u32).await
+                    self.set_mode(link, p[1] as u32).await
                 }
             }
             MAV_CMD_COMPONENT_ARM_DISARM => {

@@ -27,7 +27,7 @@ use super::params::{self, PARAMS};
 use super::store::Store;
 use crate::config::Config;
 use crate::flow::{FlowField, Vec2};
-use crate::frames::{ModelFrame, Ned};
+use crate::frames::Ned;
 use crate::link::codec::Frame;
 use crate::link::out::{named_value, statustext, text_of};
 use crate::link::route::is_for;
@@ -775,11 +775,6 @@ impl<F: FlowField + Clone> Guidance<F> {
             target_system: from.0,
             target_component: from.1,
         }));
-    }
-
-    /// The frame conversions in force.
-    pub fn frames(&self) -> &ModelFrame {
-        &self.cfg.frames
     }
 }
 
