@@ -8,8 +8,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::ftle::FtleField;
-use crate::ridges::Ridge;
+use crate::flow::FlowField;
+use crate::ftle::{ftle, FtleField, Grid};
+use crate::ridges::{extract, Ridge, RidgeSettings};
 
 /// FTLE fields of one direction at evenly spaced start times, with their ridges.
 pub struct FieldSeries {
@@ -20,6 +21,36 @@ pub struct FieldSeries {
     pub fields: Vec<FtleField>,
     /// Ridges of each field (same order); may be empty lists.
     pub ridges: Vec<Vec<Ridge>>,
+}
+
+/// FTLE fields of `flow` over `duration` (signed: > 0 forward, < 0 backward) at start times
+/// `t0 + k frame_step`, `k = 0..frames`, with their ridges; `progress()` after each field.
+#[allow(clippy::too_many_arguments)]
+pub fn series<F: FlowField + Sync + ?Sized>(
+    flow: &F,
+    grid: &Grid,
+    t0: f64,
+    frame_step: f64,
+    frames: usize,
+    duration: f64,
+    step: f64,
+    ridge_settings: &RidgeSettings,
+    progress: &mut dyn FnMut(),
+) -> FieldSeries {
+    let mut fields = Vec::with_capacity(frames);
+    let mut ridges = Vec::with_capacity(frames);
+    for k in 0..frames {
+        let f = ftle(flow, grid, t0 + k as f64 * frame_step, duration, step);
+        ridges.push(extract(&f, ridge_settings));
+        fields.push(f);
+        progress();
+    }
+    FieldSeries {
+        t0,
+        dt: frame_step,
+        fields,
+        ridges,
+    }
 }
 
 /// Bilinear interpolation of a field at `(x, y)`, clamped to its grid.
@@ -114,9 +145,7 @@ pub fn crossings(traj: &[(f64, f64, f64)], series: &FieldSeries, kind: &str) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::flow::{DoubleGyre, FlowField};
-    use crate::ftle::Grid;
-    use crate::ridges::{extract, RidgeSettings};
+    use crate::flow::DoubleGyre;
 
     /// sigma = exp(-(x - 1)^2 / 0.01): one ridge along x = 1.
     fn ridge_field() -> FtleField {

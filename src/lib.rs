@@ -15,6 +15,8 @@
 //! | [`dynamics`] | RK4 discrete dynamics `x+ = Phi(x, u, t)` and its exact derivatives |
 //! | [`mpc`] | the MPC problem, SQP / RTI on Clarabel, the receding-horizon controller |
 //! | [`sim`] | the offline closed loop and its metrics |
+//! | [`sweep`] | parameter sweeps: axes over a base config, one closed-loop run and one row per point |
+//! | [`analysis`] | the seed's studies: Pareto fronts, bifurcations, orbits and spectra, LCS alignment, histograms |
 //! | [`ftle`] | flow maps of drifter grids and finite-time Lyapunov exponent fields |
 //! | [`compose`] | FTLE time series by composition of short flow maps |
 //! | [`ridges`] | FTLE ridges (repelling / attracting LCS) as polylines |
@@ -26,7 +28,7 @@
 //!
 //! | module | what it does |
 //! |---|---|
-//! | [`cli`] | `flowguide simulate / ftle / ftle-along / guide`: flags, JSON / CSV / `.npy`, PNG plots |
+//! | [`cli`] | `flowguide simulate / sweep / analyze / plot / ftle / ftle-along / guide`: flags, JSON / CSV / `.npy`, PNG / GIF figures |
 //! | [`link`] | MAVLink: frame codec, `udpin:` / `udpout:` links, routing, `.tlog` |
 //! | [`node`] | the guidance (companion computer, component 191): MPC, missions, parameters over MAVLink |
 //! | [`fsio`], [`wallclock`] | atomic file writes; the process clock |
@@ -58,6 +60,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod along;
+pub mod analysis;
 pub mod cli;
 pub mod compose;
 pub mod config;
@@ -71,4 +74,5 @@ pub mod mpc;
 pub mod node;
 pub mod ridges;
 pub mod sim;
+pub mod sweep;
 pub mod wallclock;

@@ -44,6 +44,9 @@ pub struct StepRecord {
     /// The predicted states `x_0..x_N`, if asked for.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub predicted: Option<Vec<Vec2>>,
+    /// The planned controls `u_0..u_{N-1}`, if predictions were asked for.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub predicted_controls: Option<Vec<Vec2>>,
 }
 
 /// Median, 95th percentile and maximum.
@@ -187,6 +190,7 @@ pub fn simulate<F: FlowField + ?Sized>(
             solve_ms: plan.solve_time_s * 1e3,
             status: status_name(&plan.status).to_string(),
             predicted: keep_predictions.then(|| plan.x.clone()),
+            predicted_controls: keep_predictions.then(|| plan.u.clone()),
         });
         x = step(flow, x, u, t, s.dt, sc.plant_substeps);
         progress(m + 1, m_total);

@@ -28,3 +28,25 @@ fn paper_toml_spells_out_the_defaults() {
         Config::from_toml_str(&std::fs::read_to_string(&path).unwrap(), "paper.toml").unwrap();
     assert_eq!(cfg, Config::default());
 }
+
+#[test]
+fn every_sweep_file_loads_with_its_base() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sweeps");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let sweep = flowguide::cli::sweep::load_sweep(&path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        // Every point's config validates.
+        for i in 0..sweep.len() {
+            sweep
+                .config(&sweep.point(i))
+                .unwrap_or_else(|e| panic!("{} point {i}: {e}", path.display()));
+        }
+        seen += 1;
+    }
+    assert!(seen >= 1, "no sweep files in {}", dir.display());
+}

@@ -340,6 +340,7 @@ pub fn score(
             solve_ms: 0.0,
             status: "mavlink".into(),
             predicted: None,
+            predicted_controls: None,
         });
     }
     let e0 = scalar(&energy, tau0_ms).unwrap_or(0.0);

@@ -12,11 +12,11 @@ use clap::Args;
 
 use super::output::write_atomic;
 use super::CliError;
-use crate::along::{crossings, FieldSeries};
+use crate::along::{self, crossings, FieldSeries};
 use crate::config::{check_min, validate_flow};
 use crate::flow::{DoubleGyre, FlowField};
-use crate::ftle::{ftle, validate_times, Grid, DEFAULT_STEP};
-use crate::ridges::{extract, RidgeSettings};
+use crate::ftle::{validate_times, Grid, DEFAULT_STEP};
+use crate::ridges::RidgeSettings;
 
 /// Arguments of `flowguide ftle-along`.
 #[derive(Debug, Clone, Args)]
@@ -96,23 +96,22 @@ pub fn run(a: &AlongArgs) -> Result<(), CliError> {
         .expect("static template"),
     );
     let settings = RidgeSettings::default();
-    let mut series = Vec::new();
-    for d in [a.duration.abs(), -a.duration.abs()] {
-        let mut fields = Vec::with_capacity(frames);
-        let mut ridges = Vec::with_capacity(frames);
-        for k in 0..frames {
-            let f = ftle(&flow, &grid, t_first + k as f64 * a.frame_step, d, a.step);
-            ridges.push(extract(&f, &settings));
-            fields.push(f);
-            bar.inc(1);
-        }
-        series.push(FieldSeries {
-            t0: t_first,
-            dt: a.frame_step,
-            fields,
-            ridges,
-        });
-    }
+    let series: Vec<FieldSeries> = [a.duration.abs(), -a.duration.abs()]
+        .into_iter()
+        .map(|d| {
+            along::series(
+                &flow,
+                &grid,
+                t_first,
+                a.frame_step,
+                frames,
+                d,
+                a.step,
+                &settings,
+                &mut || bar.inc(1),
+            )
+        })
+        .collect();
     bar.finish_and_clear();
     let (fwd, bwd) = (&series[0], &series[1]);
     let samples: Vec<serde_json::Value> = traj

@@ -6,11 +6,14 @@
 //! leaves no half-written file behind.
 
 pub mod along;
+pub mod analyze;
+pub mod figures;
 pub mod ftle;
 pub mod guide;
 pub mod output;
 pub mod plot;
 pub mod simulate;
+pub mod sweep;
 
 use clap::{Parser, Subcommand};
 
@@ -37,6 +40,12 @@ pub enum Command {
     Ftle(ftle::FtleArgs),
     /// Sample forward / backward FTLE along a simulated run and find its ridge crossings.
     FtleAlong(along::AlongArgs),
+    /// Run a parameter sweep (one closed-loop run per point, in parallel), or merge shards.
+    Sweep(sweep::SweepCmd),
+    /// Analyse a run (orbit, spectrum, histograms, FTLE crossings) or a sweep (fronts, bifurcations).
+    Analyze(analyze::AnalyzeArgs),
+    /// Draw one of the seed paper's figures (PNG; `animation` writes a GIF).
+    Plot(figures::PlotCmd),
     /// Run the MAVLink guidance (companion computer) against a vehicle, e.g. flowguide-sitl.
     Guide(guide::GuideArgs),
 }
@@ -176,5 +185,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Ftle(args) => ftle::run(&args),
         Command::FtleAlong(args) => along::run(&args),
         Command::Guide(args) => guide::run(&args),
+        Command::Sweep(cmd) => sweep::run(&cmd),
+        Command::Analyze(args) => analyze::run(&args),
+        Command::Plot(cmd) => figures::run(&cmd),
     }
 }

@@ -2,8 +2,8 @@
 //!
 //! The JSON document (`flowguide simulate --out`):
 //! `{"params": {...every resolved parameter...}, "summary": {...}, "trajectory": [{t, x, y,
-//! ux, uy, vx, vy, iterations, solve_ms, status[, predicted]}, ...]}`. Numbers are model units;
-//! `solve_ms` milliseconds.
+//! ux, uy, vx, vy, iterations, solve_ms, status[, predicted, predicted_controls]}, ...]}`.
+//! Numbers are model units; `solve_ms` milliseconds.
 
 use std::path::Path;
 

@@ -4,6 +4,7 @@
 //! quiver on a coarse grid, the trajectory as segments coloured by the instantaneous energy
 //! `|u|^2` (colour bar on the right), the start as a circle and the goal as a cross.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::CliError;
@@ -37,12 +38,12 @@ pub fn viridis(s: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-fn draw_err<E: std::fmt::Debug>(e: E) -> CliError {
+pub fn draw_err<E: std::fmt::Debug>(e: E) -> CliError {
     CliError::Other(format!("cannot draw the plot: {e:?}"))
 }
 
 /// A vertical colour bar from 0 to `max` in `area`, coloured by `colour(fraction)`.
-fn colour_bar<DB: DrawingBackend>(
+pub fn colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     caption: &str,
     max: f64,
@@ -122,48 +123,15 @@ pub fn trajectory_png(cfg: &Config, records: &[StepRecord]) -> Result<Vec<u8>, C
             .draw()
             .map_err(draw_err)?;
 
-        // Quiver of the flow at the final time.
-        let (nx, ny) = (40, 20);
-        let vmax = flow.max_speed().max(1e-12);
-        let cell = (d.x_max - d.x_min) / nx as f64;
-        let grey = RGBColor(170, 170, 170);
-        let mut arrows = Vec::new();
-        for i in 0..nx {
-            for j in 0..ny {
-                let x = d.x_min + (i as f64 + 0.5) * (d.x_max - d.x_min) / nx as f64;
-                let y = d.y_min + (j as f64 + 0.5) * (d.y_max - d.y_min) / ny as f64;
-                let v = flow.velocity([x, y], t_end);
-                let s = 0.9 * cell / vmax;
-                let tip = (x + v[0] * s, y + v[1] * s);
-                arrows.push(PathElement::new(vec![(x, y), tip], grey.stroke_width(1)));
-                // Arrow head: a short segment back from the tip, rotated.
-                let (dx, dy) = (tip.0 - x, tip.1 - y);
-                let len = dx.hypot(dy);
-                if len > 1e-9 {
-                    let (ux, uy) = (dx / len, dy / len);
-                    let h = 0.3 * len;
-                    for sgn in [-1.0, 1.0] {
-                        let back = (
-                            tip.0 - h * (ux * 0.87 - sgn * uy * 0.5),
-                            tip.1 - h * (uy * 0.87 + sgn * ux * 0.5),
-                        );
-                        arrows.push(PathElement::new(vec![tip, back], grey.stroke_width(1)));
-                    }
-                }
-            }
-        }
-        chart.draw_series(arrows).map_err(draw_err)?;
+        quiver(&mut chart, flow, t_end, 40)?;
 
         // Trajectory coloured by |u|^2.
-        let e: Vec<f64> = records.iter().map(|r| r.ux * r.ux + r.uy * r.uy).collect();
-        let emax = e.iter().cloned().fold(0.0f64, f64::max).max(1e-12);
-        let segs = records.windows(2).zip(&e).map(|(w, &ei)| {
-            PathElement::new(
-                vec![(w[0].x, w[0].y), (w[1].x, w[1].y)],
-                viridis(ei / emax).stroke_width(3),
-            )
-        });
-        chart.draw_series(segs).map_err(draw_err)?;
+        let emax = records
+            .iter()
+            .map(|r| r.ux * r.ux + r.uy * r.uy)
+            .fold(0.0f64, f64::max)
+            .max(1e-12);
+        energy_path(&mut chart, records, emax, 3)?;
         let s = cfg.scenario.start;
         let g = cfg.scenario.goal;
         chart
@@ -190,6 +158,68 @@ pub fn trajectory_png(cfg: &Config, records: &[StepRecord]) -> Result<Vec<u8>, C
     encode_png(&buf, WIDTH, HEIGHT)
 }
 
+/// A chart in model coordinates.
+pub type ModelChart<'a, 'b, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A grey quiver of `flow` at time `t` on `nx x nx/2` cells of the domain.
+pub fn quiver<DB: DrawingBackend>(
+    chart: &mut ModelChart<'_, '_, DB>,
+    flow: &crate::flow::DoubleGyre,
+    t: f64,
+    nx: usize,
+) -> Result<(), CliError> {
+    let d = flow.domain();
+    let ny = (nx / 2).max(1);
+    let vmax = flow.max_speed().max(1e-12);
+    let cell = (d.x_max - d.x_min) / nx as f64;
+    let grey = RGBColor(170, 170, 170);
+    let mut arrows = Vec::new();
+    for i in 0..nx {
+        for j in 0..ny {
+            let x = d.x_min + (i as f64 + 0.5) * (d.x_max - d.x_min) / nx as f64;
+            let y = d.y_min + (j as f64 + 0.5) * (d.y_max - d.y_min) / ny as f64;
+            let v = flow.velocity([x, y], t);
+            let s = 0.9 * cell / vmax;
+            let tip = (x + v[0] * s, y + v[1] * s);
+            arrows.push(PathElement::new(vec![(x, y), tip], grey.stroke_width(1)));
+            // Arrow head: two short segments back from the tip, at +-30 degrees.
+            let (dx, dy) = (tip.0 - x, tip.1 - y);
+            let len = dx.hypot(dy);
+            if len > 1e-9 {
+                let (ux, uy) = (dx / len, dy / len);
+                let h = 0.3 * len;
+                for sgn in [-1.0, 1.0] {
+                    let back = (
+                        tip.0 - h * (ux * 0.87 - sgn * uy * 0.5),
+                        tip.1 - h * (uy * 0.87 + sgn * ux * 0.5),
+                    );
+                    arrows.push(PathElement::new(vec![tip, back], grey.stroke_width(1)));
+                }
+            }
+        }
+    }
+    chart.draw_series(arrows).map_err(draw_err)?;
+    Ok(())
+}
+
+/// The trajectory of `records` as segments coloured by `|u|^2 / emax` (viridis).
+pub fn energy_path<DB: DrawingBackend>(
+    chart: &mut ModelChart<'_, '_, DB>,
+    records: &[StepRecord],
+    emax: f64,
+    width: u32,
+) -> Result<(), CliError> {
+    let segs = records.windows(2).map(|w| {
+        let e = w[0].ux * w[0].ux + w[0].uy * w[0].uy;
+        PathElement::new(
+            vec![(w[0].x, w[0].y), (w[1].x, w[1].y)],
+            viridis(e / emax).stroke_width(width),
+        )
+    });
+    chart.draw_series(segs).map_err(draw_err)?;
+    Ok(())
+}
+
 /// White to `dark` by `s` in [0, 1].
 fn ramp(s: f64, dark: (f64, f64, f64)) -> (f64, f64, f64) {
     let s = if s.is_finite() {
@@ -206,6 +236,47 @@ fn ramp(s: f64, dark: (f64, f64, f64)) -> (f64, f64, f64) {
 
 const FTLE_BLUE: (f64, f64, f64) = (8.0, 48.0, 107.0);
 const FTLE_RED: (f64, f64, f64) = (103.0, 0.0, 13.0);
+
+/// FTLE fields painted pixel by pixel over the chart's plotting area: forward in blue,
+/// backward in red, multiplied where both are given; `maxes` scale each to its darkest.
+/// With `levels`, each field's shade is rounded down to that many steps (flat areas keep
+/// animated GIFs small).
+pub fn ftle_background<DB: DrawingBackend>(
+    chart: &ModelChart<'_, '_, DB>,
+    fields: &[crate::ftle::FtleField],
+    maxes: &[f64],
+    levels: Option<u32>,
+) -> Result<(), CliError> {
+    let g = fields[0].grid;
+    let area = chart.plotting_area().strip_coord_spec();
+    let (pw, ph) = area.dim_in_pixel();
+    for py in 0..ph {
+        let j = ((1.0 - (py as f64 + 0.5) / ph as f64) * (g.ny - 1) as f64).round() as usize;
+        for px in 0..pw {
+            let i = ((px as f64 + 0.5) / pw as f64 * (g.nx - 1) as f64).round() as usize;
+            let mut c = (255.0, 255.0, 255.0);
+            for (f, m) in fields.iter().zip(maxes) {
+                let dark = if f.duration > 0.0 {
+                    FTLE_BLUE
+                } else {
+                    FTLE_RED
+                };
+                let mut v = f.sigma[j * g.nx + i] / m;
+                if let Some(l) = levels {
+                    v = (v * l as f64).floor() / l as f64;
+                }
+                let r = ramp(v, dark);
+                c = (c.0 * r.0 / 255.0, c.1 * r.1 / 255.0, c.2 * r.2 / 255.0);
+            }
+            area.draw_pixel(
+                (px as i32, py as i32),
+                &RGBColor(c.0 as u8, c.1 as u8, c.2 as u8),
+            )
+            .map_err(draw_err)?;
+        }
+    }
+    Ok(())
+}
 
 /// FTLE fields as the seed draws them: forward (repelling) in blue, backward (attracting) in
 /// red, overlaid multiplicatively when both are given; one colour bar per direction; ridges,
@@ -253,29 +324,7 @@ pub fn ftle_png(
             .draw()
             .map_err(draw_err)?;
         let maxes: Vec<f64> = fields.iter().map(|f| f.max().max(1e-12)).collect();
-        let area = chart.plotting_area().strip_coord_spec();
-        let (pw, ph) = area.dim_in_pixel();
-        for py in 0..ph {
-            let j = ((1.0 - (py as f64 + 0.5) / ph as f64) * (g.ny - 1) as f64).round() as usize;
-            for px in 0..pw {
-                let i = ((px as f64 + 0.5) / pw as f64 * (g.nx - 1) as f64).round() as usize;
-                let mut c = (255.0, 255.0, 255.0);
-                for (f, m) in fields.iter().zip(&maxes) {
-                    let dark = if f.duration > 0.0 {
-                        FTLE_BLUE
-                    } else {
-                        FTLE_RED
-                    };
-                    let r = ramp(f.sigma[j * g.nx + i] / m, dark);
-                    c = (c.0 * r.0 / 255.0, c.1 * r.1 / 255.0, c.2 * r.2 / 255.0);
-                }
-                area.draw_pixel(
-                    (px as i32, py as i32),
-                    &RGBColor(c.0 as u8, c.1 as u8, c.2 as u8),
-                )
-                .map_err(draw_err)?;
-            }
-        }
+        ftle_background(&chart, fields, &maxes, None)?;
         // Ridges (one list per field, if given) as black polylines.
         for list in ridges {
             for r in list {

@@ -1,0 +1,139 @@
+//! Distributions of the thrust against the flow along a run (the seed's Fig. 9 and its
+//! appendix): `|u|` against `|v|`, the heading of `dx/dt = v + u` against the flow's heading,
+//! and `u_x`, `u_y` against `v_x`, `v_y`.
+//!
+//! Each pair shares its bin edges so the two histograms can be overlaid. Headings are
+//! `atan2(north, east)` in degrees in `(-180, 180]`. Counts are step counts (each step lasts
+//! `dt`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::sim::StepRecord;
+
+/// A histogram on `edges` (`bins + 1` increasing values).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Histogram {
+    pub edges: Vec<f64>,
+    pub counts: Vec<u64>,
+}
+
+impl Histogram {
+    /// Counts of `values` in `bins` equal bins over `[lo, hi]` (values outside go to the end
+    /// bins; non-finite values are dropped).
+    pub fn of(values: impl IntoIterator<Item = f64>, lo: f64, hi: f64, bins: usize) -> Self {
+        let bins = bins.max(1);
+        let w = (hi - lo) / bins as f64;
+        let mut counts = vec![0u64; bins];
+        for v in values.into_iter().filter(|v| v.is_finite()) {
+            let k = ((v - lo) / w).floor();
+            let k = if k < 0.0 {
+                0
+            } else {
+                (k as usize).min(bins - 1)
+            };
+            counts[k] += 1;
+        }
+        Self {
+            edges: (0..=bins).map(|k| lo + k as f64 * w).collect(),
+            counts,
+        }
+    }
+
+    pub fn total(&self) -> u64 {
+        self.counts.iter().sum()
+    }
+}
+
+/// Two histograms on the same edges: the vehicle's quantity and the flow's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Pair {
+    pub vehicle: Histogram,
+    pub flow: Histogram,
+}
+
+/// The four pairs of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Histograms {
+    /// `|u|` against `|v|`.
+    pub speed: Pair,
+    /// Heading of `dx/dt` against the heading of `v` (degrees).
+    pub heading: Pair,
+    /// `u_x` against `v_x`.
+    pub east: Pair,
+    /// `u_y` against `v_y`.
+    pub north: Pair,
+    /// Fraction of steps with a thrust component at its bound (within 1%): bang-bang use.
+    pub saturated_fraction: f64,
+}
+
+/// The histograms of `records` with `bins` bins, for thrust bound `umax`.
+pub fn histograms(records: &[StepRecord], bins: usize, umax: f64) -> Histograms {
+    let vmax = records
+        .iter()
+        .map(|r| r.vx.hypot(r.vy).max(r.ux.hypot(r.uy)))
+        .fold(0.0f64, f64::max)
+        .max(1e-12);
+    let cmax = records
+        .iter()
+        .map(|r| r.vx.abs().max(r.vy.abs()).max(r.ux.abs()).max(r.uy.abs()))
+        .fold(0.0f64, f64::max)
+        .max(1e-12);
+    let pair = |f: &dyn Fn(&StepRecord) -> f64, g: &dyn Fn(&StepRecord) -> f64, lo, hi| Pair {
+        vehicle: Histogram::of(records.iter().map(f), lo, hi, bins),
+        flow: Histogram::of(records.iter().map(g), lo, hi, bins),
+    };
+    let heading = |n: f64, e: f64| n.atan2(e).to_degrees();
+    let saturated = records
+        .iter()
+        .filter(|r| r.ux.abs().max(r.uy.abs()) >= 0.99 * umax)
+        .count();
+    Histograms {
+        speed: pair(&|r| r.ux.hypot(r.uy), &|r| r.vx.hypot(r.vy), 0.0, vmax),
+        heading: pair(
+            &|r| heading(r.vy + r.uy, r.vx + r.ux),
+            &|r| heading(r.vy, r.vx),
+            -180.0,
+            180.0,
+        ),
+        east: pair(&|r| r.ux, &|r| r.vx, -cmax, cmax),
+        north: pair(&|r| r.uy, &|r| r.vy, -cmax, cmax),
+        saturated_fraction: saturated as f64 / records.len().max(1) as f64,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::trajectory::record;
+
+    #[test]
+    fn counts_land_in_their_bins_and_ends_catch_the_rest() {
+        let h = Histogram::of(
+            [0.05, 0.15, 0.15, 0.95, 1.0, 7.0, -3.0, f64::NAN],
+            0.0,
+            1.0,
+            10,
+        );
+        assert_eq!(h.edges.len(), 11);
+        assert_eq!(h.counts[0], 2); // 0.05 and -3
+        assert_eq!(h.counts[1], 2);
+        assert_eq!(h.counts[9], 3); // 0.95, 1.0, 7.0
+        assert_eq!(h.total(), 7);
+    }
+
+    #[test]
+    fn a_vehicle_holding_station_against_the_flow_points_opposite_and_has_zero_heading_spread() {
+        // Flow east at 0.1, thrust west at 0.1 (saturated): dx/dt = 0 -> heading atan2(0, 0) = 0.
+        let recs: Vec<StepRecord> = (0..50)
+            .map(|m| record(m as f64 * 0.1, [0.5, 0.5], [-0.1, 0.0], [0.1, 0.0]))
+            .collect();
+        let h = histograms(&recs, 20, 0.1);
+        assert_eq!(h.saturated_fraction, 1.0);
+        // u_x all in the first bin, v_x all in the last.
+        assert_eq!(h.east.vehicle.counts[0], 50);
+        assert_eq!(h.east.flow.counts[19], 50);
+        // Flow heading 0 degrees: the bin holding 0 in (-180, 180) with 20 bins is bin 10.
+        assert_eq!(h.heading.flow.counts[10], 50);
+        assert_eq!(h.speed.vehicle.counts, h.speed.flow.counts);
+    }
+}

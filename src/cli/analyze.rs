@@ -1,0 +1,313 @@
+//! `flowguide analyze INPUT --out ANALYSIS.json`: the numbers behind the seed's figures.
+//!
+//! INPUT is either a run document (`flowguide simulate --out`, JSON) or a sweep's rows
+//! (`flowguide sweep --out`, JSON lines, by the `.jsonl` extension).
+//!
+//! For a run: the approach ([`crate::analysis::trajectory`]), the settled orbit and energy
+//! spectrum ([`crate::analysis::orbit`]), the histograms ([`crate::analysis::histogram`]) and,
+//! with `--lcs`, forward / backward FTLE along the run, its ridge crossings and the alignment of
+//! energy spikes with repelling crossings ([`crate::analysis::lcs`]).
+//! For a sweep: the study ([`crate::analysis::study`]).
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use serde::Serialize;
+
+use super::output::write_atomic;
+use super::CliError;
+use crate::along::{self, crossings, Crossing};
+use crate::analysis::histogram::{histograms, Histograms};
+use crate::analysis::lcs::{alignment, AlignSettings, Alignment};
+use crate::analysis::orbit::{orbit, Orbit, OrbitSettings};
+use crate::analysis::study::{study, Study};
+use crate::analysis::trajectory::{approach, Approach, ApproachSettings};
+use crate::config::{check_min, Config};
+use crate::flow::FlowField;
+use crate::ftle::{validate_times, Grid, DEFAULT_STEP};
+use crate::ridges::RidgeSettings;
+use crate::sim::{StepRecord, Summary};
+
+/// The FTLE series computed along a run (for `--lcs` and the figures).
+#[derive(Debug, Clone, Args)]
+pub struct LcsArgs {
+    /// FTLE integration time |T| (both directions). The default, half a gyre period, gives
+    /// few clean ridges; |T| = 15 gives a finely filamented field with many more crossings.
+    #[arg(long = "ftle-duration", default_value_t = 5.0)]
+    pub ftle_duration: f64,
+    /// FTLE grid nodes in x.
+    #[arg(long = "ftle-nx", default_value_t = 201)]
+    pub nx: usize,
+    /// FTLE grid nodes in y.
+    #[arg(long = "ftle-ny", default_value_t = 101)]
+    pub ny: usize,
+    /// Time between FTLE frames (model time).
+    #[arg(long = "frame-step", default_value_t = 0.5)]
+    pub frame_step: f64,
+}
+
+/// Arguments of `flowguide analyze`.
+#[derive(Debug, Clone, Args)]
+pub struct AnalyzeArgs {
+    /// A run document (`.json`) or sweep rows (`.jsonl`).
+    pub input: PathBuf,
+    /// Also compute FTLE along the run and the energy-spike / ridge alignment.
+    #[arg(long)]
+    pub lcs: bool,
+    #[command(flatten)]
+    pub ftle: LcsArgs,
+    /// Histogram bins.
+    #[arg(long, default_value_t = 30)]
+    pub bins: usize,
+    /// Output JSON.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// A run document read back: its config and trajectory.
+pub struct RunDoc {
+    pub config: Config,
+    pub summary: Summary,
+    pub records: Vec<StepRecord>,
+}
+
+fn bad(msg: String) -> CliError {
+    CliError::Input(msg)
+}
+
+/// Reads a `flowguide simulate` document.
+pub fn read_run(path: &Path) -> Result<RunDoc, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
+        context: format!("cannot read run {}", path.display()),
+        source,
+    })?;
+    let doc: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| bad(format!("{} is not JSON: {e}", path.display())))?;
+    let mut params = doc["params"].clone();
+    if let Some(m) = params.as_object_mut() {
+        for k in ["r", "intervals", "steps"] {
+            m.remove(k);
+        }
+    }
+    let config: Config = serde_json::from_value(params)
+        .map_err(|e| bad(format!("{}: `params`: {e}", path.display())))?;
+    config.validate()?;
+    let summary: Summary = serde_json::from_value(doc["summary"].clone())
+        .map_err(|e| bad(format!("{}: `summary`: {e}", path.display())))?;
+    let records: Vec<StepRecord> = serde_json::from_value(doc["trajectory"].clone())
+        .map_err(|e| bad(format!("{}: `trajectory`: {e}", path.display())))?;
+    for (m, r) in records.iter().enumerate() {
+        let v = [r.t, r.x, r.y, r.ux, r.uy, r.vx, r.vy];
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(bad(format!(
+                "{}: `trajectory[{m}]` has a non-finite number",
+                path.display()
+            )));
+        }
+    }
+    if records.len() < 2 {
+        return Err(bad(format!(
+            "{}: the trajectory needs at least 2 points",
+            path.display()
+        )));
+    }
+    Ok(RunDoc {
+        config,
+        summary,
+        records,
+    })
+}
+
+/// Forward and backward FTLE series over a run's span, with a progress bar.
+pub fn run_series(
+    cfg: &Config,
+    records: &[StepRecord],
+    a: &LcsArgs,
+) -> Result<[along::FieldSeries; 2], CliError> {
+    let flow = &cfg.flow;
+    let grid = Grid::over(flow.domain(), a.nx, a.ny);
+    grid.validate(&flow.domain())?;
+    let (t_first, t_last) = (records[0].t, records[records.len() - 1].t);
+    validate_times(t_first, a.ftle_duration, DEFAULT_STEP)?;
+    check_min("ftle.frame_step", a.frame_step, 0.0, true)?;
+    let frames = ((t_last - t_first) / a.frame_step).ceil() as usize + 1;
+    if frames > 20_000 {
+        return Err(bad("invalid `--frame-step`: more than 20000 frames".into()));
+    }
+    let bar = indicatif::ProgressBar::new(2 * frames as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} FTLE fields  {per_sec}  eta {eta}",
+        )
+        .expect("static template"),
+    );
+    let rs = RidgeSettings::default();
+    let d = a.ftle_duration.abs();
+    let mk = |dur: f64| {
+        along::series(
+            flow,
+            &grid,
+            t_first,
+            a.frame_step,
+            frames,
+            dur,
+            DEFAULT_STEP,
+            &rs,
+            &mut || bar.inc(1),
+        )
+    };
+    let out = [mk(d), mk(-d)];
+    bar.finish_and_clear();
+    Ok(out)
+}
+
+/// FTLE along a run.
+#[derive(Debug, Serialize)]
+pub struct LcsReport {
+    pub ftle_duration: f64,
+    pub frame_step: f64,
+    pub grid: [usize; 2],
+    /// Forward / backward FTLE at each step's position and time.
+    pub ftle_forward: Vec<f64>,
+    pub ftle_backward: Vec<f64>,
+    pub crossings: Vec<Crossing>,
+    /// Energy spikes against repelling-ridge crossings.
+    pub repelling_alignment: Alignment,
+}
+
+/// A run's analysis.
+#[derive(Debug, Serialize)]
+pub struct RunAnalysis {
+    pub summary: Summary,
+    pub approach: Approach,
+    pub orbit: Orbit,
+    pub histograms: Histograms,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lcs: Option<LcsReport>,
+}
+
+/// The LCS report of a run.
+pub fn lcs_report(
+    records: &[StepRecord],
+    series: &[along::FieldSeries; 2],
+    a: &LcsArgs,
+) -> LcsReport {
+    let traj: Vec<(f64, f64, f64)> = records.iter().map(|r| (r.t, r.x, r.y)).collect();
+    let mut all = crossings(&traj, &series[0], "repelling");
+    let rep: Vec<f64> = all.iter().map(|c| c.t).collect();
+    all.extend(crossings(&traj, &series[1], "attracting"));
+    all.sort_by(|p, q| p.t.total_cmp(&q.t));
+    let t: Vec<f64> = records.iter().map(|r| r.t).collect();
+    let e: Vec<f64> = records.iter().map(|r| r.ux * r.ux + r.uy * r.uy).collect();
+    LcsReport {
+        ftle_duration: a.ftle_duration,
+        frame_step: a.frame_step,
+        grid: [a.nx, a.ny],
+        ftle_forward: traj
+            .iter()
+            .map(|&(t, x, y)| series[0].sample(x, y, t))
+            .collect(),
+        ftle_backward: traj
+            .iter()
+            .map(|&(t, x, y)| series[1].sample(x, y, t))
+            .collect(),
+        crossings: all,
+        repelling_alignment: alignment(&t, &e, &rep, &AlignSettings::default()),
+    }
+}
+
+/// The whole analysis of a run document.
+pub fn analyze_run(
+    doc: &RunDoc,
+    lcs: Option<&LcsArgs>,
+    bins: usize,
+) -> Result<RunAnalysis, CliError> {
+    let cfg = &doc.config;
+    let lcs = match lcs {
+        Some(a) => {
+            let s = run_series(cfg, &doc.records, a)?;
+            Some(lcs_report(&doc.records, &s, a))
+        }
+        None => None,
+    };
+    Ok(RunAnalysis {
+        summary: doc.summary.clone(),
+        approach: approach(
+            &doc.records,
+            cfg.scenario.goal,
+            &ApproachSettings::default(),
+        ),
+        orbit: orbit(
+            &doc.records,
+            cfg.scenario.goal,
+            cfg.flow.omega,
+            &OrbitSettings::default(),
+        ),
+        histograms: histograms(&doc.records, bins, cfg.mpc.umax),
+        lcs,
+    })
+}
+
+/// Reads sweep rows (a JSON-lines file).
+pub fn read_sweep_rows(path: &Path) -> Result<Vec<crate::sweep::Row>, CliError> {
+    if !path.exists() {
+        return Err(bad(format!("no such sweep file: {}", path.display())));
+    }
+    Ok(super::sweep::read_rows(path)?.0)
+}
+
+/// Runs `flowguide analyze`.
+pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
+    if a.bins == 0 || a.bins > 10_000 {
+        return Err(bad("invalid `--bins`: must be in 1..=10000".into()));
+    }
+    let bytes = if a.input.extension().is_some_and(|e| e == "jsonl") {
+        let rows = read_sweep_rows(&a.input)?;
+        let s: Study = study(&rows);
+        println!(
+            "{} rows ({} failed): {} fronts, {} knees, {} bifurcations along R/Q, {} along T_H",
+            s.rows,
+            s.failed,
+            s.fronts.len(),
+            s.fronts.iter().filter(|f| f.knee.is_some()).count(),
+            s.along_r_over_q
+                .iter()
+                .map(|g| g.bifurcations.len())
+                .sum::<usize>(),
+            s.along_horizon
+                .iter()
+                .map(|g| g.bifurcations.len())
+                .sum::<usize>(),
+        );
+        serde_json::to_vec_pretty(&s)
+    } else {
+        let doc = read_run(&a.input)?;
+        let r = analyze_run(&doc, a.lcs.then_some(&a.ftle), a.bins)?;
+        println!(
+            "approach {} (turns {:.2}), orbit period {} ({}), radius {:.3}{}",
+            r.approach.class,
+            r.approach.right_gyre_turns,
+            r.orbit
+                .period
+                .map(|p| format!("{p:.2}"))
+                .unwrap_or_else(|| "none".into()),
+            r.orbit.locked.as_deref().unwrap_or("not locked"),
+            r.orbit.mean_radius,
+            r.lcs
+                .as_ref()
+                .map(|l| format!(
+                    ", {} spikes, {:.0}% at repelling crossings (baseline {:.0}%, p = {:.3})",
+                    l.repelling_alignment.spikes.len(),
+                    100.0 * l.repelling_alignment.aligned_fraction,
+                    100.0 * l.repelling_alignment.baseline_fraction,
+                    l.repelling_alignment.p_value
+                ))
+                .unwrap_or_default()
+        );
+        serde_json::to_vec_pretty(&r)
+    }
+    .map_err(|e| CliError::Other(format!("cannot encode JSON: {e}")))?;
+    let mut bytes = bytes;
+    bytes.push(b'\n');
+    write_atomic(&a.out, &bytes)
+}
