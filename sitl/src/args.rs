@@ -30,3 +30,50 @@ pub fn gcs_endpoints(urls: &[String]) -> Result<Vec<Endpoint>, CliError> {
         })
         .collect()
 }
+
+/// Faults injected on the companion link (see [`crate::faults`]); times are vehicle seconds.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct FaultArgs {
+    /// Fraction of datagrams from the guidance dropped.
+    #[arg(long = "loss-in", default_value_t = 0.0)]
+    pub loss_in: f64,
+    /// Fraction of datagrams to the guidance dropped.
+    #[arg(long = "loss-out", default_value_t = 0.0)]
+    pub loss_out: f64,
+    /// Delay of every datagram each way (vehicle s).
+    #[arg(long = "latency-s", default_value_t = 0.0)]
+    pub latency_s: f64,
+    /// Extra uniform delay in [0, J) (vehicle s).
+    #[arg(long = "jitter-s", default_value_t = 0.0)]
+    pub jitter_s: f64,
+    /// A silent window START,LENGTH (vehicle s): nothing crosses the link (repeat for several).
+    #[arg(long = "silence", value_parser = parse_window)]
+    pub silence: Vec<(f64, f64)>,
+    /// Seed of the loss and jitter draws.
+    #[arg(long = "fault-seed", default_value_t = 1)]
+    pub seed: u64,
+}
+
+fn parse_window(s: &str) -> Result<(f64, f64), String> {
+    let (a, b) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected START,LENGTH, got `{s}`"))?;
+    let p = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("`{v}`: {e}"));
+    Ok((p(a)?, p(b)?))
+}
+
+impl FaultArgs {
+    /// The validated fault settings.
+    pub fn settings(&self) -> Result<crate::faults::FaultSettings, CliError> {
+        let s = crate::faults::FaultSettings {
+            loss_in: self.loss_in,
+            loss_out: self.loss_out,
+            latency_s: self.latency_s,
+            jitter_s: self.jitter_s,
+            silences: self.silence.clone(),
+            seed: self.seed,
+        };
+        s.validate()?;
+        Ok(s)
+    }
+}

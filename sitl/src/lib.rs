@@ -6,6 +6,7 @@
 //! |---|---|
 //! | [`vehicle`] | physics (flow + commanded velocity, RK4, fixed step), modes, arming, setpoints (pure) |
 //! | [`node`] | the vehicle's MAVLink side: links, routing, commands, telemetry, vehicle clock |
+//! | [`faults`] | loss, latency, jitter and silent windows injected on the companion link (pure) |
 //! | [`args`] | what the binaries parse alike (config with speedup, GCS links) |
 //! | [`mission_run`] | vehicle + guidance + a ground-station role in one process: a whole mission |
 //!
@@ -13,6 +14,7 @@
 //! MAVProxy and QGroundControl name its modes: MANUAL 0, HOLD 4, GUIDED 15.
 
 pub mod args;
+pub mod faults;
 pub mod mission_run;
 pub mod node;
 pub mod vehicle;

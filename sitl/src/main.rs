@@ -30,6 +30,8 @@ struct Args {
     /// Write every frame in and out to this pymavlink `.tlog` (vehicle-time stamps).
     #[arg(long)]
     tlog: Option<PathBuf>,
+    #[command(flatten)]
+    faults: args::FaultArgs,
 }
 
 fn main() {
@@ -48,6 +50,7 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
     let fail = |e: CliError| (e.exit_code(), anyhow::anyhow!(e));
     let cfg = args::config(args.config.as_deref(), args.speedup).map_err(fail)?;
     let gcs = args::gcs_endpoints(&args.gcs).map_err(fail)?;
+    let faults = args.faults.settings().map_err(fail)?;
     let companion: Endpoint = args
         .companion
         .parse()
@@ -81,6 +84,7 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
         );
         let options = RunOptions {
             late_after_s: cfg.mpc.dt * cfg.frames.time_scale_s,
+            faults,
         };
         let shutdown = async {
             let _ = tokio::signal::ctrl_c().await;

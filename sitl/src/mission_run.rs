@@ -188,6 +188,8 @@ pub struct RunnerOptions {
     pub out_dir: PathBuf,
     /// Show a progress bar.
     pub progress: bool,
+    /// Faults on the link between the vehicle and the guidance.
+    pub faults: crate::faults::FaultSettings,
 }
 
 /// Why a mission run failed.
@@ -547,6 +549,7 @@ pub async fn run(
     // Vehicle and guidance each get a thread and a runtime of their own, as separate
     // processes would, so neither's work delays the other's clock.
     let vcfg = cfg.clone();
+    let vfaults = opts.faults.clone();
     let vstop = stopped(stop_rx.clone());
     let (gcs_eps, comp_port) = (gcs_eps, companion_port);
     let vehicle = std::thread::spawn(move || {
@@ -562,6 +565,7 @@ pub async fn run(
             };
             let options = RunOptions {
                 late_after_s: vcfg.mpc.dt * vcfg.frames.time_scale_s,
+                faults: vfaults,
             };
             let flow = vcfg.flow;
             Ok::<_, std::io::Error>(node::run(&flow, &vcfg, links, Some(vt), options, vstop).await)

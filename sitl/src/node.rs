@@ -10,6 +10,9 @@
 //!
 //! Links: `gcs` links (several) and one `companion` link. Frames are routed between them by
 //! the rules of [`flowguide::link::route`]; frames addressed to the vehicle are handled here.
+//!
+//! Faults ([`crate::faults`]), when set, act on the companion link only: datagrams to and from
+//! the guidance are dropped or held back in vehicle time; ground-station links stay clean.
 
 use std::collections::BTreeMap;
 use std::future::Future;
@@ -27,6 +30,7 @@ use flowguide::link::udp::UdpLink;
 use mavlink::dialects::common::*;
 use tokio::sync::mpsc;
 
+use crate::faults::{Direction, FaultCounts, FaultSettings, Faults};
 use crate::vehicle::{mode_name, SetpointOutcome, Vehicle};
 
 /// Vehicle system id.
@@ -77,6 +81,8 @@ pub struct VehicleReport {
     pub late_setpoints: u64,
     /// Vehicle time given up because the host could not keep up with the speedup (s).
     pub slipped_s: f64,
+    /// What the injected faults did.
+    pub faults: FaultCounts,
 }
 
 /// The links a vehicle talks on.
@@ -91,6 +97,16 @@ pub struct RunOptions {
     /// A setpoint arriving later than this after the report it was planned from counts as
     /// late (vehicle s). Default: one MPC step, `mpc.dt * T_s`.
     pub late_after_s: f64,
+    /// Faults on the companion link (default none).
+    pub faults: FaultSettings,
+}
+
+/// A datagram held back by the link's latency.
+enum Held {
+    /// To be received from link `.0`.
+    In(usize, Vec<u8>),
+    /// To be sent on link `.0`.
+    Out(usize, Vec<u8>),
 }
 
 struct Node<'a, F: FlowField> {
@@ -109,6 +125,12 @@ struct Node<'a, F: FlowField> {
     last_planned_ms: Option<u32>,
     last_lag_s: f64,
     late_after_s: f64,
+    /// Index of the companion link in `links`, if there is one.
+    companion: Option<usize>,
+    faults: Option<Faults>,
+    /// Held datagrams by (release vehicle time in µs, sequence).
+    held: BTreeMap<(u64, u64), Held>,
+    held_seq: u64,
 }
 
 fn unix_us() -> u64 {
@@ -138,18 +160,68 @@ impl<'a, F: FlowField> Node<'a, F> {
     async fn send_all(&mut self, msg: &MavMessage) {
         let bytes = self.id.frame(msg);
         self.log(&bytes);
-        for l in &self.links {
-            if let Err(e) = l.send(&bytes).await {
-                tracing::warn!(link = %l.endpoint, error = %e, "send failed");
-            }
+        for i in 0..self.links.len() {
+            self.send_raw(i, &bytes).await;
         }
     }
 
     async fn send_to(&mut self, link: usize, msg: &MavMessage) {
         let bytes = self.id.frame(msg);
         self.log(&bytes);
-        if let Err(e) = self.links[link].send(&bytes).await {
+        self.send_raw(link, &bytes).await;
+    }
+
+    /// The fate of a datagram crossing `link` now: `None` dropped, `Some(0)` at once, else its
+    /// release time (vehicle µs).
+    fn fate(&mut self, link: usize, dir: Direction) -> Option<u64> {
+        let tau_us = self.v.tau_us;
+        match self.faults.as_mut() {
+            Some(f) if Some(link) == self.companion => f
+                .fate(dir, tau_us as f64 * 1e-6)
+                .map(|d| if d > 0.0 { tau_us + (d * 1e6).round() as u64 } else { 0 }),
+            _ => Some(0),
+        }
+    }
+
+    fn hold(&mut self, release_us: u64, h: Held) {
+        self.held_seq += 1;
+        self.held.insert((release_us, self.held_seq), h);
+    }
+
+    /// Sends `bytes` on `link` through its faults.
+    async fn send_raw(&mut self, link: usize, bytes: &[u8]) {
+        match self.fate(link, Direction::Out) {
+            None => {}
+            Some(0) => self.send_now(link, bytes).await,
+            Some(t) => self.hold(t, Held::Out(link, bytes.to_vec())),
+        }
+    }
+
+    async fn send_now(&self, link: usize, bytes: &[u8]) {
+        if let Err(e) = self.links[link].send(bytes).await {
             tracing::warn!(link = %self.links[link].endpoint, error = %e, "send failed");
+        }
+    }
+
+    /// A datagram received on `link`, through its faults.
+    async fn receive(&mut self, link: usize, bytes: Vec<u8>) {
+        match self.fate(link, Direction::In) {
+            None => {}
+            Some(0) => self.on_datagram(link, &bytes).await,
+            Some(t) => self.hold(t, Held::In(link, bytes)),
+        }
+    }
+
+    /// Delivers the held datagrams whose time has come.
+    async fn release_held(&mut self) {
+        while let Some(entry) = self.held.first_entry() {
+            if entry.key().0 > self.v.tau_us {
+                break;
+            }
+            match entry.remove() {
+                Held::In(link, bytes) => self.on_datagram(link, &bytes).await,
+                Held::Out(link, bytes) => self.send_now(link, &bytes).await,
+            }
         }
     }
 
@@ -306,6 +378,7 @@ impl<'a, F: FlowField> Node<'a, F> {
     async fn advance(&mut self, target_us: u64) {
         let h = (self.cfg.vehicle.physics_step_s * 1e6).round() as u64;
         while self.v.tau_us + h <= target_us {
+            self.release_held().await;
             if self.v.step(self.flow, h) {
                 self.report.setpoint_timeouts += 1;
                 tracing::warn!(tau = self.v.tau_s(), "setpoint timeout");
@@ -358,9 +431,7 @@ impl<'a, F: FlowField> Node<'a, F> {
             }
             for to in self.routes.forward_to(link, &f.msg, self.links.len()) {
                 self.report.forwarded += 1;
-                if let Err(e) = self.links[to].send(&f.raw).await {
-                    tracing::warn!(error = %e, "forward failed");
-                }
+                self.send_raw(to, &f.raw).await;
             }
             if is_for(&f.msg, SYS, COMP) {
                 self.handle(link, &f).await;
@@ -575,9 +646,10 @@ pub async fn run<F: FlowField + Sync>(
     shutdown: impl Future<Output = ()>,
 ) -> VehicleReport {
     let mut all: Vec<Arc<UdpLink>> = links.gcs.into_iter().map(Arc::new).collect();
-    if let Some(c) = links.companion {
+    let companion = links.companion.map(|c| {
         all.push(Arc::new(c));
-    }
+        all.len() - 1
+    });
     let (tx, mut rx) = mpsc::channel::<(usize, Vec<u8>)>(4096);
     let mut readers = Vec::new();
     for (i, l) in all.iter().enumerate() {
@@ -622,6 +694,10 @@ pub async fn run<F: FlowField + Sync>(
         last_planned_ms: None,
         last_lag_s: 0.0,
         late_after_s: options.late_after_s,
+        companion,
+        faults: options.faults.any().then(|| Faults::new(options.faults.clone())),
+        held: BTreeMap::new(),
+        held_seq: 0,
     };
     for &(id, _) in STREAMS {
         let iv = node.default_interval(id);
@@ -646,10 +722,10 @@ pub async fn run<F: FlowField + Sync>(
             // Frames first: whatever has arrived is applied before vehicle time moves on.
             biased;
             _ = &mut shutdown => break,
-            Some((link, bytes)) = rx.recv() => node.on_datagram(link, &bytes).await,
+            Some((link, bytes)) = rx.recv() => node.receive(link, bytes).await,
             _ = tick.tick() => {
                 while let Ok((link, bytes)) = rx.try_recv() {
-                    node.on_datagram(link, &bytes).await;
+                    node.receive(link, bytes).await;
                 }
                 let mut target = (wall0.elapsed().as_secs_f64() * speedup * 1e6) as u64 - slipped_us;
                 if target > node.v.tau_us + max_catch_up_us {
@@ -675,6 +751,7 @@ pub async fn run<F: FlowField + Sync>(
     node.report.slipped_s = slipped_us as f64 * 1e-6;
     node.report.energy = node.v.energy;
     node.report.frames_dropped = node.stats.dropped();
+    node.report.faults = node.faults.as_ref().map(|f| f.counts).unwrap_or_default();
     tracing::info!(report = ?node.report, "vehicle stopped");
     node.report
 }

@@ -29,6 +29,7 @@ fn mavlink_mission_matches_the_offline_loop() {
         gcs: vec![],
         out_dir: dir.path().to_path_buf(),
         progress: false,
+        faults: Default::default(),
     };
     let rt = tokio::runtime::Runtime::new().unwrap();
     let s = rt.block_on(run(&cfg, &mission, &opts)).unwrap();

@@ -31,6 +31,8 @@ struct Args {
     /// No progress bar.
     #[arg(long)]
     no_progress: bool,
+    #[command(flatten)]
+    faults: args::FaultArgs,
 }
 
 fn main() {
@@ -66,6 +68,7 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
         gcs,
         out_dir: args.out.clone(),
         progress: !args.no_progress,
+        faults: args.faults.settings().map_err(fail)?,
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

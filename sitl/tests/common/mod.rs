@@ -131,7 +131,10 @@ impl Vehicle {
                     companion: Some(companion),
                 };
                 let tlog = tlog.map(|p| TlogWriter::create(&p).unwrap());
-                let options = RunOptions { late_after_s: 8.0 };
+                let options = RunOptions {
+                    late_after_s: 8.0,
+                    faults: Default::default(),
+                };
                 let mut rx = rx;
                 let flow = cfg.flow;
                 run(&flow, &cfg, links, tlog, options, async move {
