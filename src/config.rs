@@ -168,6 +168,11 @@ pub struct GuidanceSettings {
     pub waypoint_radius_m: f64,
     /// Where the mission and the parameters are persisted. Default `flowguide-state`.
     pub state_dir: String,
+    /// System ids of the ground stations whose writes (commands, mission uploads and edits,
+    /// parameter sets) the guidance obeys; others are refused and counted, reads are answered
+    /// to anyone. Default `[255]` (pymavlink, MAVProxy and QGroundControl's default, and
+    /// ArduPilot's SYSID_MYGCS).
+    pub trusted_gcs: Vec<u8>,
 }
 
 impl Default for GuidanceSettings {
@@ -175,6 +180,7 @@ impl Default for GuidanceSettings {
         Self {
             waypoint_radius_m: 5.0,
             state_dir: "flowguide-state".into(),
+            trusted_gcs: vec![255],
         }
     }
 }

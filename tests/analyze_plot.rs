@@ -1,28 +1,10 @@
 //! `flowguide analyze` and `flowguide plot`: the numbers and figures from a run and a sweep,
 //! and bad input refused with exit code 2 and the field named.
 
+mod common;
+
+use common::cli::{flowguide, ok, s};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn flowguide(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flowguide"))
-        .args(args)
-        .output()
-        .expect("flowguide runs")
-}
-
-fn ok(o: &Output) {
-    assert!(
-        o.status.success(),
-        "exit {:?}: {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 const PNG_MAGIC: &[u8] = b"\x89PNG\r\n\x1a\n";
 const GIF_MAGIC: &[u8] = b"GIF89a";

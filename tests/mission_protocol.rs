@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::from_gcs;
+use common::{from_gcs, loiter_item, mission_count};
 use flowguide::config::Config;
 use flowguide::link::MavMessage;
 use flowguide::mpc::NoClock;
@@ -20,20 +20,11 @@ fn requests(out: &[MavMessage]) -> Vec<u16> {
         .collect()
 }
 
-fn count(n: u16) -> MavMessage {
-    MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-        count: n,
-        target_system: 1,
-        target_component: 191,
-        ..Default::default()
-    })
-}
-
 #[test]
 fn silence_is_met_with_resends_then_a_cancel() {
     let cfg = Config::default();
     let mut g = Guidance::new(cfg.flow, &cfg, None).unwrap();
-    let out = g.on_frame_inline(&from_gcs(count(2)), 0.0, &NoClock);
+    let out = g.on_frame_inline(&from_gcs(mission_count(2)), 0.0, &NoClock);
     assert_eq!(requests(&out), vec![0]);
     // Nothing before the resend interval.
     assert!(g.on_timer(MISSION_RESEND_S * 0.5).is_empty());
@@ -54,21 +45,8 @@ fn silence_is_met_with_resends_then_a_cancel() {
 fn download_and_out_of_range_requests() {
     let cfg = Config::default();
     let mut g = Guidance::new(cfg.flow, &cfg, None).unwrap();
-    g.on_frame_inline(&from_gcs(count(1)), 0.0, &NoClock);
-    let out = g.on_frame_inline(
-        &from_gcs(MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
-            seq: 0,
-            command: MavCmd::MAV_CMD_NAV_LOITER_UNLIM,
-            frame: MavFrame::MAV_FRAME_LOCAL_NED,
-            x: 500_000,
-            y: 500_000,
-            target_system: 1,
-            target_component: 191,
-            ..Default::default()
-        })),
-        0.1,
-        &NoClock,
-    );
+    g.on_frame_inline(&from_gcs(mission_count(1)), 0.0, &NoClock);
+    let out = g.on_frame_inline(&from_gcs(loiter_item(0, 500_000, 500_000)), 0.1, &NoClock);
     assert!(out.iter().any(|m| matches!(m, MavMessage::MISSION_ACK(a)
         if a.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED)));
     let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {

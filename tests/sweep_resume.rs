@@ -1,25 +1,12 @@
 //! `flowguide sweep`: an interrupted sweep resumes to the same rows as an uninterrupted one,
 //! and shards merged equal one whole run, row for row (byte for byte with `--no-timing`).
 
+mod common;
+
+use common::cli::{flowguide, ok, s};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::time::{Duration, Instant};
-
-fn flowguide(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flowguide"))
-        .args(args)
-        .output()
-        .expect("flowguide runs")
-}
-
-fn ok(o: &Output) {
-    assert!(
-        o.status.success(),
-        "exit {:?}: {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
 
 /// A sweep of `horizons x r_over_q` short runs (`duration` model time).
 fn spec(dir: &Path, name: &str, horizons: &str, rq: &str, duration: f64) -> PathBuf {
@@ -34,10 +21,6 @@ fn spec(dir: &Path, name: &str, horizons: &str, rq: &str, duration: f64) -> Path
     )
     .unwrap();
     p
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 #[test]

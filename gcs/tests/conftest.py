@@ -55,12 +55,16 @@ class Sitl:
         self.url = f"udpin:127.0.0.1:{self.gcs_port}"
         self.state_dir = tmp / "state"
         self.vehicle_tlog = tmp / "vehicle.tlog"
+        self.vehicle = None
+        self.start_vehicle()
+        self.guidance = None
+        self.start_guidance()
+
+    def start_vehicle(self):
         self.vehicle = subprocess.Popen(
             [str(SITL), "--config", str(self.config), "--gcs", f"udpout:127.0.0.1:{self.gcs_port}",
              "--companion", f"udpin:127.0.0.1:{self.companion_port}", "--tlog", str(self.vehicle_tlog)],
-            stderr=open(tmp / "vehicle.log", "w"))
-        self.guidance = None
-        self.start_guidance()
+            stderr=open(self.tmp / "vehicle.log", "a"))
 
     def start_guidance(self):
         self.guidance = subprocess.Popen(

@@ -1,4 +1,7 @@
-"""Mission and parameters survive a guidance restart."""
+"""Mission and parameters survive a guidance restart, even a SIGKILL mid-mission; a
+restarted vehicle is re-synchronised."""
+
+import math
 
 import fgcs
 
@@ -15,3 +18,51 @@ def test_params_and_mission_survive_a_restart(sitl, gcs):
     assert fgcs.param_get(gcs, "MPC_HORIZON") == 6.0
     down = fgcs.download(gcs)
     assert [(i.command, i.x, i.y) for i in down] == [(wire[1], wire[4], wire[5])]
+
+
+def test_a_killed_guidance_resumes_the_mission_from_its_current_item(sitl, gcs):
+    """SIGKILL mid-mission (no chance to save anything then): the restarted guidance comes back
+    with the persisted parameters and mission, at the item it was flying, and flies on."""
+    assert fgcs.param_set(gcs, "MPC_R_OVER_Q", 3.0)[0] == 3.0
+    specs = [{"command": "waypoint", "model": [0.5, 0.5], "radius_m": 3.0},
+             {"command": "waypoint", "model": [0.45, 0.55], "radius_m": 8.0},
+             {"command": "loiter_unlim", "model": [0.5, 0.5]}]
+    assert fgcs.upload(gcs, [fgcs.item_wire(i, s, 100.0) for i, s in enumerate(specs)]) \
+        == mav.MAV_MISSION_ACCEPTED
+    fgcs.set_guided_and_arm(gcs)
+    assert fgcs.command_long(gcs, fgcs.GUIDANCE, mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_ACCEPTED
+    # MISSION_CURRENT repeats every second, so a lost datagram does not lose the news.
+    fgcs.wait(gcs, "MISSION_CURRENT", lambda c: fgcs.from_guidance(c) and c.seq == 1, timeout=60)
+    sitl.guidance.kill()
+    sitl.guidance.wait(timeout=10)
+    sitl.start_guidance()
+    fgcs.wait(gcs, "HEARTBEAT", fgcs.from_guidance, timeout=10, what="the restarted guidance")
+    cur = fgcs.wait(gcs, "MISSION_CURRENT", fgcs.from_guidance, timeout=10)
+    assert cur.seq == 1
+    assert fgcs.param_get(gcs, "MPC_R_OVER_Q") == 3.0
+    # It plans again (its solve-time report) and flies on to the last item.
+    fgcs.named(gcs, "MPC_MS", timeout=10)
+    fgcs.wait(gcs, "MISSION_CURRENT", lambda c: fgcs.from_guidance(c) and c.seq == 2, timeout=60)
+
+
+def test_a_restarted_vehicle_is_resynchronised(sitl, gcs):
+    """The vehicle process dies and a new one boots on the same ports: its clock starts again,
+    the guidance says it re-synchronised, and once re-armed in GUIDED it steers again."""
+    wire = fgcs.item_wire(0, {"command": "loiter_unlim", "model": [0.5, 0.5]}, 100.0)
+    assert fgcs.upload(gcs, [wire]) == mav.MAV_MISSION_ACCEPTED
+    fgcs.set_guided_and_arm(gcs)
+    assert fgcs.command_long(gcs, fgcs.GUIDANCE, mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_ACCEPTED
+    before = fgcs.position(gcs)
+    fgcs.named(gcs, "MPC_MS", timeout=10)
+    sitl.vehicle.kill()
+    sitl.vehicle.wait(timeout=10)
+    sitl.start_vehicle()
+    after = fgcs.wait(gcs, "LOCAL_POSITION_NED", lambda p: p.time_boot_ms < before.time_boot_ms,
+                      timeout=15, what="a position from the new boot")
+    assert after.time_boot_ms < before.time_boot_ms
+    fgcs.wait(gcs, "STATUSTEXT", lambda t: fgcs.from_guidance(t) and "clock went back" in t.text,
+              timeout=15, what="the guidance's re-synchronisation")
+    fgcs.set_guided_and_arm(gcs)
+    sp = fgcs.wait(gcs, "POSITION_TARGET_LOCAL_NED", lambda p: p.get_srcComponent() == 1
+                   and math.hypot(p.vx, p.vy) > 0, timeout=15, what="setpoints on the new boot")
+    assert sp.time_boot_ms >= after.time_boot_ms

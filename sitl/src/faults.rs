@@ -39,7 +39,10 @@ pub struct FaultSettings {
 impl FaultSettings {
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), InvalidField> {
-        for (name, p) in [("faults.loss_in", self.loss_in), ("faults.loss_out", self.loss_out)] {
+        for (name, p) in [
+            ("faults.loss_in", self.loss_in),
+            ("faults.loss_out", self.loss_out),
+        ] {
             check_min(name, p, 0.0, false)?;
             if p > 1.0 {
                 return Err(invalid(name, format!("must be <= 1, got {p}")));
@@ -154,8 +157,16 @@ mod tests {
             f.fate(Direction::In, 1.0);
             f.fate(Direction::Out, 1.0);
         }
-        assert!((f.counts.lost_in as f64 / n as f64 - 0.2).abs() < LOSS_TOL, "{:?}", f.counts);
-        assert!((f.counts.lost_out as f64 / n as f64 - 0.05).abs() < LOSS_TOL, "{:?}", f.counts);
+        assert!(
+            (f.counts.lost_in as f64 / n as f64 - 0.2).abs() < LOSS_TOL,
+            "{:?}",
+            f.counts
+        );
+        assert!(
+            (f.counts.lost_out as f64 / n as f64 - 0.05).abs() < LOSS_TOL,
+            "{:?}",
+            f.counts
+        );
         let mut g = Faults::new(s);
         let a: Vec<_> = (0..100).map(|_| g.fate(Direction::In, 1.0)).collect();
         let mut h = Faults::new(g.settings.clone());
@@ -183,10 +194,25 @@ mod tests {
     #[test]
     fn bad_settings_name_the_field() {
         let bad = |s: FaultSettings| s.validate().unwrap_err().field;
-        assert_eq!(bad(FaultSettings { loss_in: 1.5, ..Default::default() }), "faults.loss_in");
-        assert_eq!(bad(FaultSettings { latency_s: -1.0, ..Default::default() }), "faults.latency_s");
         assert_eq!(
-            bad(FaultSettings { silences: vec![(1.0, 0.0)], ..Default::default() }),
+            bad(FaultSettings {
+                loss_in: 1.5,
+                ..Default::default()
+            }),
+            "faults.loss_in"
+        );
+        assert_eq!(
+            bad(FaultSettings {
+                latency_s: -1.0,
+                ..Default::default()
+            }),
+            "faults.latency_s"
+        );
+        assert_eq!(
+            bad(FaultSettings {
+                silences: vec![(1.0, 0.0)],
+                ..Default::default()
+            }),
             "faults.silence[0].length"
         );
     }

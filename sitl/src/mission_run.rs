@@ -471,7 +471,10 @@ impl Gcs {
         )))
     }
 
+    /// Uploads `items` to the guidance. A lost message is sent again after a second of
+    /// silence (MISSION_COUNT, or the item last sent), as a ground station does.
     async fn upload(&mut self, items: &[MISSION_ITEM_INT_DATA]) -> Result<(), RunError> {
+        const RESENDS: u32 = 10;
         let count = MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
             count: items.len() as u16,
             target_system: 1,
@@ -479,17 +482,17 @@ impl Gcs {
             mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
             opaque_id: 0,
         });
-        self.send(&count).await?;
+        let mut last = count;
+        let mut silent = 0;
+        self.send(&last).await?;
         loop {
             enum Next {
                 Item(u16),
                 Ack(MavMissionResult),
             }
             let n = self
-                .wait(
-                    Duration::from_secs(10),
-                    "the mission upload",
-                    |f| match &f.msg {
+                .wait(Duration::from_secs(1), "the mission upload", |f| {
+                    match &f.msg {
                         MavMessage::MISSION_REQUEST_INT(r) if f.comp() == GUIDANCE_COMP => {
                             Some(Next::Item(r.seq))
                         }
@@ -497,15 +500,26 @@ impl Gcs {
                             Some(Next::Ack(a.mavtype))
                         }
                         _ => None,
-                    },
-                )
-                .await?;
+                    }
+                })
+                .await;
+            let n = match n {
+                Ok(n) => n,
+                Err(e) if silent >= RESENDS => return Err(e),
+                Err(_) => {
+                    silent += 1;
+                    self.send(&last).await?;
+                    continue;
+                }
+            };
+            silent = 0;
             match n {
                 Next::Item(seq) => {
                     let it = items.get(seq as usize).ok_or_else(|| {
                         RunError::Protocol(format!("the guidance asked for item {seq}"))
                     })?;
-                    self.send(&MavMessage::MISSION_ITEM_INT(it.clone())).await?;
+                    last = MavMessage::MISSION_ITEM_INT(it.clone());
+                    self.send(&last).await?;
                 }
                 Next::Ack(MavMissionResult::MAV_MISSION_ACCEPTED) => return Ok(()),
                 Next::Ack(r) => return Err(RunError::Protocol(format!("mission refused: {r:?}"))),

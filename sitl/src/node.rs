@@ -23,7 +23,7 @@ use flowguide::config::Config;
 use flowguide::flow::FlowField;
 use flowguide::frames::{deg_e7, Ned};
 use flowguide::link::codec::{decode, DecodeStats, Frame};
-use flowguide::link::out::{named_value, statustext, Identity};
+use flowguide::link::out::{command_ack, named_value, statustext, Identity};
 use flowguide::link::route::{is_for, Routes};
 use flowguide::link::tlog::TlogWriter;
 use flowguide::link::udp::UdpLink;
@@ -176,9 +176,13 @@ impl<'a, F: FlowField> Node<'a, F> {
     fn fate(&mut self, link: usize, dir: Direction) -> Option<u64> {
         let tau_us = self.v.tau_us;
         match self.faults.as_mut() {
-            Some(f) if Some(link) == self.companion => f
-                .fate(dir, tau_us as f64 * 1e-6)
-                .map(|d| if d > 0.0 { tau_us + (d * 1e6).round() as u64 } else { 0 }),
+            Some(f) if Some(link) == self.companion => f.fate(dir, tau_us as f64 * 1e-6).map(|d| {
+                if d > 0.0 {
+                    tau_us + (d * 1e6).round() as u64
+                } else {
+                    0
+                }
+            }),
             _ => Some(0),
         }
     }
@@ -440,15 +444,7 @@ impl<'a, F: FlowField> Node<'a, F> {
     }
 
     async fn ack(&mut self, link: usize, to: (u8, u8), command: MavCmd, result: MavResult) {
-        let m = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
-            command,
-            result,
-            progress: 0,
-            result_param2: 0,
-            target_system: to.0,
-            target_component: to.1,
-        });
-        self.send_to(link, &m).await;
+        self.send_to(link, &command_ack(to, command, result)).await;
     }
 
     async fn set_mode(&mut self, link: usize, mode: u32) -> MavResult {
@@ -695,7 +691,10 @@ pub async fn run<F: FlowField + Sync>(
         last_lag_s: 0.0,
         late_after_s: options.late_after_s,
         companion,
-        faults: options.faults.any().then(|| Faults::new(options.faults.clone())),
+        faults: options
+            .faults
+            .any()
+            .then(|| Faults::new(options.faults.clone())),
         held: BTreeMap::new(),
         held_seq: 0,
     };

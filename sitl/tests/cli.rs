@@ -25,6 +25,17 @@ fn sitl_bad_flags_and_config() {
     let (code, err) = run(bin, &["--config", cfg.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("sped"), "{err}");
+    // Fault flags.
+    for (args, field) in [
+        (&["--loss-in", "1.5"][..], "faults.loss_in"),
+        (&["--latency-s=-1"][..], "faults.latency_s"),
+        (&["--silence", "10,0"][..], "faults.silence[0].length"),
+        (&["--silence", "10"][..], "START,LENGTH"),
+    ] {
+        let (code, err) = run(bin, args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(field), "{args:?}: {err}");
+    }
 }
 
 #[test]

@@ -119,25 +119,28 @@ fn along(rows: &[&Row], varied: &str, s: &JumpSettings) -> Vec<Along> {
         .collect()
 }
 
+/// `(state error, energy)` of each row with a summary, `id` = its position in `rows`.
+pub fn points_of(rows: &[&Row]) -> Vec<Point> {
+    rows.iter()
+        .enumerate()
+        .filter_map(|(i, r)| {
+            let s = r.summary.as_ref()?;
+            Some(Point {
+                state_error: s.state_error,
+                energy: s.energy,
+                id: i,
+            })
+        })
+        .collect()
+}
+
 /// The study of `rows`.
 pub fn study(rows: &[Row]) -> Study {
     let ok: Vec<&Row> = rows.iter().filter(|r| r.summary.is_some()).collect();
     let fronts = groups(&ok, &[R_OVER_Q])
         .into_iter()
         .map(|(group, members)| {
-            let pts: Vec<Point> = members
-                .iter()
-                .enumerate()
-                .map(|(i, r)| {
-                    let s = r.summary.as_ref().expect("filtered");
-                    Point {
-                        state_error: s.state_error,
-                        energy: s.energy,
-                        id: i,
-                    }
-                })
-                .collect();
-            let f = front(&pts);
+            let f = front(&points_of(&members));
             let fp = |p: &Point| FrontPoint {
                 r_over_q: members[p.id].param(R_OVER_Q).unwrap_or(f64::NAN),
                 state_error: p.state_error,

@@ -12,10 +12,10 @@ use clap::Args;
 
 use super::output::write_atomic;
 use super::CliError;
-use crate::along::{self, crossings, FieldSeries};
-use crate::config::{check_min, validate_flow};
-use crate::flow::{DoubleGyre, FlowField};
-use crate::ftle::{validate_times, Grid, DEFAULT_STEP};
+use crate::along::crossings;
+use crate::config::validate_flow;
+use crate::flow::DoubleGyre;
+use crate::ftle::DEFAULT_STEP;
 use crate::ridges::RidgeSettings;
 
 /// Arguments of `flowguide ftle-along`.
@@ -79,40 +79,16 @@ pub fn run(a: &AlongArgs) -> Result<(), CliError> {
             a.run.display()
         )));
     }
-    let grid = Grid::over(flow.domain(), a.nx, a.ny);
-    grid.validate(&flow.domain())?;
-    validate_times(traj[0].0, a.duration, a.step)?;
-    check_min("ftle.frame_step", a.frame_step, 0.0, true)?;
-    let (t_first, t_last) = (traj[0].0, traj[traj.len() - 1].0);
-    let frames = ((t_last - t_first) / a.frame_step).ceil() as usize + 1;
-    if frames > 20_000 {
-        return Err(bad("invalid `--frame-step`: more than 20000 frames".into()));
-    }
-    let bar = indicatif::ProgressBar::new(2 * frames as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} fields  {per_sec}  eta {eta}",
-        )
-        .expect("static template"),
-    );
+    let lcs = super::analyze::LcsArgs {
+        ftle_duration: a.duration,
+        nx: a.nx,
+        ny: a.ny,
+        frame_step: a.frame_step,
+    };
+    let span = (traj[0].0, traj[traj.len() - 1].0);
+    let series = super::analyze::series_over(&flow, span, &lcs, a.step)?;
+    let frames = series[0].fields.len();
     let settings = RidgeSettings::default();
-    let series: Vec<FieldSeries> = [a.duration.abs(), -a.duration.abs()]
-        .into_iter()
-        .map(|d| {
-            along::series(
-                &flow,
-                &grid,
-                t_first,
-                a.frame_step,
-                frames,
-                d,
-                a.step,
-                &settings,
-                &mut || bar.inc(1),
-            )
-        })
-        .collect();
-    bar.finish_and_clear();
     let (fwd, bwd) = (&series[0], &series[1]);
     let samples: Vec<serde_json::Value> = traj
         .iter()

@@ -124,11 +124,23 @@ pub fn run_series(
     records: &[StepRecord],
     a: &LcsArgs,
 ) -> Result<[along::FieldSeries; 2], CliError> {
-    let flow = &cfg.flow;
+    let span = (records[0].t, records[records.len() - 1].t);
+    series_over(&cfg.flow, span, a, DEFAULT_STEP)
+}
+
+/// Forward and backward FTLE series (|T| = `a.ftle_duration`, drifter RK4 step `step`) with
+/// their ridges, a frame every `a.frame_step` over `span` = (first, last time), with a
+/// progress bar. The error names the bad argument.
+pub fn series_over(
+    flow: &crate::flow::DoubleGyre,
+    span: (f64, f64),
+    a: &LcsArgs,
+    step: f64,
+) -> Result<[along::FieldSeries; 2], CliError> {
     let grid = Grid::over(flow.domain(), a.nx, a.ny);
     grid.validate(&flow.domain())?;
-    let (t_first, t_last) = (records[0].t, records[records.len() - 1].t);
-    validate_times(t_first, a.ftle_duration, DEFAULT_STEP)?;
+    let (t_first, t_last) = span;
+    validate_times(t_first, a.ftle_duration, step)?;
     check_min("ftle.frame_step", a.frame_step, 0.0, true)?;
     let frames = ((t_last - t_first) / a.frame_step).ceil() as usize + 1;
     if frames > 20_000 {
@@ -151,7 +163,7 @@ pub fn run_series(
             a.frame_step,
             frames,
             dur,
-            DEFAULT_STEP,
+            step,
             &rs,
             &mut || bar.inc(1),
         )

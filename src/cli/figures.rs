@@ -29,7 +29,8 @@ use super::plot::{
 use super::CliError;
 use crate::analysis::histogram::{histograms, Pair};
 use crate::analysis::orbit::{amplitude_spectrum, orbit, OrbitSettings};
-use crate::analysis::pareto::{front, knee, Point};
+use crate::analysis::pareto::{front, knee};
+use crate::analysis::study::points_of;
 use crate::analysis::study::{HORIZON, R_OVER_Q};
 use crate::config::Config;
 use crate::flow::FlowField;
@@ -481,24 +482,41 @@ fn panels_and_cost(
     })
 }
 
-fn caption_of(c: &Config, r: &Run, what: &str) -> String {
-    let f = crate::analysis::features(&r.records, c.scenario.goal, c.flow.omega);
-    format!("{what}: J = {:.2}, {}", r.summary.j_total, f.approach.class)
+/// Panel configs, their runs and their captions.
+type Panels = (Vec<Config>, Vec<Run>, Vec<String>);
+
+/// The runs at `(T_H, R/Q)` points over the base config, and each panel's caption:
+/// `label(config): J = ..., approach class`.
+fn panel_runs(
+    common: &Common,
+    points: &[(f64, f64)],
+    label: impl Fn(&Config) -> String,
+) -> Result<Panels, CliError> {
+    let base = super::load_config(common.config.as_deref())?;
+    let cfgs: Vec<Config> = points
+        .iter()
+        .map(|&(h, q)| config_for(&base, h, q, None))
+        .collect::<Result<_, _>>()?;
+    let rs = runs(&cfgs, false);
+    let caps = cfgs
+        .iter()
+        .zip(&rs)
+        .map(|(c, r)| {
+            let f = crate::analysis::features(&r.records, c.scenario.goal, c.flow.omega);
+            format!(
+                "{}: J = {:.2}, {}",
+                label(c),
+                r.summary.j_total,
+                f.approach.class
+            )
+        })
+        .collect();
+    Ok((cfgs, rs, caps))
 }
 
 fn fig_rq(a: &RqArgs) -> Result<Vec<u8>, CliError> {
-    let base = super::load_config(a.common.config.as_deref())?;
-    let cfgs: Vec<Config> = a
-        .r_over_q
-        .iter()
-        .map(|&q| config_for(&base, a.horizon, q, None))
-        .collect::<Result<_, _>>()?;
-    let rs = runs(&cfgs, false);
-    let caps: Vec<String> = cfgs
-        .iter()
-        .zip(&rs)
-        .map(|(c, r)| caption_of(c, r, &format!("R/Q = {}", c.mpc.r_over_q)))
-        .collect();
+    let points: Vec<(f64, f64)> = a.r_over_q.iter().map(|&q| (a.horizon, q)).collect();
+    let (cfgs, rs, caps) = panel_runs(&a.common, &points, |c| format!("R/Q = {}", c.mpc.r_over_q))?;
     let (series, points) = match &a.sweep {
         Some(p) => {
             let rows = read_sweep_rows(p)?;
@@ -526,18 +544,8 @@ fn fig_rq(a: &RqArgs) -> Result<Vec<u8>, CliError> {
 }
 
 fn fig_horizon(a: &HorizonArgs) -> Result<Vec<u8>, CliError> {
-    let base = super::load_config(a.common.config.as_deref())?;
-    let cfgs: Vec<Config> = a
-        .horizons
-        .iter()
-        .map(|&h| config_for(&base, h, a.r_over_q, None))
-        .collect::<Result<_, _>>()?;
-    let rs = runs(&cfgs, false);
-    let caps: Vec<String> = cfgs
-        .iter()
-        .zip(&rs)
-        .map(|(c, r)| caption_of(c, r, &format!("T_H = {}", c.mpc.horizon)))
-        .collect();
+    let points: Vec<(f64, f64)> = a.horizons.iter().map(|&h| (h, a.r_over_q)).collect();
+    let (cfgs, rs, caps) = panel_runs(&a.common, &points, |c| format!("T_H = {}", c.mpc.horizon))?;
     let (series, points) = match &a.sweep {
         Some(p) => {
             let rows = read_sweep_rows(p)?;
@@ -964,20 +972,12 @@ fn fig_pareto(a: &ParetoArgs) -> Result<Vec<u8>, CliError> {
                 )
                 .map_err(draw_err)?;
             for &h in &horizons {
-                let group: Vec<Point> = members
+                let group: Vec<&Row> = members
                     .iter()
-                    .enumerate()
-                    .filter(|(_, r)| r.param(HORIZON).is_some_and(|v| near(v, h)))
-                    .map(|(i, r)| {
-                        let s = r.summary.as_ref().expect("filtered");
-                        Point {
-                            state_error: s.state_error,
-                            energy: s.energy,
-                            id: i,
-                        }
-                    })
+                    .map(|r| **r)
+                    .filter(|r| r.param(HORIZON).is_some_and(|v| near(v, h)))
                     .collect();
-                let f = front(&group);
+                let f = front(&points_of(&group));
                 let line: Vec<(f64, f64)> = f
                     .iter()
                     .map(|p| (p.state_error, p.energy.max(1e-12).log10()))

@@ -374,7 +374,8 @@ fn csv_cell(s: &str) -> String {
     }
 }
 
-/// Rows as CSV: one column per flattened field (first-seen order), empty where a row lacks it.
+/// Rows as CSV: one column per flattened field (`index`, `params.*`, `summary.*`,
+/// `features.*`, `error`, in first-seen order), empty where a row lacks it.
 pub fn rows_csv(rows: &[Row]) -> Vec<u8> {
     let mut cols: Vec<String> = Vec::new();
     let mut seen = std::collections::HashSet::new();
@@ -382,7 +383,13 @@ pub fn rows_csv(rows: &[Row]) -> Vec<u8> {
         .iter()
         .map(|r| {
             let mut c = Vec::new();
-            flatten("", &serde_json::to_value(r).unwrap_or_default(), &mut c);
+            let v = serde_json::to_value(r).unwrap_or_default();
+            // Keys in a fixed order (index, params, results, error), whatever the map type.
+            for k in ["index", "params", "summary", "features", "error"] {
+                if let Some(x) = v.get(k) {
+                    flatten(k, x, &mut c);
+                }
+            }
             for (k, _) in &c {
                 if seen.insert(k.clone()) {
                     cols.push(k.clone());

@@ -48,6 +48,22 @@ pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
     })
 }
 
+/// A COMMAND_ACK of `command` to `to` = (system, component).
+pub fn command_ack(
+    to: (u8, u8),
+    command: mavlink::dialects::common::MavCmd,
+    result: mavlink::dialects::common::MavResult,
+) -> MavMessage {
+    MavMessage::COMMAND_ACK(mavlink::dialects::common::COMMAND_ACK_DATA {
+        command,
+        result,
+        progress: 0,
+        result_param2: 0,
+        target_system: to.0,
+        target_component: to.1,
+    })
+}
+
 /// A NAMED_VALUE_FLOAT.
 pub fn named_value(time_boot_ms: u32, name: &str, value: f64) -> MavMessage {
     MavMessage::NAMED_VALUE_FLOAT(mavlink::dialects::common::NAMED_VALUE_FLOAT_DATA {

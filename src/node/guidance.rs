@@ -29,7 +29,7 @@ use crate::config::Config;
 use crate::flow::{FlowField, Vec2};
 use crate::frames::Ned;
 use crate::link::codec::Frame;
-use crate::link::out::{named_value, statustext, text_of};
+use crate::link::out::{command_ack, named_value, statustext, text_of};
 use crate::link::route::is_for;
 use crate::mpc::{Clock, Controller, PlanStatus};
 
@@ -47,6 +47,12 @@ pub const VELOCITY_TYPE_MASK: u16 = 0x0DC7;
 pub const MISSION_RESEND_S: f64 = 1.0;
 /// Resends before an upload is given up.
 pub const MISSION_RETRIES: u32 = 5;
+/// A position report this much (vehicle s) older than the last one means the vehicle's clock
+/// went back: it rebooted (or a new vehicle took its place).
+pub const CLOCK_BACK_S: f64 = 1.0;
+/// Seconds (wall) without a vehicle HEARTBEAT before the guidance declares the link lost
+/// (as a GCS failsafe would; the vehicle sends one a second of vehicle time).
+pub const VEHICLE_LOST_S: f64 = 3.0;
 
 /// One MPC solve, taken out of the guidance so it can run off the I/O loop.
 pub struct SolveJob<F> {
@@ -88,6 +94,12 @@ pub struct GuidanceStats {
     pub setpoints_sent: u64,
     pub last_solve_ms: f64,
     pub max_solve_ms: f64,
+    /// Times the vehicle's heartbeat was lost (and, if it came back, restored).
+    pub link_losses: u64,
+    /// Times the vehicle's clock went back (a reboot) and the guidance re-synchronised.
+    pub clock_resets: u64,
+    /// Writes refused because their sender is not a trusted ground station.
+    pub untrusted_refused: u64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -131,6 +143,9 @@ pub struct Guidance<F: FlowField> {
     next_due_s: Option<f64>,
     setpoint: Option<Setpoint>,
     last_current_report_s: f64,
+    /// Wall time of the vehicle's last HEARTBEAT, and whether the link counts as lost.
+    last_heartbeat: Option<f64>,
+    vehicle_lost: bool,
     stats: GuidanceStats,
 }
 
@@ -163,6 +178,8 @@ impl<F: FlowField + Clone> Guidance<F> {
             next_due_s: None,
             setpoint: None,
             last_current_report_s: f64::NEG_INFINITY,
+            last_heartbeat: None,
+            vehicle_lost: false,
             stats: GuidanceStats::default(),
         })
     }
@@ -208,6 +225,16 @@ impl<F: FlowField + Clone> Guidance<F> {
         let from_vehicle = f.sys() == VEHICLE_SYS && f.comp() == VEHICLE_COMP;
         match &f.msg {
             MavMessage::HEARTBEAT(h) if from_vehicle => {
+                if self.vehicle_lost {
+                    self.vehicle_lost = false;
+                    let gap = now - self.last_heartbeat.unwrap_or(now);
+                    tracing::info!(gap_s = gap, "vehicle link restored");
+                    out.push(statustext(
+                        MavSeverity::MAV_SEVERITY_INFO,
+                        &format!("vehicle link restored after {gap:.1} s"),
+                    ));
+                }
+                self.last_heartbeat = Some(now);
                 self.armed = h
                     .base_mode
                     .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
@@ -238,9 +265,21 @@ impl<F: FlowField + Clone> Guidance<F> {
         out
     }
 
-    /// Protocol timeouts: call a few times a second with the wall time.
+    /// Protocol timeouts and the heartbeat watch: call a few times a second with the wall time.
     pub fn on_timer(&mut self, now: f64) -> Vec<MavMessage> {
         let mut out = Vec::new();
+        if let Some(t) = self.last_heartbeat {
+            if !self.vehicle_lost && now - t > VEHICLE_LOST_S {
+                self.vehicle_lost = true;
+                self.stats.link_losses += 1;
+                tracing::warn!(silent_s = now - t, "vehicle heartbeat lost");
+                // Likely lost too, but sent: a GCS on another path may hear it.
+                out.push(statustext(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    "vehicle heartbeat lost: guidance waits",
+                ));
+            }
+        }
         let Some(up) = &mut self.upload else {
             return out;
         };
@@ -301,6 +340,26 @@ impl<F: FlowField + Clone> Guidance<F> {
         out: &mut Vec<MavMessage>,
     ) -> Option<SolveJob<F>> {
         let tau = time_boot_ms as f64 / 1000.0;
+        if tau + CLOCK_BACK_S < self.tau_s {
+            // The vehicle rebooted: every vehicle-time mark is from its previous life.
+            self.stats.clock_resets += 1;
+            tracing::warn!(from = self.tau_s, to = tau, "vehicle clock went back");
+            out.push(statustext(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                &format!(
+                    "vehicle clock went back from {:.1} s to {tau:.1} s (reboot?): re-synchronised",
+                    self.tau_s
+                ),
+            ));
+            self.next_due_s = None;
+            self.setpoint = None;
+            self.last_current_report_s = f64::NEG_INFINITY;
+            self.mission.arrived_at = None;
+            match self.ctl.as_mut() {
+                Some(c) => c.reset(),
+                None => self.ctl_stale = true,
+            }
+        }
         self.tau_s = tau;
         let frames = self.cfg.frames.clone();
         let pr = self.mission.progress(pos, tau, &frames);
@@ -477,9 +536,52 @@ impl<F: FlowField + Clone> Guidance<F> {
     }
 
     // MISSION_REQUEST and MISSION_SET_CURRENT are deprecated but still sent by older GCSs.
+    /// Refuses a write from a sender outside `guidance.trusted_gcs`: true if refused (the
+    /// refusal, where the protocol has one, is in `out`).
+    #[allow(deprecated)]
+    fn refuse_untrusted(&mut self, f: &Frame, out: &mut Vec<MavMessage>) -> bool {
+        let from = (f.sys(), f.comp());
+        if self.cfg.guidance.trusted_gcs.contains(&from.0) {
+            return false;
+        }
+        let refusal = match &f.msg {
+            MavMessage::PARAM_SET(s) => {
+                // The parameter protocol answers a refused write with the unchanged value.
+                params::index_of(&text_of(&s.param_id[..])).map(|i| self.param_value(i))
+            }
+            MavMessage::MISSION_COUNT(_)
+            | MavMessage::MISSION_ITEM_INT(_)
+            | MavMessage::MISSION_CLEAR_ALL(_) => {
+                Some(mission_ack(from, MavMissionResult::MAV_MISSION_DENIED))
+            }
+            MavMessage::MISSION_SET_CURRENT(_) => Some(self.mission_current()),
+            MavMessage::COMMAND_LONG(c) if c.target_component == GUIDANCE_COMP => {
+                Some(command_ack(from, c.command, MavResult::MAV_RESULT_DENIED))
+            }
+            MavMessage::COMMAND_INT(c) if c.target_component == GUIDANCE_COMP => {
+                Some(command_ack(from, c.command, MavResult::MAV_RESULT_DENIED))
+            }
+            // Broadcast commands: not ours to refuse aloud.
+            MavMessage::COMMAND_LONG(_) | MavMessage::COMMAND_INT(_) => None,
+            _ => return false,
+        };
+        self.stats.untrusted_refused += 1;
+        tracing::warn!(
+            sys = from.0,
+            comp = from.1,
+            msg = mavlink::Message::message_name(&f.msg),
+            "write from an untrusted system refused"
+        );
+        out.extend(refusal);
+        true
+    }
+
     #[allow(deprecated)]
     fn on_request(&mut self, f: &Frame, now: f64, out: &mut Vec<MavMessage>) {
         let from = (f.sys(), f.comp());
+        if self.refuse_untrusted(f, out) {
+            return;
+        }
         match &f.msg {
             MavMessage::PARAM_REQUEST_LIST(_) => {
                 for i in 0..PARAMS.len() {
@@ -767,14 +869,7 @@ impl<F: FlowField + Clone> Guidance<F> {
             // Broadcast commands the guidance does not own are the autopilot's to answer.
             _ => return,
         };
-        out.push(MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
-            command: cmd,
-            result,
-            progress: 0,
-            result_param2: 0,
-            target_system: from.0,
-            target_component: from.1,
-        }));
+        out.push(command_ack(from, cmd, result));
     }
 }
 

@@ -1,6 +1,8 @@
-//! Frames for driving the guidance state machine without sockets.
+//! Frames for driving the guidance state machine without sockets; running the binary ([`cli`]).
 
 #![allow(dead_code)]
+
+pub mod cli;
 
 use flowguide::link::codec::{decode, encode, DecodeStats, Frame};
 use flowguide::link::{MavMessage, MavlinkVersion};
@@ -20,4 +22,29 @@ pub fn frame(sys: u8, comp: u8, msg: MavMessage) -> Frame {
 /// From the ground station (255, 190).
 pub fn from_gcs(msg: MavMessage) -> Frame {
     frame(255, 190, msg)
+}
+
+/// MISSION_COUNT of `n` items to the guidance.
+pub fn mission_count(n: u16) -> MavMessage {
+    MavMessage::MISSION_COUNT(mavlink::dialects::common::MISSION_COUNT_DATA {
+        count: n,
+        target_system: 1,
+        target_component: 191,
+        ..Default::default()
+    })
+}
+
+/// A NAV_LOITER_UNLIM item `seq` at local north `x`, east `y` (metres x 1e4) for the guidance.
+pub fn loiter_item(seq: u16, x: i32, y: i32) -> MavMessage {
+    use mavlink::dialects::common::*;
+    MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+        seq,
+        command: MavCmd::MAV_CMD_NAV_LOITER_UNLIM,
+        frame: MavFrame::MAV_FRAME_LOCAL_NED,
+        x,
+        y,
+        target_system: 1,
+        target_component: 191,
+        ..Default::default()
+    })
 }

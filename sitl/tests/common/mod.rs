@@ -182,3 +182,42 @@ pub fn quiet_config() -> Config {
 }
 
 pub const WAIT: Duration = Duration::from_secs(5);
+
+/// The SITL config (`config/sitl.toml`) with `speedup`, and the README's station-keeping
+/// mission cut to `duration` model time units, both validated.
+pub fn station_keep(
+    speedup: f64,
+    duration: f64,
+) -> (Config, flowguide_sitl::mission_run::MissionFile) {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut cfg = Config::from_toml_str(
+        &std::fs::read_to_string(root.join("config/sitl.toml")).unwrap(),
+        "sitl.toml",
+    )
+    .unwrap();
+    cfg.vehicle.speedup = speedup;
+    cfg.validate().unwrap();
+    let text = std::fs::read_to_string(root.join("config/missions/station-keep.toml")).unwrap();
+    let mut mission = flowguide_sitl::mission_run::MissionFile::from_toml_str(&text).unwrap();
+    mission.duration = duration;
+    mission.validate(&cfg).unwrap();
+    (cfg, mission)
+}
+
+/// Flies `mission` with `faults` on the companion link; the outputs go to `out_dir`.
+pub fn fly(
+    cfg: &Config,
+    mission: &flowguide_sitl::mission_run::MissionFile,
+    faults: flowguide_sitl::faults::FaultSettings,
+    out_dir: &std::path::Path,
+) -> flowguide_sitl::mission_run::MissionSummary {
+    let opts = flowguide_sitl::mission_run::RunnerOptions {
+        gcs: vec![],
+        out_dir: out_dir.to_path_buf(),
+        progress: false,
+        faults,
+    };
+    let rt = tokio::runtime::Runtime::new().unwrap();
+    rt.block_on(flowguide_sitl::mission_run::run(cfg, mission, &opts))
+        .unwrap()
+}

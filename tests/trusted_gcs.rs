@@ -1,0 +1,106 @@
+//! The guidance obeys writes (commands, mission uploads and edits, parameter sets) only from
+//! the ground stations in `guidance.trusted_gcs`; a stranger's writes are refused with the
+//! protocol's answer and counted, and its reads are answered.
+
+mod common;
+
+use common::{frame, mission_count};
+use flowguide::config::Config;
+use flowguide::link::out::text_of;
+use flowguide::link::MavMessage;
+use flowguide::mpc::NoClock;
+use flowguide::node::Guidance;
+use mavlink::dialects::common::*;
+
+type G = Guidance<flowguide::flow::DoubleGyre>;
+
+fn send(g: &mut G, sys: u8, msg: MavMessage) -> Vec<MavMessage> {
+    g.on_frame_inline(&frame(sys, 190, msg), 0.0, &NoClock)
+}
+
+fn param_set(v: f32) -> MavMessage {
+    MavMessage::PARAM_SET(PARAM_SET_DATA {
+        param_value: v,
+        target_system: 1,
+        target_component: 191,
+        param_id: "MPC_HORIZON".into(),
+        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+    })
+}
+
+fn start() -> MavMessage {
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        command: MavCmd::MAV_CMD_MISSION_START,
+        target_system: 1,
+        target_component: 191,
+        ..Default::default()
+    })
+}
+
+#[test]
+fn a_strangers_writes_are_refused_and_counted_and_its_reads_answered() {
+    let cfg = Config::default();
+    assert_eq!(cfg.guidance.trusted_gcs, vec![255]);
+    let mut g = Guidance::new(cfg.flow, &cfg, None).unwrap();
+
+    // Parameter write: the unchanged value comes back.
+    let out = send(&mut g, 42, param_set(7.0));
+    let pv = out.iter().find_map(|m| match m {
+        MavMessage::PARAM_VALUE(p) => Some((text_of(&p.param_id[..]), p.param_value)),
+        _ => None,
+    });
+    assert_eq!(pv, Some(("MPC_HORIZON".to_string(), 4.0)));
+    assert_eq!(g.config().mpc.horizon, 4.0);
+    // Mission upload: denied, nothing requested.
+    let out = send(&mut g, 42, mission_count(2));
+    assert!(
+        out.iter().any(|m| matches!(m, MavMessage::MISSION_ACK(a)
+        if a.mavtype == MavMissionResult::MAV_MISSION_DENIED)),
+        "{out:?}"
+    );
+    assert!(!out
+        .iter()
+        .any(|m| matches!(m, MavMessage::MISSION_REQUEST_INT(_))));
+    // Command: denied.
+    let out = send(&mut g, 42, start());
+    assert!(
+        out.iter().any(|m| matches!(m, MavMessage::COMMAND_ACK(a)
+        if a.result == MavResult::MAV_RESULT_DENIED)),
+        "{out:?}"
+    );
+    assert_eq!(g.stats().untrusted_refused, 3);
+    // Reads are answered.
+    let out = send(
+        &mut g,
+        42,
+        MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+            target_system: 1,
+            target_component: 191,
+        }),
+    );
+    assert!(out.len() >= 10);
+    assert_eq!(g.stats().untrusted_refused, 3);
+
+    // The trusted GCS is obeyed.
+    let out = send(&mut g, 255, param_set(7.0));
+    assert!(out
+        .iter()
+        .any(|m| matches!(m, MavMessage::PARAM_VALUE(p) if p.param_value == 7.0)));
+    assert_eq!(g.config().mpc.horizon, 7.0);
+    let out = send(&mut g, 255, mission_count(1));
+    assert!(out
+        .iter()
+        .any(|m| matches!(m, MavMessage::MISSION_REQUEST_INT(_))));
+}
+
+#[test]
+fn the_trusted_list_comes_from_the_config() {
+    let mut cfg = Config::default();
+    cfg.guidance.trusted_gcs = vec![42];
+    let mut g = Guidance::new(cfg.flow, &cfg, None).unwrap();
+    send(&mut g, 255, param_set(7.0));
+    assert_eq!(g.config().mpc.horizon, 4.0);
+    send(&mut g, 42, param_set(7.0));
+    assert_eq!(g.config().mpc.horizon, 7.0);
+    assert_eq!(g.stats().untrusted_refused, 1);
+}
