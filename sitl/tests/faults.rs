@@ -10,9 +10,12 @@ use flowguide_sitl::mission_run::MissionSummary;
 
 /// Allowed relative difference of j_total between the faulty mission and the offline loop.
 const J_TOTAL_REL_TOL: f64 = 0.05;
-/// Distance from the goal at the end that counts as keeping station (model units; the clean
-/// README mission ends 0.035 away).
-const STATION_TOL: f64 = 0.1;
+/// How much farther from the goal than the offline loop the faulty mission may end (model
+/// units; at station both orbit the goal at about 0.09).
+const FINAL_ERROR_TOL: f64 = 0.05;
+/// Distance from the goal at the end that counts as station regained after a silence (model
+/// units: the settled orbit's radius is about 0.09).
+const STATION_TOL: f64 = 0.2;
 
 fn fly(duration: f64, faults: FaultSettings) -> MissionSummary {
     let (cfg, mission) = common::station_keep(100.0, duration);
@@ -34,9 +37,14 @@ fn a_lossy_late_link_still_reaches_the_goal_and_keeps_station() {
     );
     let f = s.vehicle.faults;
     assert!(f.lost_in > 0 && f.lost_out > 0 && f.delayed > 0, "{f:?}");
-    assert!(s.reached.iter().any(|&(seq, _)| seq == 0), "{s:#?}");
-    let m = &s.mission.summary;
-    assert!(m.final_error < STATION_TOL, "{s:#?}");
+    // An item was reached (a MISSION_ITEM_REACHED can itself be lost on the way: the test's
+    // ground station hears it through the faulty link).
+    assert!(!s.reached.is_empty(), "{s:#?}");
+    let reference = s.reference.as_ref().expect("one goal, so a reference");
+    assert!(
+        s.mission.summary.final_error < reference.final_error + FINAL_ERROR_TOL,
+        "{s:#?}"
+    );
     let ratio = s.j_total_ratio.expect("one goal, so a reference");
     assert!(
         (ratio - 1.0).abs() < J_TOTAL_REL_TOL,
