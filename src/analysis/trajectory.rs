@@ -81,8 +81,10 @@ pub fn approach(records: &[StepRecord], goal: [f64; 2], s: &ApproachSettings) ->
     }
 }
 
-/// A record at `(t, x, y)` with the given thrust and flow (for tests and synthetic data).
-pub fn record(t: f64, p: [f64; 2], u: [f64; 2], v: [f64; 2]) -> StepRecord {
+/// A record at `(t, x, y)` with the given thrust and flow (synthetic data for the analysis
+/// tests).
+#[cfg(test)]
+pub(crate) fn record(t: f64, p: [f64; 2], u: [f64; 2], v: [f64; 2]) -> StepRecord {
     StepRecord {
         t,
         x: p[0],
