@@ -209,7 +209,12 @@ pub fn dominant_eigen(a: f64, b: f64, d: f64) -> (f64, [f64; 2]) {
     // (b, lam - a) and (lam - d, b) both solve the eigen-equation; take the longer.
     let v1 = [b, lam - a];
     let v2 = [lam - d, b];
-    let (n1, n2) = (v1[0].hypot(v1[1]), v2[0].hypot(v2[1]));
+    // Plain square roots, not `hypot`: C's entries are far from overflow, and `hypot` was a
+    // tenth of an FTLE field's cost.
+    let (n1, n2) = (
+        (v1[0] * v1[0] + v1[1] * v1[1]).sqrt(),
+        (v2[0] * v2[0] + v2[1] * v2[1]).sqrt(),
+    );
     let v = if n1 >= n2 { v1 } else { v2 };
     let nv = n1.max(n2);
     if nv > 0.0 {

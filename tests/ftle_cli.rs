@@ -104,6 +104,69 @@ fn frames_add_a_leading_axis() {
 }
 
 #[test]
+fn composed_frames_land_in_order_with_both_directions() {
+    // Slide, anchors every 3: frame 1 of frames 0..3 is integrated directly, so it is the
+    // library's direct field exactly; the slid frames are the library's composed ones.
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "--t0",
+        "0",
+        "--duration",
+        "2",
+        "--nx",
+        "41",
+        "--ny",
+        "21",
+        "--frames",
+        "3",
+        "--compose",
+        "--anchor-every",
+        "3",
+        "--both",
+    ];
+    let (bytes, shape, data) = ftle_npy(dir.path(), "f.npy", &args);
+    assert_eq!(shape, vec![3, 2, 21, 41]);
+    let g = DoubleGyre::default();
+    let grid = Grid::over(g.domain(), 41, 21);
+    let n = 41 * 21;
+    assert_eq!(
+        &data[2 * n..3 * n],
+        &ftle(&g, &grid, 0.1, 2.0, 0.1).sigma[..]
+    );
+    assert_eq!(
+        &data[3 * n..4 * n],
+        &ftle(&g, &grid, 0.1, -2.0, 0.1).sigma[..]
+    );
+    let spec = |d: f64| flowguide::compose::SeriesSpec {
+        t0: 0.0,
+        frames: 3,
+        frame_step: 0.1,
+        duration: d,
+        step: 0.1,
+    };
+    let scheme = flowguide::compose::Scheme::Slide(flowguide::compose::SlideSettings {
+        anchor_every: 3,
+        tol: None,
+    });
+    let fwd = flowguide::compose::collect(&g, &grid, &spec(2.0), scheme);
+    let bwd = flowguide::compose::collect(&g, &grid, &spec(-2.0), scheme);
+    for k in 0..3 {
+        assert_eq!(
+            &data[2 * k * n..(2 * k + 1) * n],
+            &fwd[k].sigma[..],
+            "frame {k} fwd"
+        );
+        assert_eq!(
+            &data[(2 * k + 1) * n..(2 * k + 2) * n],
+            &bwd[k].sigma[..],
+            "frame {k} bwd"
+        );
+    }
+    let (again, _, _) = ftle_npy(dir.path(), "g.npy", &args);
+    assert_eq!(bytes, again, "deterministic");
+}
+
+#[test]
 fn bad_input_is_refused_naming_the_field() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("f.npy");
@@ -151,6 +214,7 @@ fn bad_input_is_refused_naming_the_field() {
                 "--frames",
                 "2",
                 "--compose",
+                "doubling",
             ],
             "ftle.duration",
         ),
@@ -167,6 +231,50 @@ fn bad_input_is_refused_naming_the_field() {
                 "0,1",
             ],
             "ftle.x_range",
+        ),
+        (
+            &[
+                "--t0",
+                "0",
+                "--duration",
+                "1",
+                "--frames",
+                "2",
+                "--compose",
+                "slide",
+                "--anchor-every",
+                "0",
+            ],
+            "ftle.anchor_every",
+        ),
+        (
+            &[
+                "--t0",
+                "0",
+                "--duration",
+                "1",
+                "--frames",
+                "2",
+                "--compose",
+                "--slide-tol",
+                "-1",
+            ],
+            "ftle.slide_tol",
+        ),
+        (
+            &[
+                "--t0",
+                "0",
+                "--duration",
+                "1",
+                "--frames",
+                "2",
+                "--compose",
+                "doubling",
+                "--slide-tol",
+                "1e-3",
+            ],
+            "--slide-tol",
         ),
     ];
     for (args, field) in cases {

@@ -58,10 +58,20 @@ pub struct FtleArgs {
     /// Time between frames.
     #[arg(long = "frame-step", default_value_t = 0.1)]
     pub frame_step: f64,
-    /// Build the frames by composing short flow maps of one frame step (needs the whole
-    /// domain and |T| a whole number of frame steps; see docs/ftle.md for its error).
-    #[arg(long)]
-    pub compose: bool,
+    /// Build the frames by flow-map composition: `slide` (the default when the flag is given
+    /// bare; about 10x faster than direct fields) or `doubling` (closer to direct fields, needs
+    /// |T| a whole number of frame steps). Both need the whole domain; docs/ftle.md gives
+    /// their errors.
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "slide")]
+    pub compose: Option<ComposeScheme>,
+    /// `--compose slide`: integrate every this many frames directly (the rest are slid from
+    /// the nearest such frame; fewer slides, smaller error, more time). Default 50.
+    #[arg(long = "anchor-every")]
+    pub anchor_every: Option<usize>,
+    /// `--compose slide` error control: integrate a node directly, not slid, where the
+    /// interpolation error estimate exceeds this (model length; e.g. 1e-3). Default: off.
+    #[arg(long = "slide-tol")]
+    pub slide_tol: Option<f64>,
     /// Write the first frame's ridges (repelling from the forward field, attracting from the
     /// backward one) to this JSON file.
     #[arg(long)]
@@ -72,6 +82,13 @@ pub struct FtleArgs {
     /// The `.npy` output.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// The composition schemes of `--compose`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ComposeScheme {
+    Slide,
+    Doubling,
 }
 
 /// The `.npy` (format 1.0) encoding of a C-order float64 array of `shape`.
@@ -162,25 +179,44 @@ pub fn run(a: &FtleArgs) -> Result<(), CliError> {
     }
     let mut data = Vec::with_capacity(frames * durations.len() * grid.nx * grid.ny);
     let mut first: Vec<FtleField> = Vec::new();
-    if a.compose {
+    if a.compose != Some(ComposeScheme::Slide)
+        && (a.anchor_every.is_some() || a.slide_tol.is_some())
+    {
+        return Err(CliError::Input(
+            "invalid `--anchor-every` / `--slide-tol`: only with `--compose slide`".into(),
+        ));
+    }
+    if let Some(which) = a.compose {
+        let scheme = match which {
+            ComposeScheme::Slide => crate::compose::Scheme::Slide(crate::compose::SlideSettings {
+                anchor_every: a
+                    .anchor_every
+                    .unwrap_or(crate::compose::DEFAULT_ANCHOR_EVERY),
+                tol: a.slide_tol,
+            }),
+            ComposeScheme::Doubling => crate::compose::Scheme::Doubling,
+        };
         if a.aux_delta.is_some() {
             return Err(CliError::Input(
                 "invalid `--compose`: not with --aux-delta".into(),
             ));
         }
         for &d in &durations {
-            crate::compose::validate(&flow, &grid, d, a.frame_step)?;
+            crate::compose::validate_scheme(&flow, &grid, d, a.frame_step, scheme)?;
         }
         // Progress in units of work (short maps, doublings, windows), per duration.
         bar.set_length(0);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} composition steps  eta {eta}",
+                "{bar:40} {pos}/{len} composition steps (maps or frames)  eta {eta}",
             )
             .expect("static template"),
         );
-        let mut series = Vec::new();
-        for &d in &durations {
+        // Frames arrive in any order; each lands at its place in the output array.
+        let cells = grid.nx * grid.ny;
+        let nd = durations.len();
+        data.resize(frames * nd * cells, f64::NAN);
+        for (di, &d) in durations.iter().enumerate() {
             let offset = bar.length().unwrap_or(0);
             let mut seen_total = false;
             let spec = crate::compose::SeriesSpec {
@@ -190,10 +226,12 @@ pub fn run(a: &FtleArgs) -> Result<(), CliError> {
                 duration: d,
                 step: a.step,
             };
-            series.push(crate::compose::series(
+            let mut frame0 = None;
+            let redone = crate::compose::composed(
                 &flow,
                 &grid,
                 &spec,
+                scheme,
                 &mut |done, total| {
                     if !seen_total {
                         bar.inc_length(total as u64);
@@ -201,14 +239,17 @@ pub fn run(a: &FtleArgs) -> Result<(), CliError> {
                     }
                     bar.set_position(offset + done as u64);
                 },
-            ));
+                &mut |k, f| {
+                    let at = (k * nd + di) * cells;
+                    data[at..at + cells].copy_from_slice(&f.sigma);
+                    if k == 0 {
+                        frame0 = Some(f);
+                    }
+                },
+            );
+            tracing::info!(duration = d, redone, "composed series");
+            first.push(frame0.expect("frame 0 is emitted"));
         }
-        for k in 0..frames {
-            for s in &series {
-                data.extend_from_slice(&s[k].sigma);
-            }
-        }
-        first = series.into_iter().map(|mut s| s.swap_remove(0)).collect();
     } else {
         for k in 0..frames {
             let t0 = a.t0 + k as f64 * a.frame_step;

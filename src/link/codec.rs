@@ -5,11 +5,13 @@
 //! decoded with the common dialect. Bytes that do not form a valid frame (noise, a truncated
 //! frame, a bad CRC, an unknown message id, a payload that does not decode) are skipped and
 //! counted in [`DecodeStats`]; decoding never fails and never panics. A signed MAVLink 2 frame
-//! (incompatibility flag 0x01) is accepted with its 13-byte signature kept in `raw` (checking
-//! signatures is not done here).
+//! (incompatibility flag 0x01) is decoded with its 13-byte signature kept in `raw`; whether
+//! it is accepted is the link's business ([`super::signing`]).
 
 use mavlink::dialects::common::MavMessage;
 use mavlink::{MavHeader, MavlinkVersion, Message};
+
+use super::signing::{IFLAG_SIGNED, SIGNATURE_LEN};
 
 /// MAVLink 1 start byte.
 pub const STX_V1: u8 = 0xFE;
@@ -17,8 +19,6 @@ pub const STX_V1: u8 = 0xFE;
 pub const STX_V2: u8 = 0xFD;
 const V1_HEADER: usize = 6;
 const V2_HEADER: usize = 10;
-const SIGNATURE_LEN: usize = 13;
-const IFLAG_SIGNED: u8 = 0x01;
 
 /// One decoded frame and the bytes it came in (forwarded unchanged by routers).
 #[derive(Debug, Clone)]

@@ -10,10 +10,12 @@
 //! | [`route`] | the MAVLink routing table (which link each system/component was seen on) |
 //! | [`tlog`] | pymavlink telemetry logs: 8-byte big-endian microsecond timestamp, then the frame |
 //! | [`out`] | a sender identity (system, component, sequence) that encodes outgoing messages |
+//! | [`signing`] | MAVLink 2 signatures, the replay rules and a link's signing state |
 
 pub mod codec;
 pub mod out;
 pub mod route;
+pub mod signing;
 pub mod tlog;
 pub mod udp;
 
