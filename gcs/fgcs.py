@@ -41,10 +41,37 @@ def script(main):
     sys.exit(code)
 
 
-def connect(url, timeout=15.0, guidance=True):
+def add_connect_args(ap):
+    """The connection options every script takes: --connect URL and --key-file FILE."""
+    ap.add_argument("--connect", default="udpin:127.0.0.1:14550")
+    ap.add_argument("--key-file", help="MAVLink 2 signing key (64 hex digits), for a guidance "
+                    "with [guidance.signing]")
+
+
+def read_key(path):
+    """The 32-byte signing key of a key file (64 hexadecimal digits); never printed."""
+    try:
+        with open(path) as f:
+            text = f.read().strip()
+    except OSError as e:
+        raise GcsError(f"cannot read the key file {path}: {e.strerror}") from None
+    try:
+        key = bytes.fromhex(text)
+    except ValueError:
+        key = b""
+    if len(key) != 32:
+        raise GcsError(f"the key file {path} must hold 64 hexadecimal digits")
+    return key
+
+
+def connect(url, timeout=15.0, guidance=True, key_file=None):
     """Opens `url` as system 255 / component 190 and waits for the vehicle's heartbeat (and,
-    with `guidance`, the guidance's, forwarded by the vehicle)."""
+    with `guidance`, the guidance's, forwarded by the vehicle). With `key_file` every frame
+    sent is signed (MAVLink 2 signing) and the vehicle's unsigned frames are still read."""
     m = mavutil.mavlink_connection(url, source_system=255, source_component=190)
+    if key_file is not None:
+        m.setup_signing(read_key(key_file), sign_outgoing=True,
+                        allow_unsigned_callback=lambda mav, msg_id: True)
     deadline = time.time() + timeout
     seen = set()
     want = {AUTOPILOT, GUIDANCE} if guidance else {AUTOPILOT}

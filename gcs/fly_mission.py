@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Fly a mission with flowguide: upload, GUIDED, arm, start, watch to the loiter, summarize.
 
-  fly_mission.py [--connect URL] MISSION.toml [--watch S]
-  fly_mission.py [--connect URL] --point X Y [--point X Y ...] [--watch S]
+  fly_mission.py [--connect URL] [--key-file FILE] MISSION.toml [--watch S]
+  fly_mission.py [--connect URL] [--key-file FILE] --point X Y [--point X Y ...] [--watch S]
 
 A mission file is the TOML of config/missions/ (`[[item]]` with command = waypoint |
 loiter_time | loiter_unlim and model = [x, y] / ned_m = [n, e] / latlon = [lat, lon]).
@@ -24,7 +24,7 @@ mav = fgcs.mav
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("mission", nargs="?")
-    ap.add_argument("--connect", default="udpin:127.0.0.1:14550")
+    fgcs.add_connect_args(ap)
     ap.add_argument("--point", nargs=2, type=float, action="append", metavar=("X", "Y"))
     ap.add_argument("--watch", type=float, default=800.0, help="vehicle seconds to watch the loiter")
     ap.add_argument("--timeout", type=float, default=300.0, help="wall seconds to reach the loiter")
@@ -36,7 +36,7 @@ def main(argv=None):
     else:
         specs = [{"command": "waypoint", "model": p} for p in a.point]
         specs.append({"command": "loiter_unlim", "model": a.point[-1]})
-    m = fgcs.connect(a.connect)
+    m = fgcs.connect(a.connect, key_file=a.key_file)
     length = fgcs.param_get(m, "FG_LEN_SCALE")
     wires = [fgcs.item_wire(i, s, length) for i, s in enumerate(specs)]
     result = fgcs.upload(m, wires)

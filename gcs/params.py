@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Get or set flowguide guidance parameters (component 191) over MAVLink.
 
-  params.py [--connect URL] get [NAME ...]
-  params.py [--connect URL] set NAME VALUE
+  params.py [--connect URL] [--key-file FILE] get [NAME ...]
+  params.py [--connect URL] [--key-file FILE] set NAME VALUE
 
 Exit 0 on success, 2 if a value is refused (the guidance's reason is printed), 1 otherwise.
 """
@@ -16,7 +16,7 @@ import fgcs
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--connect", default="udpin:127.0.0.1:14550")
+    fgcs.add_connect_args(ap)
     sub = ap.add_subparsers(dest="op", required=True)
     g = sub.add_parser("get")
     g.add_argument("names", nargs="*")
@@ -24,7 +24,7 @@ def main(argv=None):
     s.add_argument("name")
     s.add_argument("value", type=float)
     a = ap.parse_args(argv)
-    m = fgcs.connect(a.connect)
+    m = fgcs.connect(a.connect, key_file=a.key_file)
     if a.op == "get":
         values = fgcs.params(m) if not a.names else {n: fgcs.param_get(m, n) for n in a.names}
         for k in sorted(values):

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Keep station with flowguide: DO_REPOSITION to a point, then watch the orbit.
 
-  station_keep.py [--connect URL] (--latlon LAT LON | --model X Y) [--periods K] [--arm]
+  station_keep.py [--connect URL] [--key-file FILE] (--latlon LAT LON | --model X Y) [--periods K] [--arm]
 
 Sends MAV_CMD_DO_REPOSITION (COMMAND_INT, global frame) to the guidance, which steers there at
 once. With --arm it also sets GUIDED and arms. It then watches K gyre periods (default 2; a
@@ -32,7 +32,7 @@ def orbit(track, goal):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--connect", default="udpin:127.0.0.1:14550")
+    fgcs.add_connect_args(ap)
     where = ap.add_mutually_exclusive_group(required=True)
     where.add_argument("--latlon", nargs=2, type=float)
     where.add_argument("--model", nargs=2, type=float)
@@ -40,7 +40,7 @@ def main(argv=None):
     ap.add_argument("--gyre-period", type=float, default=10.0, help="model time units")
     ap.add_argument("--arm", action="store_true", help="also set GUIDED and arm")
     a = ap.parse_args(argv)
-    m = fgcs.connect(a.connect)
+    m = fgcs.connect(a.connect, key_file=a.key_file)
     length = fgcs.param_get(m, "FG_LEN_SCALE")
     tscale = fgcs.param_get(m, "FG_TIME_SCALE")
     m.mav.command_long_send(1, 1, mav.MAV_CMD_REQUEST_MESSAGE, 0, mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN,

@@ -173,6 +173,24 @@ pub struct GuidanceSettings {
     /// to anyone. Default `[255]` (pymavlink, MAVProxy and QGroundControl's default, and
     /// ArduPilot's SYSID_MYGCS).
     pub trusted_gcs: Vec<u8>,
+    /// MAVLink 2 signing on the guidance's link. Default: off (no table).
+    pub signing: Option<SigningSettings>,
+}
+
+/// `[guidance.signing]`: MAVLink 2 message signing on the guidance's link. With it, frames
+/// with a wrong signature or a replayed timestamp are dropped and counted, unsigned writes
+/// (commands, mission uploads and edits, parameter sets) are refused and counted, and every
+/// frame the guidance sends is signed. The signing timestamps persist in the state directory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SigningSettings {
+    /// File holding the shared 32-byte key as 64 hexadecimal digits (the key itself is never
+    /// in a config, on a command line or in a log). Relative paths are from the working
+    /// directory.
+    pub key_file: String,
+    /// Link id put in the signatures this side sends (0-255). Default 0.
+    #[serde(default)]
+    pub link_id: u8,
 }
 
 impl Default for GuidanceSettings {
@@ -181,6 +199,7 @@ impl Default for GuidanceSettings {
             waypoint_radius_m: 5.0,
             state_dir: "flowguide-state".into(),
             trusted_gcs: vec![255],
+            signing: None,
         }
     }
 }
@@ -196,6 +215,11 @@ impl GuidanceSettings {
         )?;
         if self.state_dir.is_empty() {
             return Err(invalid("guidance.state_dir", "must not be empty"));
+        }
+        if let Some(sg) = &self.signing {
+            if sg.key_file.trim().is_empty() {
+                return Err(invalid("guidance.signing.key_file", "must name a key file"));
+            }
         }
         Ok(())
     }

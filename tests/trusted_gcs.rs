@@ -1,6 +1,7 @@
 //! The guidance obeys writes (commands, mission uploads and edits, parameter sets) only from
 //! the ground stations in `guidance.trusted_gcs`; a stranger's writes are refused with the
-//! protocol's answer and counted, and its reads are answered.
+//! protocol's answer and counted, and its reads are answered. With signing on, unsigned writes
+//! are refused too.
 
 mod common;
 
@@ -103,4 +104,43 @@ fn the_trusted_list_comes_from_the_config() {
     send(&mut g, 42, param_set(7.0));
     assert_eq!(g.config().mpc.horizon, 7.0);
     assert_eq!(g.stats().untrusted_refused, 1);
+}
+
+#[test]
+fn with_signing_only_signed_writes_from_trusted_stations_are_obeyed() {
+    use flowguide::link::codec::Auth;
+    let mut cfg = Config::default();
+    cfg.guidance.signing = Some(flowguide::config::SigningSettings {
+        key_file: "unused-here.key".into(),
+        link_id: 0,
+    });
+    let mut g = Guidance::new(cfg.flow, &cfg, None).unwrap();
+    let with = |auth: Auth, sys: u8, msg: MavMessage, g: &mut G| {
+        let mut f = frame(sys, 190, msg);
+        f.auth = auth;
+        g.on_frame_inline(&f, 0.0, &NoClock)
+    };
+    // Unsigned from the trusted station: refused, counted as unsigned.
+    with(Auth::Unsigned, 255, param_set(7.0), &mut g);
+    assert_eq!(g.config().mpc.horizon, 4.0);
+    assert_eq!(g.stats().unsigned_refused, 1);
+    // Signed from a stranger: refused, counted as untrusted.
+    with(Auth::Signed, 42, param_set(7.0), &mut g);
+    assert_eq!(g.config().mpc.horizon, 4.0);
+    assert_eq!(g.stats().untrusted_refused, 1);
+    // Signed from the trusted station: obeyed.
+    with(Auth::Signed, 255, param_set(7.0), &mut g);
+    assert_eq!(g.config().mpc.horizon, 7.0);
+    // Reads need no signature.
+    let out = with(
+        Auth::Unsigned,
+        255,
+        MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+            target_system: 1,
+            target_component: 191,
+        }),
+        &mut g,
+    );
+    assert!(out.iter().any(|m| matches!(m, MavMessage::PARAM_VALUE(_))));
+    assert_eq!(g.stats().unsigned_refused, 1);
 }

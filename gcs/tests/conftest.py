@@ -45,12 +45,12 @@ def free_port():
 class Sitl:
     """A running vehicle + guidance pair."""
 
-    def __init__(self, tmp, speedup=100):
+    def __init__(self, tmp, speedup=100, extra_config=""):
         if not SITL.exists() or not GUIDE.exists():
             pytest.fail(f"build first: cargo build --release --workspace ({SITL} missing)")
         self.tmp = tmp
         self.config = tmp / "sitl.toml"
-        self.config.write_text(TEST_CONFIG.format(speedup=speedup))
+        self.config.write_text(TEST_CONFIG.format(speedup=speedup) + extra_config)
         self.gcs_port, self.companion_port = free_port(), free_port()
         self.url = f"udpin:127.0.0.1:{self.gcs_port}"
         self.state_dir = tmp / "state"

@@ -534,6 +534,14 @@ pub async fn run(
     mission: &MissionFile,
     opts: &RunnerOptions,
 ) -> Result<MissionSummary, RunError> {
+    if cfg.guidance.signing.is_some() {
+        // Its built-in ground station does not sign, so every upload would be refused.
+        return Err(RunError::Other(
+            "invalid `guidance.signing`: flowguide-mission's own ground station does not sign; \
+             run `flowguide guide` with a signing ground station instead"
+                .into(),
+        ));
+    }
     let out = &opts.out_dir;
     std::fs::create_dir_all(out).map_err(io(format!("cannot create {}", out.display())))?;
     let state_dir = out.join("state");
@@ -595,7 +603,7 @@ pub async fn run(
             let glink = UdpLink::bind(local(&format!("udpout:127.0.0.1:{companion_port}")))
                 .await
                 .map_err(|e| RunError::Other(format!("guidance link: {e}")))?;
-            flowguide::node::run(g, glink, Some(gt), gstop)
+            flowguide::node::run(g, glink, Some(gt), None, gstop)
                 .await
                 .map_err(|e| RunError::Other(e.to_string()))
         })

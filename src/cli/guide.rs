@@ -6,10 +6,11 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::{load_config, CliError};
+use crate::link::signing::Key;
 use crate::link::tlog::TlogWriter;
 use crate::link::udp::{Endpoint, UdpLink};
 use crate::node::store::Store;
-use crate::node::Guidance;
+use crate::node::{Guidance, Signing};
 
 /// Flags of `flowguide guide`.
 #[derive(Debug, Args)]
@@ -41,6 +42,25 @@ pub fn run(args: &GuideArgs) -> Result<(), CliError> {
         .clone()
         .unwrap_or_else(|| PathBuf::from(&cfg.guidance.state_dir));
     let store = Store::open(&dir).map_err(|e| CliError::Other(e.to_string()))?;
+    let signing = match &cfg.guidance.signing {
+        None => None,
+        Some(sg) => {
+            // The error names the file, never its contents.
+            let key = Key::load(std::path::Path::new(&sg.key_file)).map_err(|e| {
+                CliError::Input(format!("invalid `guidance.signing.key_file`: {e}"))
+            })?;
+            let state = store
+                .load_signing()
+                .map_err(|e| CliError::Other(e.to_string()))?;
+            tracing::info!(link_id = sg.link_id, "signing on");
+            Some(Signing {
+                key,
+                link_id: sg.link_id,
+                state,
+                store: Some(store.clone()),
+            })
+        }
+    };
     let g =
         Guidance::new(cfg.flow, &cfg, Some(store)).map_err(|e| CliError::Input(e.to_string()))?;
     let tlog = match &args.tlog {
@@ -67,7 +87,7 @@ pub fn run(args: &GuideArgs) -> Result<(), CliError> {
         let shutdown = async {
             let _ = tokio::signal::ctrl_c().await;
         };
-        let report = crate::node::run(g, link, tlog, shutdown)
+        let report = crate::node::run(g, link, tlog, signing, shutdown)
             .await
             .map_err(|e| CliError::Other(e.to_string()))?;
         eprintln!(
@@ -77,6 +97,18 @@ pub fn run(args: &GuideArgs) -> Result<(), CliError> {
             report.guidance.fallbacks,
             report.guidance.max_solve_ms
         );
+        if cfg.guidance.signing.is_some() {
+            let s = report.signing;
+            eprintln!(
+                "signing: {} sent signed, {} accepted, {} unsigned ({} writes refused), {} bad signatures, {} replays",
+                s.signed_out,
+                s.accepted,
+                s.unsigned,
+                report.guidance.unsigned_refused,
+                s.bad_signature,
+                s.replayed
+            );
+        }
         Ok(())
     })
 }

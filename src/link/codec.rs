@@ -20,6 +20,19 @@ pub const STX_V2: u8 = 0xFD;
 const V1_HEADER: usize = 6;
 const V2_HEADER: usize = 10;
 
+/// Whether a frame's signature was checked by its link, and how it fared (frames with a bad
+/// signature or a replayed timestamp are dropped by the link and never get this far).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Auth {
+    /// The link does not sign.
+    #[default]
+    Unchecked,
+    /// Signed with the link's key, and fresh.
+    Signed,
+    /// Not signed, on a link that signs.
+    Unsigned,
+}
+
 /// One decoded frame and the bytes it came in (forwarded unchanged by routers).
 #[derive(Debug, Clone)]
 pub struct Frame {
@@ -27,6 +40,8 @@ pub struct Frame {
     pub header: MavHeader,
     pub msg: MavMessage,
     pub raw: Vec<u8>,
+    /// Set by the receiving link ([`Auth::Unchecked`] from [`decode`]).
+    pub auth: Auth,
 }
 
 impl Frame {
@@ -158,6 +173,7 @@ fn decode_one(f: &[u8]) -> Result<Frame, Skip> {
         },
         msg,
         raw: f.to_vec(),
+        auth: Auth::Unchecked,
     })
 }
 

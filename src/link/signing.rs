@@ -200,7 +200,12 @@ impl SigningState {
         }
         if !self.streams.contains_key(&stream) && self.streams.len() >= MAX_STREAMS {
             // Forget the stream with the oldest last timestamp.
-            if let Some(oldest) = self.streams.iter().min_by_key(|(_, t)| **t).map(|(k, _)| *k) {
+            if let Some(oldest) = self
+                .streams
+                .iter()
+                .min_by_key(|(_, t)| **t)
+                .map(|(k, _)| *k)
+            {
                 self.streams.remove(&oldest);
             }
         }
@@ -267,14 +272,23 @@ mod tests {
         altered[10] ^= 1;
         assert_eq!(s.check(&altered, 255, 190, &key(7)), Verdict::BadSignature);
         assert_eq!(s.check(&f, 255, 190, &key(7)), Verdict::Accepted);
-        assert_eq!(s.check(&f, 255, 190, &key(7)), Verdict::Replayed, "same timestamp again");
+        assert_eq!(
+            s.check(&f, 255, 190, &key(7)),
+            Verdict::Replayed,
+            "same timestamp again"
+        );
         assert_eq!(s.check(&frame(2), 255, 190, &key(7)), Verdict::Unsigned);
         // A new stream a minute and more behind the local timestamp.
         let mut old = frame(3);
         sign(&mut old, &key(7), 9, 5_000_000_000 - NEW_STREAM_WINDOW - 1);
         assert_eq!(s.check(&old, 255, 190, &key(7)), Verdict::Replayed);
         let mut recent = frame(4);
-        sign(&mut recent, &key(7), 9, 5_000_000_000 - NEW_STREAM_WINDOW + 1);
+        sign(
+            &mut recent,
+            &key(7),
+            9,
+            5_000_000_000 - NEW_STREAM_WINDOW + 1,
+        );
         assert_eq!(s.check(&recent, 255, 190, &key(7)), Verdict::Accepted);
     }
 

@@ -28,7 +28,7 @@ use super::store::Store;
 use crate::config::Config;
 use crate::flow::{FlowField, Vec2};
 use crate::frames::Ned;
-use crate::link::codec::Frame;
+use crate::link::codec::{Auth, Frame};
 use crate::link::out::{command_ack, named_value, statustext, text_of};
 use crate::link::route::is_for;
 use crate::mpc::{Clock, Controller, PlanStatus};
@@ -100,6 +100,8 @@ pub struct GuidanceStats {
     pub clock_resets: u64,
     /// Writes refused because their sender is not a trusted ground station.
     pub untrusted_refused: u64,
+    /// Writes refused because they were not signed, on a link that signs.
+    pub unsigned_refused: u64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -536,12 +538,14 @@ impl<F: FlowField + Clone> Guidance<F> {
     }
 
     // MISSION_REQUEST and MISSION_SET_CURRENT are deprecated but still sent by older GCSs.
-    /// Refuses a write from a sender outside `guidance.trusted_gcs`: true if refused (the
-    /// refusal, where the protocol has one, is in `out`).
+    /// Refuses a write from a sender outside `guidance.trusted_gcs`, or an unsigned one when
+    /// the link signs: true if refused (the refusal, where the protocol has one, is in `out`).
     #[allow(deprecated)]
     fn refuse_untrusted(&mut self, f: &Frame, out: &mut Vec<MavMessage>) -> bool {
         let from = (f.sys(), f.comp());
-        if self.cfg.guidance.trusted_gcs.contains(&from.0) {
+        let trusted = self.cfg.guidance.trusted_gcs.contains(&from.0);
+        let authentic = self.cfg.guidance.signing.is_none() || f.auth == Auth::Signed;
+        if trusted && authentic {
             return false;
         }
         let refusal = match &f.msg {
@@ -565,13 +569,19 @@ impl<F: FlowField + Clone> Guidance<F> {
             MavMessage::COMMAND_LONG(_) | MavMessage::COMMAND_INT(_) => None,
             _ => return false,
         };
-        self.stats.untrusted_refused += 1;
-        tracing::warn!(
-            sys = from.0,
-            comp = from.1,
-            msg = mavlink::Message::message_name(&f.msg),
-            "write from an untrusted system refused"
-        );
+        let msg = mavlink::Message::message_name(&f.msg);
+        if authentic {
+            self.stats.untrusted_refused += 1;
+            tracing::warn!(
+                sys = from.0,
+                comp = from.1,
+                msg,
+                "write from an untrusted system refused"
+            );
+        } else {
+            self.stats.unsigned_refused += 1;
+            tracing::warn!(sys = from.0, comp = from.1, msg, "unsigned write refused");
+        }
         out.extend(refusal);
         true
     }

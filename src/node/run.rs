@@ -1,5 +1,12 @@
 //! The guidance's async loop: one UDP link to the vehicle, a 1 Hz heartbeat, protocol timers,
-//! an optional `.tlog` of every frame in and out, and a shutdown signal.
+//! an optional `.tlog` of every frame in and out, optional MAVLink 2 signing, and a shutdown
+//! signal.
+//!
+//! With signing ([`Signing`]) every received frame is checked ([`SigningState::check`]):
+//! a wrong signature or a replayed timestamp drops it (counted), an unsigned frame goes on
+//! marked [`Auth::Unsigned`] (the guidance answers reads, refuses writes), a good one marked
+//! [`Auth::Signed`]. Every frame sent is signed. The signing state is saved to the store once a
+//! second when it changed, and when the loop ends.
 //!
 //! Before acting on a burst of frames the loop takes every datagram already waiting, and of
 //! the vehicle's position reports in it keeps only the newest, so a late guidance plans from
@@ -11,9 +18,11 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use mavlink::dialects::common::MavMessage;
 
 use super::guidance::{Guidance, GuidanceStats, GUIDANCE_COMP, VEHICLE_COMP, VEHICLE_SYS};
+use super::store::Store;
 use crate::flow::FlowField;
-use crate::link::codec::{decode, DecodeStats, Frame};
+use crate::link::codec::{decode, Auth, DecodeStats, Frame};
 use crate::link::out::Identity;
+use crate::link::signing::{sign, timestamp_from_unix_us, Key, SigningState, Verdict};
 use crate::link::tlog::TlogWriter;
 use crate::link::udp::UdpLink;
 use crate::mpc::Clock;
@@ -32,11 +41,74 @@ pub enum NodeError {
     Tlog(#[source] std::io::Error),
 }
 
+/// MAVLink 2 signing on the guidance's link.
+pub struct Signing {
+    pub key: Key,
+    /// Link id of the signatures sent.
+    pub link_id: u8,
+    /// Local timestamp and streams (load it from the store to refuse replays across restarts).
+    pub state: SigningState,
+    /// Where the state is saved.
+    pub store: Option<Store>,
+}
+
+impl Signing {
+    /// Checks a received frame and marks it; false if it is to be dropped.
+    fn admit(&mut self, f: &mut Frame, report: &mut SigningReport) -> bool {
+        match self.state.check(&f.raw, f.sys(), f.comp(), &self.key) {
+            Verdict::Accepted => {
+                report.accepted += 1;
+                f.auth = Auth::Signed;
+                true
+            }
+            Verdict::Unsigned => {
+                report.unsigned += 1;
+                f.auth = Auth::Unsigned;
+                true
+            }
+            Verdict::BadSignature => {
+                report.bad_signature += 1;
+                tracing::debug!(sys = f.sys(), comp = f.comp(), "bad signature, dropped");
+                false
+            }
+            Verdict::Replayed => {
+                report.replayed += 1;
+                tracing::debug!(sys = f.sys(), comp = f.comp(), "replayed frame, dropped");
+                false
+            }
+        }
+    }
+
+    fn save(&self) {
+        if let Some(store) = &self.store {
+            if let Err(e) = store.save_signing(&self.state) {
+                tracing::warn!(error = %e, "signing state not saved");
+            }
+        }
+    }
+}
+
+/// What signing saw.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct SigningReport {
+    /// Frames sent signed.
+    pub signed_out: u64,
+    /// Frames received with a good signature.
+    pub accepted: u64,
+    /// Frames received unsigned (reads answered, writes refused).
+    pub unsigned: u64,
+    /// Frames dropped for a wrong signature.
+    pub bad_signature: u64,
+    /// Frames dropped as replays (or a new stream more than a minute old).
+    pub replayed: u64,
+}
+
 /// What a finished run reports.
 #[derive(Debug, Clone, Copy, Default, serde::Serialize)]
 pub struct RunReport {
     pub guidance: GuidanceStats,
     pub decode: DecodeStatsReport,
+    pub signing: SigningReport,
 }
 
 /// [`DecodeStats`] as a report.
@@ -58,8 +130,15 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
     mut g: Guidance<F>,
     link: UdpLink,
     mut tlog: Option<TlogWriter>,
+    mut signing: Option<Signing>,
     shutdown: impl Future<Output = ()>,
 ) -> Result<RunReport, NodeError> {
+    let mut srep = SigningReport::default();
+    let now_ts = || timestamp_from_unix_us(unix_us());
+    if let Some(sg) = signing.as_mut() {
+        sg.state.advance(now_ts());
+    }
+    let mut saved = signing.as_ref().map(|sg| sg.state.clone());
     let clock = WallClock::new();
     let mut id = Identity::new(VEHICLE_SYS, GUIDANCE_COMP);
     let mut stats = DecodeStats::default();
@@ -79,7 +158,16 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
         let mut outs: Vec<MavMessage> = Vec::new();
         tokio::select! {
             _ = &mut shutdown => break,
-            _ = beat.tick() => outs.push(g.heartbeat()),
+            _ = beat.tick() => {
+                outs.push(g.heartbeat());
+                if let Some(sg) = signing.as_mut() {
+                    sg.state.advance(now_ts());
+                    if saved.as_ref() != Some(&sg.state) {
+                        sg.save();
+                        saved = Some(sg.state.clone());
+                    }
+                }
+            }
             _ = timer.tick() => outs.extend(g.on_timer(clock.now_s())),
             Some(done) = solved_rx.recv() => outs.extend(g.on_solved(done)),
             r = link.recv(&mut buf) => {
@@ -88,11 +176,16 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
                 while let Some(n) = link.try_recv(&mut buf).map_err(link_err)? {
                     frames.extend(decode(&buf[..n], &mut stats));
                 }
-                let newest = newest_position(&frames);
-                for (k, f) in frames.iter().enumerate() {
-                    if let Some(t) = tlog.as_mut() {
+                if let Some(t) = tlog.as_mut() {
+                    for f in &frames {
                         t.write(unix_us(), &f.raw).map_err(NodeError::Tlog)?;
                     }
+                }
+                if let Some(sg) = signing.as_mut() {
+                    frames.retain_mut(|f| sg.admit(f, &mut srep));
+                }
+                let newest = newest_position(&frames);
+                for (k, f) in frames.iter().enumerate() {
                     if is_vehicle_position(f) && Some(k) != newest {
                         continue;
                     }
@@ -108,7 +201,13 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
             }
         }
         for m in &outs {
-            let bytes = id.frame(m);
+            let mut bytes = id.frame(m);
+            if let Some(sg) = signing.as_mut() {
+                let ts = sg.state.next_outgoing(now_ts());
+                if sign(&mut bytes, &sg.key, sg.link_id, ts) {
+                    srep.signed_out += 1;
+                }
+            }
             link.send(&bytes).await.map_err(link_err)?;
             if let Some(t) = tlog.as_mut() {
                 t.write(unix_us(), &bytes).map_err(NodeError::Tlog)?;
@@ -118,12 +217,16 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
     if let Some(t) = tlog.as_mut() {
         t.flush().map_err(NodeError::Tlog)?;
     }
+    if let Some(sg) = &signing {
+        sg.save();
+    }
     let report = RunReport {
         guidance: g.stats(),
         decode: DecodeStatsReport {
             frames: stats.frames,
             dropped: stats.dropped(),
         },
+        signing: srep,
     };
     tracing::info!(?report, "guidance stopped");
     Ok(report)

@@ -1,5 +1,5 @@
-//! The guidance's persistent state: parameters and mission, one JSON file each in a state
-//! directory, written atomically ([`crate::fsio::write_atomic`]) on every change, so a
+//! The guidance's persistent state: parameters, mission and signing timestamps, one JSON file
+//! each in a state directory, written atomically ([`crate::fsio::write_atomic`]) on every change, so a
 //! restarted guidance comes back with both and a crash never leaves half a file.
 
 use std::collections::BTreeMap;
@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use super::mission::MissionState;
 use super::params::{self, PARAMS};
 use crate::config::Config;
+use crate::link::signing::SigningState;
 
 /// Why the state could not be read or written.
 #[derive(Debug, thiserror::Error)]
@@ -30,6 +31,15 @@ pub struct Store {
 
 const PARAMS_FILE: &str = "params.json";
 const MISSION_FILE: &str = "mission.json";
+const SIGNING_FILE: &str = "signing.json";
+
+/// [`SigningState`] as JSON: `streams` as `[system, component, link_id, timestamp]` rows.
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SavedSigning {
+    timestamp: u64,
+    streams: Vec<(u8, u8, u8, u64)>,
+}
 
 impl Store {
     /// Opens (creating) `dir`.
@@ -113,5 +123,36 @@ impl Store {
     pub fn save_mission(&self, m: &MissionState) -> Result<(), StoreError> {
         let text = serde_json::to_string_pretty(m).expect("a mission serializes");
         self.write(MISSION_FILE, &text)
+    }
+
+    /// The persisted signing state (empty if none).
+    pub fn load_signing(&self) -> Result<SigningState, StoreError> {
+        let Some(text) = self.read(SIGNING_FILE)? else {
+            return Ok(SigningState::default());
+        };
+        let saved: SavedSigning =
+            serde_json::from_str(&text).map_err(|e| self.damaged(SIGNING_FILE, e))?;
+        Ok(SigningState {
+            timestamp: saved.timestamp,
+            streams: saved
+                .streams
+                .into_iter()
+                .map(|(s, c, l, t)| ((s, c, l), t))
+                .collect(),
+        })
+    }
+
+    /// Persists the signing state.
+    pub fn save_signing(&self, st: &SigningState) -> Result<(), StoreError> {
+        let saved = SavedSigning {
+            timestamp: st.timestamp,
+            streams: st
+                .streams
+                .iter()
+                .map(|(&(s, c, l), &t)| (s, c, l, t))
+                .collect(),
+        };
+        let text = serde_json::to_string(&saved).expect("numbers serialize");
+        self.write(SIGNING_FILE, &text)
     }
 }
