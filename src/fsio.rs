@@ -1,4 +1,5 @@
-//! Atomic file writes: a reader sees either the old file or the whole new one, never a part.
+//! File helpers: atomic writes (a reader sees either the old file or the whole new one, never a
+//! part), and per-vehicle file names.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -36,4 +37,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// `path` with `.TAG` before its extension (`g.tlog`, `sys3` -> `g.sys3.tlog`): one file per
+/// vehicle when a process runs several.
+pub fn tagged(path: &Path, tag: &str) -> PathBuf {
+    let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+    let name = match path.extension() {
+        Some(ext) => format!("{stem}.{tag}.{}", ext.to_string_lossy()),
+        None => format!("{stem}.{tag}"),
+    };
+    path.with_file_name(name)
 }

@@ -1,5 +1,9 @@
 //! `flowguide-sitl`: the bundled vehicle. Flow + commanded velocity over MAVLink, until Ctrl-C.
 //!
+//! `--vehicles K` runs K vehicles in one process, system ids `--sysid`, `--sysid` + 1, ...;
+//! vehicle k (from 0) uses every given link port plus k (companion and ground-station links),
+//! and writes its `.tlog` to `NAME.sysN.tlog`. Each vehicle is one task on the same thread.
+//!
 //! Exit codes: 0 success, 2 bad input (flag or config field named), 1 anything else.
 
 use std::path::PathBuf;
@@ -30,8 +34,26 @@ struct Args {
     /// Write every frame in and out to this pymavlink `.tlog` (vehicle-time stamps).
     #[arg(long)]
     tlog: Option<PathBuf>,
+    /// System id of the (first) vehicle.
+    #[arg(long, default_value_t = flowguide_sitl::node::SYS)]
+    sysid: u8,
+    /// Number of vehicles (see the module doc for their ports and ids).
+    #[arg(long, default_value_t = 1)]
+    vehicles: u16,
     #[command(flatten)]
     faults: args::FaultArgs,
+}
+
+/// `e` with its port moved up by `k`.
+fn shifted(e: &Endpoint, k: u16) -> Result<Endpoint, String> {
+    let mut e = e.clone();
+    let port = e
+        .addr
+        .port()
+        .checked_add(k)
+        .ok_or_else(|| format!("--vehicles: port {} + {k} is beyond 65535", e.addr.port()))?;
+    e.addr.set_port(port);
+    Ok(e)
 }
 
 fn main() {
@@ -55,50 +77,100 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
         .companion
         .parse()
         .map_err(|e| input(format!("--companion: {e}")))?;
-    let tlog = match &args.tlog {
-        Some(p) => Some(
-            TlogWriter::create(p)
-                .map_err(|e| (1, anyhow::anyhow!("cannot create {}: {e}", p.display())))?,
-        ),
-        None => None,
-    };
+    if args.vehicles == 0 || args.sysid == 0 || args.sysid as u16 + args.vehicles - 1 > 254 {
+        return Err(input(format!(
+            "--sysid {} --vehicles {}: system ids must be 1-254",
+            args.sysid, args.vehicles
+        )));
+    }
+    let several = args.vehicles > 1;
+    let mut plans = Vec::new();
+    for k in 0..args.vehicles {
+        let sys = args.sysid + k as u8;
+        let gcs: Vec<Endpoint> = gcs
+            .iter()
+            .map(|e| shifted(e, k))
+            .collect::<Result<_, _>>()
+            .map_err(input)?;
+        let companion = shifted(&companion, k).map_err(input)?;
+        let tlog = match &args.tlog {
+            Some(p) => {
+                let p = if several {
+                    flowguide::fsio::tagged(p, &format!("sys{sys}"))
+                } else {
+                    p.clone()
+                };
+                Some(
+                    TlogWriter::create(&p)
+                        .map_err(|e| (1, anyhow::anyhow!("cannot create {}: {e}", p.display())))?,
+                )
+            }
+            None => None,
+        };
+        plans.push((sys, gcs, companion, tlog));
+    }
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .map_err(|e| (1, e.into()))?;
-    rt.block_on(async {
-        let mut links = Links {
-            gcs: Vec::new(),
-            companion: None,
-        };
-        for e in gcs {
-            let l = UdpLink::bind(e.clone())
-                .await
-                .map_err(|err| (1, anyhow::anyhow!("cannot open {e}: {err}")))?;
-            links.gcs.push(l);
+    // The vehicles' tasks borrow the flow and the config for the life of the process.
+    let cfg: &'static flowguide::config::Config = Box::leak(Box::new(cfg));
+    let flow: &'static _ = Box::leak(Box::new(cfg.flow));
+    let tasks = tokio::task::LocalSet::new();
+    tasks.block_on(&rt, async {
+        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+        let mut runs = Vec::new();
+        for (sys, gcs, companion, tlog) in plans {
+            let mut links = Links {
+                gcs: Vec::new(),
+                companion: None,
+            };
+            for e in gcs {
+                let l = UdpLink::bind(e.clone())
+                    .await
+                    .map_err(|err| (1, anyhow::anyhow!("cannot open {e}: {err}")))?;
+                links.gcs.push(l);
+            }
+            links.companion = Some(
+                UdpLink::bind(companion.clone())
+                    .await
+                    .map_err(|err| (1, anyhow::anyhow!("cannot open {companion}: {err}")))?,
+            );
+            let options = RunOptions {
+                late_after_s: cfg.mpc.dt * cfg.frames.time_scale_s,
+                faults: faults.clone(),
+                sys,
+            };
+            let mut rx = stop_rx.clone();
+            let shutdown = async move {
+                let _ = rx.wait_for(|&s| s).await;
+            };
+            runs.push(tokio::task::spawn_local(async move {
+                (sys, run(flow, cfg, links, tlog, options, shutdown).await)
+            }));
         }
-        links.companion = Some(
-            UdpLink::bind(companion.clone())
-                .await
-                .map_err(|err| (1, anyhow::anyhow!("cannot open {companion}: {err}")))?,
-        );
-        let options = RunOptions {
-            late_after_s: cfg.mpc.dt * cfg.frames.time_scale_s,
-            faults,
-        };
-        let shutdown = async {
+        tokio::task::spawn_local(async move {
             let _ = tokio::signal::ctrl_c().await;
-        };
-        let flow = cfg.flow;
-        let report = run(&flow, &cfg, links, tlog, options, shutdown).await;
-        eprintln!(
-            "vehicle stopped at {:.1} s: {} frames in ({} dropped), {} setpoints applied, {} timeouts",
-            report.tau_s,
-            report.frames_in,
-            report.frames_dropped,
-            report.setpoints_applied,
-            report.setpoint_timeouts
-        );
+            let _ = stop_tx.send(true);
+        });
+        for r in runs {
+            let (sys, report) = r
+                .await
+                .map_err(|e| (1, anyhow::anyhow!("a vehicle task failed: {e}")))?;
+            let who = if several {
+                format!("vehicle {sys}")
+            } else {
+                "vehicle".into()
+            };
+            eprintln!(
+                "{who} stopped at {:.1} s: {} frames in ({} dropped), {} setpoints applied, {} timeouts",
+                report.tau_s,
+                report.frames_in,
+                report.frames_dropped,
+                report.setpoints_applied,
+                report.setpoint_timeouts
+            );
+        }
         Ok(())
     })
 }

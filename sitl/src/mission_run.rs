@@ -588,6 +588,7 @@ pub async fn run(
             let options = RunOptions {
                 late_after_s: vcfg.mpc.dt * vcfg.frames.time_scale_s,
                 faults: vfaults,
+                sys: crate::node::SYS,
             };
             let flow = vcfg.flow;
             Ok::<_, std::io::Error>(node::run(&flow, &vcfg, links, Some(vt), options, vstop).await)

@@ -33,7 +33,7 @@ use tokio::sync::mpsc;
 use crate::faults::{Direction, FaultCounts, FaultSettings, Faults};
 use crate::vehicle::{mode_name, SetpointOutcome, Vehicle};
 
-/// Vehicle system id.
+/// Vehicle system id unless [`RunOptions::sys`] says otherwise.
 pub const SYS: u8 = 1;
 /// Vehicle component id (the autopilot).
 pub const COMP: u8 = 1;
@@ -99,6 +99,8 @@ pub struct RunOptions {
     pub late_after_s: f64,
     /// Faults on the companion link (default none).
     pub faults: FaultSettings,
+    /// This vehicle's system id (default [`SYS`]).
+    pub sys: u8,
 }
 
 /// A datagram held back by the link's latency.
@@ -114,6 +116,8 @@ struct Node<'a, F: FlowField> {
     cfg: &'a Config,
     v: Vehicle,
     id: Identity,
+    /// This vehicle's system id.
+    sys: u8,
     routes: Routes,
     links: Vec<Arc<UdpLink>>,
     intervals_us: BTreeMap<u32, Option<u64>>,
@@ -430,14 +434,14 @@ impl<'a, F: FlowField> Node<'a, F> {
         for f in frames {
             self.report.frames_in += 1;
             self.log(&f.raw);
-            if !(f.sys() == SYS && f.comp() == COMP) {
+            if !(f.sys() == self.sys && f.comp() == COMP) {
                 self.routes.learn(link, f.sys(), f.comp());
             }
             for to in self.routes.forward_to(link, &f.msg, self.links.len()) {
                 self.report.forwarded += 1;
                 self.send_raw(to, &f.raw).await;
             }
-            if is_for(&f.msg, SYS, COMP) {
+            if is_for(&f.msg, self.sys, COMP) {
                 self.handle(link, &f).await;
             }
         }
@@ -473,7 +477,7 @@ impl<'a, F: FlowField> Node<'a, F> {
     async fn handle(&mut self, link: usize, f: &Frame) {
         let from = (f.sys(), f.comp());
         match &f.msg {
-            MavMessage::SET_MODE(m) if m.target_system == SYS => {
+            MavMessage::SET_MODE(m) if m.target_system == self.sys => {
                 let r = self.set_mode(link, m.custom_mode).await;
                 self.ack(link, from, MavCmd::MAV_CMD_DO_SET_MODE, r).await;
             }
@@ -678,7 +682,8 @@ pub async fn run<F: FlowField + Sync>(
         flow,
         cfg,
         v,
-        id: Identity::new(SYS, COMP),
+        id: Identity::new(options.sys, COMP),
+        sys: options.sys,
         routes: Routes::default(),
         links: all,
         intervals_us: BTreeMap::new(),

@@ -149,6 +149,8 @@ pub struct Guidance<F: FlowField> {
     last_heartbeat: Option<f64>,
     vehicle_lost: bool,
     stats: GuidanceStats,
+    /// The vehicle's system id, which is also this component's.
+    sys: u8,
 }
 
 impl<F: FlowField + Clone> Guidance<F> {
@@ -183,7 +185,21 @@ impl<F: FlowField + Clone> Guidance<F> {
             last_heartbeat: None,
             vehicle_lost: false,
             stats: GuidanceStats::default(),
+            sys: VEHICLE_SYS,
         })
+    }
+
+    /// This guidance for the vehicle with system id `sys` (default [`VEHICLE_SYS`]): it
+    /// follows that vehicle's telemetry, answers requests to `(sys, GUIDANCE_COMP)` and sends
+    /// as that system.
+    pub fn for_vehicle(mut self, sys: u8) -> Self {
+        self.sys = sys;
+        self
+    }
+
+    /// The vehicle's system id.
+    pub fn vehicle_sys(&self) -> u8 {
+        self.sys
     }
 
     /// The configuration in force (parameters applied).
@@ -224,7 +240,7 @@ impl<F: FlowField + Clone> Guidance<F> {
     pub fn on_frame(&mut self, f: &Frame, now: f64) -> (Vec<MavMessage>, Option<SolveJob<F>>) {
         let mut out = Vec::new();
         let mut job = None;
-        let from_vehicle = f.sys() == VEHICLE_SYS && f.comp() == VEHICLE_COMP;
+        let from_vehicle = f.sys() == self.sys && f.comp() == VEHICLE_COMP;
         match &f.msg {
             MavMessage::HEARTBEAT(h) if from_vehicle => {
                 if self.vehicle_lost {
@@ -250,7 +266,7 @@ impl<F: FlowField + Clone> Guidance<F> {
                 let pos = self.cfg.frames.ned_to_model(n);
                 job = self.on_position(pos, p.time_boot_ms, &mut out);
             }
-            msg if is_for(msg, VEHICLE_SYS, GUIDANCE_COMP) => {
+            msg if is_for(msg, self.sys, GUIDANCE_COMP) => {
                 self.on_request(f, now, &mut out);
             }
             _ => {}
@@ -530,7 +546,7 @@ impl<F: FlowField + Clone> Guidance<F> {
             vx: v.north as f32,
             vy: v.east as f32,
             type_mask: PositionTargetTypemask::from_bits_truncate(VELOCITY_TYPE_MASK),
-            target_system: VEHICLE_SYS,
+            target_system: self.sys,
             target_component: VEHICLE_COMP,
             coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
             ..Default::default()

@@ -16,4 +16,4 @@ pub mod run;
 pub mod store;
 
 pub use guidance::{Guidance, GuidanceStats};
-pub use run::{run, NodeError, Signing, SigningReport};
+pub use run::{run, NodeError, RunReport, Signing, SigningReport};

@@ -17,7 +17,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use mavlink::dialects::common::MavMessage;
 
-use super::guidance::{Guidance, GuidanceStats, GUIDANCE_COMP, VEHICLE_COMP, VEHICLE_SYS};
+use super::guidance::{Guidance, GuidanceStats, GUIDANCE_COMP, VEHICLE_COMP};
 use super::store::Store;
 use crate::flow::FlowField;
 use crate::link::codec::{decode, Auth, DecodeStats, Frame};
@@ -140,7 +140,8 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
     }
     let mut saved = signing.as_ref().map(|sg| sg.state.clone());
     let clock = WallClock::new();
-    let mut id = Identity::new(VEHICLE_SYS, GUIDANCE_COMP);
+    let sys = g.vehicle_sys();
+    let mut id = Identity::new(sys, GUIDANCE_COMP);
     let mut stats = DecodeStats::default();
     let mut buf = vec![0u8; 65_536];
     let mut beat = tokio::time::interval(Duration::from_secs(1));
@@ -184,9 +185,9 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
                 if let Some(sg) = signing.as_mut() {
                     frames.retain_mut(|f| sg.admit(f, &mut srep));
                 }
-                let newest = newest_position(&frames);
+                let newest = newest_position(&frames, sys);
                 for (k, f) in frames.iter().enumerate() {
-                    if is_vehicle_position(f) && Some(k) != newest {
+                    if is_vehicle_position(f, sys) && Some(k) != newest {
                         continue;
                     }
                     let (out, job) = g.on_frame(f, clock.now_s());
@@ -232,12 +233,10 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
     Ok(report)
 }
 
-fn is_vehicle_position(f: &Frame) -> bool {
-    f.sys() == VEHICLE_SYS
-        && f.comp() == VEHICLE_COMP
-        && matches!(f.msg, MavMessage::LOCAL_POSITION_NED(_))
+fn is_vehicle_position(f: &Frame, sys: u8) -> bool {
+    f.sys() == sys && f.comp() == VEHICLE_COMP && matches!(f.msg, MavMessage::LOCAL_POSITION_NED(_))
 }
 
-fn newest_position(frames: &[Frame]) -> Option<usize> {
-    frames.iter().rposition(is_vehicle_position)
+fn newest_position(frames: &[Frame], sys: u8) -> Option<usize> {
+    frames.iter().rposition(|f| is_vehicle_position(f, sys))
 }

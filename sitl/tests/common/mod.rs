@@ -134,6 +134,7 @@ impl Vehicle {
                 let options = RunOptions {
                     late_after_s: 8.0,
                     faults: Default::default(),
+                    sys: flowguide_sitl::node::SYS,
                 };
                 let mut rx = rx;
                 let flow = cfg.flow;

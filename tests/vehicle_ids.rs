@@ -1,0 +1,36 @@
+//! A guidance for vehicle system id 2 answers only requests addressed to (2, 191), so several
+//! guidances can share a network.
+
+mod common;
+
+use common::frame;
+use flowguide::config::Config;
+use flowguide::link::MavMessage;
+use flowguide::mpc::NoClock;
+use flowguide::node::Guidance;
+use mavlink::dialects::common::*;
+
+fn read_to(sys: u8) -> MavMessage {
+    MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+        param_index: -1,
+        target_system: sys,
+        target_component: 191,
+        param_id: "MPC_HORIZON".into(),
+    })
+}
+
+#[test]
+fn a_guidance_answers_only_its_own_system_id() {
+    let cfg = Config::default();
+    let mut g = Guidance::new(cfg.flow, &cfg, None).unwrap().for_vehicle(2);
+    assert_eq!(g.vehicle_sys(), 2);
+    let to_one = g.on_frame_inline(&frame(255, 190, read_to(1)), 0.0, &NoClock);
+    assert!(to_one.is_empty(), "{to_one:?}");
+    let to_two = g.on_frame_inline(&frame(255, 190, read_to(2)), 0.0, &NoClock);
+    assert!(
+        to_two
+            .iter()
+            .any(|m| matches!(m, MavMessage::PARAM_VALUE(_))),
+        "{to_two:?}"
+    );
+}
