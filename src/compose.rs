@@ -514,49 +514,58 @@ struct ChunkWork {
     redo: Vec<usize>,
 }
 
-/// Slides the nodes `first..first + xs.len()` (see [`slide_into`]); returns how many were
-/// integrated directly.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn slide_kernel<const AVX: bool, F: FlowField + ?Sized>(
-    flow: &F,
-    sampler: &Sampler,
-    times: [f64; 3],
+/// What every chunk of one slide shares.
+struct Slide<'a, F: ?Sized> {
+    flow: &'a F,
+    sampler: Sampler<'a>,
+    /// Start of the new window.
+    t_to: f64,
+    /// Start of the old window.
+    t_from: f64,
+    /// `t_to - t_from`.
+    delta: f64,
     duration: f64,
     step: f64,
     tol: f64,
+}
+
+/// Slides the nodes `first..first + xs.len()` (see [`slide_into`]); returns how many were
+/// integrated directly.
+#[inline(always)]
+fn slide_kernel<const AVX: bool, F: FlowField + ?Sized>(
+    s: &Slide<F>,
     first: usize,
     xs: &mut [f64],
     ys: &mut [f64],
     work: &mut ChunkWork,
 ) -> usize {
-    let [t_to, t_from, delta] = times;
-    let grid = sampler.map.grid;
-    let d = flow.domain();
+    let grid = s.sampler.map.grid;
+    let d = s.flow.domain();
     for (k, (px, py)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
         let p = first + k;
         (*px, *py) = (grid.x(p % grid.nx), grid.y(p / grid.nx));
     }
-    flow.advect(xs, ys, t_to, -delta, step);
+    s.flow.advect(xs, ys, s.t_to, -s.delta, s.step);
     work.redo.clear();
     for (k, (px, py)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
         #[cfg(target_arch = "x86_64")]
         let (x, y, spread) = if AVX {
             // SAFETY: AVX is only set by `slide_kernel_avx2`, which runs where the CPU has
             // AVX2 and FMA.
-            unsafe { sampler.at_spread_avx2(*px, *py) }
+            unsafe { s.sampler.at_spread_avx2(*px, *py) }
         } else {
-            sampler.at_spread(*px, *py)
+            s.sampler.at_spread(*px, *py)
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let (x, y, spread) = sampler.at_spread(*px, *py);
+        let (x, y, spread) = s.sampler.at_spread(*px, *py);
         *px = x.clamp(d.x_min, d.x_max);
         *py = y.clamp(d.y_min, d.y_max);
-        if spread > tol || spread.is_nan() {
+        if spread > s.tol || spread.is_nan() {
             work.redo.push(k);
         }
     }
-    flow.advect(xs, ys, t_from + duration, delta, step);
+    s.flow
+        .advect(xs, ys, s.t_from + s.duration, s.delta, s.step);
     if !work.redo.is_empty() {
         work.xs.clear();
         work.ys.clear();
@@ -565,7 +574,8 @@ fn slide_kernel<const AVX: bool, F: FlowField + ?Sized>(
             work.xs.push(grid.x(p % grid.nx));
             work.ys.push(grid.y(p / grid.nx));
         }
-        flow.advect(&mut work.xs, &mut work.ys, t_to, duration, step);
+        s.flow
+            .advect(&mut work.xs, &mut work.ys, s.t_to, s.duration, s.step);
         for (n, &k) in work.redo.iter().enumerate() {
             xs[k] = work.xs[n];
             ys[k] = work.ys[n];
@@ -576,22 +586,14 @@ fn slide_kernel<const AVX: bool, F: FlowField + ?Sized>(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-#[allow(clippy::too_many_arguments)]
 unsafe fn slide_kernel_avx2<F: FlowField + ?Sized>(
-    flow: &F,
-    sampler: &Sampler,
-    times: [f64; 3],
-    duration: f64,
-    step: f64,
-    tol: f64,
+    s: &Slide<F>,
     first: usize,
     xs: &mut [f64],
     ys: &mut [f64],
     work: &mut ChunkWork,
 ) -> usize {
-    slide_kernel::<true, F>(
-        flow, sampler, times, duration, step, tol, first, xs, ys, work,
-    )
+    slide_kernel::<true, F>(s, first, xs, ys, work)
 }
 
 /// `out` = the window of `from` (the grid's map from `t_from` over `duration`) slid by
@@ -603,9 +605,9 @@ unsafe fn slide_kernel_avx2<F: FlowField + ?Sized>(
 ///
 /// Per node: one short RK4 advection back to `t_from`, `from` evaluated there by bicubic
 /// interpolation (clamped into the flow's domain, which the drifters never leave), one short
-/// advection on from `t_from + duration`. A node whose bicubic and bilinear values differ by
-/// more than `tol` (the map folds between the nodes there) is integrated directly over the
-/// whole window instead. Rows run in parallel; the interpolation is compiled for AVX2 + FMA
+/// advection on from `t_from + duration`. A node whose interpolation error estimate
+/// ([`Sampler::at_spread`]) exceeds `tol` (the map folds between the nodes there), or is NaN,
+/// is integrated directly over the whole window instead. Rows run in parallel; the interpolation is compiled for AVX2 + FMA
 /// where the CPU has them (the two builds differ in the last bits, each deterministic).
 /// Returns how many nodes were integrated directly.
 #[allow(clippy::too_many_arguments)]
@@ -620,13 +622,21 @@ fn slide_into<F: FlowField + ?Sized>(
     out: &mut FlowMap,
 ) -> usize {
     let grid = from.grid;
-    let sampler = Sampler::new(from);
     let n = grid.nx * grid.ny;
     out.grid = grid;
     out.x.resize(n, 0.0);
     out.y.resize(n, 0.0);
     let chunk = grid.nx * 8;
-    let times = [t_from + delta, t_from, delta];
+    let s = Slide {
+        flow,
+        sampler: Sampler::new(from),
+        t_to: t_from + delta,
+        t_from,
+        delta,
+        duration,
+        step,
+        tol,
+    };
     #[cfg(target_arch = "x86_64")]
     let fast =
         std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
@@ -639,15 +649,9 @@ fn slide_into<F: FlowField + ?Sized>(
             #[cfg(target_arch = "x86_64")]
             if fast {
                 // SAFETY: the CPU supports AVX2 and FMA (checked above).
-                return unsafe {
-                    slide_kernel_avx2(
-                        flow, &sampler, times, duration, step, tol, first, cx, cy, work,
-                    )
-                };
+                return unsafe { slide_kernel_avx2(&s, first, cx, cy, work) };
             }
-            slide_kernel::<false, F>(
-                flow, &sampler, times, duration, step, tol, first, cx, cy, work,
-            )
+            slide_kernel::<false, F>(&s, first, cx, cy, work)
         })
         .sum()
 }

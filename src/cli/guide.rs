@@ -189,7 +189,11 @@ pub fn run(args: &GuideArgs) -> Result<(), CliError> {
         while let Some(done) = running.join_next().await {
             match done {
                 Ok((sys, Ok(r))) => reports.push((sys, r)),
-                Ok((sys, Err(e))) => failure = Some(CliError::Other(format!("vehicle {sys}: {e}"))),
+                Ok((sys, Err(e))) => {
+                    // The other vehicles' guidance carries on.
+                    tracing::error!(sys, error = %e, "guidance stopped");
+                    failure = Some(CliError::Other(format!("vehicle {sys}: {e}")))
+                }
                 Err(e) => failure = Some(CliError::Other(format!("a guidance task failed: {e}"))),
             }
         }
