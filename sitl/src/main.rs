@@ -77,7 +77,7 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
         .companion
         .parse()
         .map_err(|e| input(format!("--companion: {e}")))?;
-    if args.vehicles == 0 || args.sysid == 0 || args.sysid as u16 + args.vehicles - 1 > 254 {
+    if args.vehicles == 0 || args.sysid == 0 || args.sysid as u32 + args.vehicles as u32 > 255 {
         return Err(input(format!(
             "--sysid {} --vehicles {}: system ids must be 1-254",
             args.sysid, args.vehicles

@@ -31,6 +31,13 @@ fn sitl_bad_flags_and_config() {
         (&["--latency-s=-1"][..], "faults.latency_s"),
         (&["--silence", "10,0"][..], "faults.silence[0].length"),
         (&["--silence", "10"][..], "START,LENGTH"),
+        (&["--vehicles", "0"][..], "--vehicles"),
+        (
+            &["--sysid", "250", "--vehicles", "6"][..],
+            "system ids must be 1-254",
+        ),
+        (&["--vehicles", "65535"][..], "system ids must be 1-254"),
+        (&["--sysid", "0"][..], "--sysid"),
     ] {
         let (code, err) = run(bin, args);
         assert_eq!(code, 2, "{args:?}: {err}");
