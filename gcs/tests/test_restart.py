@@ -45,6 +45,10 @@ def test_a_killed_guidance_resumes_the_mission_from_its_current_item(sitl, gcs):
     fgcs.wait(gcs, "MISSION_CURRENT", lambda c: fgcs.from_guidance(c) and c.seq == 2, timeout=60)
 
 
+# Vehicle time the old boot runs before it is killed (ms).
+OLD_BOOT_MS = 800_000
+
+
 def test_a_restarted_vehicle_is_resynchronised(sitl, gcs):
     """The vehicle process dies and a new one boots on the same ports: its clock starts again,
     the guidance says it re-synchronised, and once re-armed in GUIDED it steers again."""
@@ -52,8 +56,12 @@ def test_a_restarted_vehicle_is_resynchronised(sitl, gcs):
     assert fgcs.upload(gcs, [wire]) == mav.MAV_MISSION_ACCEPTED
     fgcs.set_guided_and_arm(gcs)
     assert fgcs.command_long(gcs, fgcs.GUIDANCE, mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_ACCEPTED
-    before = fgcs.position(gcs)
     fgcs.named(gcs, "MPC_MS", timeout=10)
+    # Let the old boot's clock run well past what the new boot's will show when the guidance
+    # first hears it (up to a heartbeat period and a process start, about 200 s of vehicle
+    # time at speedup 100): only a clock that went back is a reboot to the guidance.
+    before = fgcs.wait(gcs, "LOCAL_POSITION_NED", lambda p: p.time_boot_ms > OLD_BOOT_MS,
+                       timeout=30, what="the old boot's clock past the margin")
     sitl.vehicle.kill()
     sitl.vehicle.wait(timeout=10)
     sitl.start_vehicle()
