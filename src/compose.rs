@@ -679,6 +679,7 @@ pub fn slid<F: FlowField + ?Sized>(
         step,
     } = *spec;
     let run = settings.anchor_every.max(1);
+    let tol = settings.tol.unwrap_or(f64::INFINITY);
     let time = |k: usize| t0 + k as f64 * h;
     let mut done = 0;
     let mut redone = 0;
@@ -697,15 +698,22 @@ pub fn slid<F: FlowField + ?Sized>(
         let forward: Vec<usize> = (anchor + 1..end).collect();
         let backward: Vec<usize> = (start..anchor).rev().collect();
         for (ks, dir) in [(forward, h), (backward, -h)] {
-            let mut map = direct.clone();
+            // The first slide of each direction reads the anchor itself (no copy of it).
+            let mut cur: Option<FlowMap> = None;
             for k in ks {
                 let from = time(k) - dir;
-                let tol = settings.tol.unwrap_or(f64::INFINITY);
-                redone += slide_into(flow, &map, from, duration, dir, step, tol, &mut tmp);
-                std::mem::swap(&mut map, &mut tmp);
+                let src = cur.as_ref().unwrap_or(&direct);
+                redone += slide_into(flow, src, from, duration, dir, step, tol, &mut tmp);
+                let spare = cur.take().unwrap_or_else(|| FlowMap {
+                    grid: *grid,
+                    x: Vec::new(),
+                    y: Vec::new(),
+                });
+                let map = std::mem::replace(&mut tmp, spare);
                 done += 1;
                 progress(done, frames);
                 emit(k, ftle_from_map(&map, duration));
+                cur = Some(map);
             }
         }
     }
