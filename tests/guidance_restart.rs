@@ -1,5 +1,5 @@
 //! Parameters and the mission persist in the state directory and come back after a restart;
-//! writes leave no partial files behind.
+//! writes leave no partial files behind, and a write that fails is told to the ground station.
 
 mod common;
 
@@ -7,7 +7,7 @@ use common::from_gcs;
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
 use flowguide_guidance::store::Store;
-use flowguide_guidance::Guidance;
+use flowguide_guidance::Inline;
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::MavMessage;
 
@@ -21,8 +21,8 @@ fn param_set(name: &str, v: f32) -> MavMessage {
     })
 }
 
-fn upload(g: &mut Guidance<flowguide_core::flow::Flow>, items: &[(i32, i32)]) -> Vec<MavMessage> {
-    let mut out = g.on_frame_inline(
+fn upload(g: &mut Inline<flowguide_core::flow::Flow>, items: &[(i32, i32)]) -> Vec<MavMessage> {
+    let mut out = g.on_frame(
         &from_gcs(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
             count: items.len() as u16,
             target_system: 1,
@@ -30,10 +30,9 @@ fn upload(g: &mut Guidance<flowguide_core::flow::Flow>, items: &[(i32, i32)]) ->
             ..Default::default()
         })),
         0.0,
-        &NoClock,
     );
     for (seq, &(x, y)) in items.iter().enumerate() {
-        out.extend(g.on_frame_inline(
+        out.extend(g.on_frame(
             &from_gcs(MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
                 seq: seq as u16,
                 command: MavCmd::MAV_CMD_NAV_WAYPOINT,
@@ -45,7 +44,6 @@ fn upload(g: &mut Guidance<flowguide_core::flow::Flow>, items: &[(i32, i32)]) ->
                 ..Default::default()
             })),
             0.0,
-            &NoClock,
         ));
     }
     out
@@ -56,31 +54,28 @@ fn params_and_mission_survive_a_restart() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = Config::default();
     {
-        let mut g = Guidance::new(
-            cfg.flow.clone(),
-            &cfg.guidance_config(),
-            Some(Store::open(dir.path()).unwrap()),
-        )
-        .unwrap();
-        g.on_frame_inline(&from_gcs(param_set("MPC_HORIZON", 6.0)), 0.0, &NoClock);
-        g.on_frame_inline(&from_gcs(param_set("MPC_R_OVER_Q", 5.0)), 0.0, &NoClock);
+        let store = Store::open(dir.path()).unwrap();
+        let g = store
+            .restore(cfg.flow.clone(), &cfg.guidance_config())
+            .unwrap();
+        let mut g = Inline::new(g, Some(store), NoClock);
+        g.on_frame(&from_gcs(param_set("MPC_HORIZON", 6.0)), 0.0);
+        g.on_frame(&from_gcs(param_set("MPC_R_OVER_Q", 5.0)), 0.0);
         let out = upload(&mut g, &[(500_000, 500_000), (500_000, 1_500_000)]);
         assert!(out.iter().any(|m| matches!(m, MavMessage::MISSION_ACK(a)
             if a.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED)));
         // A refused value is not persisted.
-        g.on_frame_inline(&from_gcs(param_set("MPC_DT", -1.0)), 0.0, &NoClock);
+        g.on_frame(&from_gcs(param_set("MPC_DT", -1.0)), 0.0);
     }
     let names: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
     assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
-    let g = Guidance::new(
-        cfg.flow.clone(),
-        &cfg.guidance_config(),
-        Some(Store::open(dir.path()).unwrap()),
-    )
-    .unwrap();
+    let g = Store::open(dir.path())
+        .unwrap()
+        .restore(cfg.flow.clone(), &cfg.guidance_config())
+        .unwrap();
     assert_eq!(g.config().mpc.horizon, 6.0);
     assert_eq!(g.config().mpc.r_over_q, 5.0);
     assert_eq!(g.config().mpc.dt, cfg.mpc.dt);
@@ -93,12 +88,43 @@ fn a_damaged_state_file_is_an_error_naming_it() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("params.json"), "{ half").unwrap();
     let cfg = Config::default();
-    let e = Guidance::new(
-        cfg.flow.clone(),
-        &cfg.guidance_config(),
-        Some(Store::open(dir.path()).unwrap()),
-    )
-    .err()
-    .expect("damaged file refused");
+    let e = Store::open(dir.path())
+        .unwrap()
+        .restore(cfg.flow.clone(), &cfg.guidance_config())
+        .err()
+        .expect("damaged file refused");
     assert!(e.to_string().contains("params.json"), "{e}");
+}
+
+#[test]
+fn a_failed_save_is_told_to_the_ground_station_and_the_change_stays_in_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let state = dir.path().join("state");
+    let cfg = Config::default();
+    let store = Store::open(&state).unwrap();
+    let mut g = Inline::new(
+        store
+            .restore(cfg.flow.clone(), &cfg.guidance_config())
+            .unwrap(),
+        Some(store),
+        NoClock,
+    );
+    // The state directory turns into a file: every write into it fails.
+    std::fs::remove_dir(&state).unwrap();
+    std::fs::write(&state, "not a directory").unwrap();
+    let out = g.on_frame(&from_gcs(param_set("MPC_HORIZON", 6.0)), 0.0);
+    let kinds: Vec<_> = out
+        .iter()
+        .map(|m| match m {
+            MavMessage::STATUSTEXT(s) => flowguide_mavlink::out::text_of(&s.text[..]),
+            MavMessage::PARAM_VALUE(p) => format!("PARAM_VALUE {}", p.param_value),
+            other => format!("{other:?}"),
+        })
+        .collect();
+    assert_eq!(kinds, vec!["cannot save params", "PARAM_VALUE 6"]);
+    assert_eq!(g.config().mpc.horizon, 6.0);
+    let out = upload(&mut g, &[(500_000, 500_000)]);
+    assert!(out.iter().any(|m| matches!(m, MavMessage::STATUSTEXT(s)
+        if flowguide_mavlink::out::text_of(&s.text[..]) == "cannot save mission")));
+    assert_eq!(g.mission().items.len(), 1);
 }

@@ -6,8 +6,8 @@ mod common;
 use common::{from_gcs, loiter_item, mission_count};
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
-use flowguide_guidance::guidance::{MISSION_RESEND_S, MISSION_RETRIES};
-use flowguide_guidance::Guidance;
+use flowguide_guidance::upload::{MISSION_RESEND_S, MISSION_RETRIES};
+use flowguide_guidance::{Guidance, Inline};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::MavMessage;
 
@@ -23,8 +23,12 @@ fn requests(out: &[MavMessage]) -> Vec<u16> {
 #[test]
 fn silence_is_met_with_resends_then_a_cancel() {
     let cfg = Config::default();
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
-    let out = g.on_frame_inline(&from_gcs(mission_count(2)), 0.0, &NoClock);
+    let mut g = Inline::new(
+        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        None,
+        NoClock,
+    );
+    let out = g.on_frame(&from_gcs(mission_count(2)), 0.0);
     assert_eq!(requests(&out), vec![0]);
     // Nothing before the resend interval.
     assert!(g.on_timer(MISSION_RESEND_S * 0.5).is_empty());
@@ -44,9 +48,13 @@ fn silence_is_met_with_resends_then_a_cancel() {
 #[test]
 fn download_and_out_of_range_requests() {
     let cfg = Config::default();
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
-    g.on_frame_inline(&from_gcs(mission_count(1)), 0.0, &NoClock);
-    let out = g.on_frame_inline(&from_gcs(loiter_item(0, 500_000, 500_000)), 0.1, &NoClock);
+    let mut g = Inline::new(
+        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        None,
+        NoClock,
+    );
+    g.on_frame(&from_gcs(mission_count(1)), 0.0);
+    let out = g.on_frame(&from_gcs(loiter_item(0, 500_000, 500_000)), 0.1);
     assert!(out.iter().any(|m| matches!(m, MavMessage::MISSION_ACK(a)
         if a.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED)));
     let list = MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
@@ -54,7 +62,7 @@ fn download_and_out_of_range_requests() {
         target_component: 191,
         ..Default::default()
     });
-    let out = g.on_frame_inline(&from_gcs(list), 0.2, &NoClock);
+    let out = g.on_frame(&from_gcs(list), 0.2);
     assert!(matches!(&out[..], [MavMessage::MISSION_COUNT(c)] if c.count == 1));
     let req = |seq| {
         from_gcs(MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
@@ -64,10 +72,10 @@ fn download_and_out_of_range_requests() {
             ..Default::default()
         }))
     };
-    let out = g.on_frame_inline(&req(0), 0.3, &NoClock);
+    let out = g.on_frame(&req(0), 0.3);
     assert!(matches!(&out[..], [MavMessage::MISSION_ITEM_INT(i)]
         if i.x == 500_000 && i.command == MavCmd::MAV_CMD_NAV_LOITER_UNLIM));
-    let out = g.on_frame_inline(&req(5), 0.4, &NoClock);
+    let out = g.on_frame(&req(5), 0.4);
     assert!(matches!(&out[..], [MavMessage::MISSION_ACK(a)]
         if a.mavtype == MavMissionResult::MAV_MISSION_INVALID_SEQUENCE));
 }

@@ -12,7 +12,7 @@ mod common;
 use flowguide_config::Config;
 use flowguide_core::flow::{Domain, DoubleGyre, FlowField, Hess2, Mat2, Vec2};
 use flowguide_core::mpc::{Controller, Mode, MpcSettings, NoClock, PlanStatus, Thrust};
-use flowguide_guidance::Guidance;
+use flowguide_guidance::{Guidance, Inline};
 use flowguide_mavlink::codec::{decode, encode, DecodeStats};
 use flowguide_mavlink::{MavMessage, MavlinkVersion};
 use mavlink::{MavHeader, Message};
@@ -220,12 +220,16 @@ proptest! {
 /// bounded in number, and carry no NaN in a setpoint.
 fn feed(msgs: impl Iterator<Item = (MavMessage, (u8, u8))>) -> Result<(), TestCaseError> {
     let cfg = Config::default();
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Inline::new(
+        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        None,
+        NoClock,
+    );
     let mut now = 0.0;
     for (msg, (sys, comp)) in msgs {
         let f = common::frame(sys, comp, msg);
         now += 0.3;
-        let mut out = g.on_frame_inline(&f, now, &NoClock);
+        let mut out = g.on_frame(&f, now);
         out.extend(g.on_timer(now));
         prop_assert!(out.len() < 1000, "{} messages for one frame", out.len());
         for m in &out {

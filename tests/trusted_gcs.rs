@@ -8,15 +8,15 @@ mod common;
 use common::{frame, mission_count};
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
-use flowguide_guidance::Guidance;
+use flowguide_guidance::{Guidance, Inline};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::text_of;
 use flowguide_mavlink::MavMessage;
 
-type G = Guidance<flowguide_core::flow::Flow>;
+type G = Inline<flowguide_core::flow::Flow>;
 
 fn send(g: &mut G, sys: u8, msg: MavMessage) -> Vec<MavMessage> {
-    g.on_frame_inline(&frame(sys, 190, msg), 0.0, &NoClock)
+    g.on_frame(&frame(sys, 190, msg), 0.0)
 }
 
 fn param_set(v: f32) -> MavMessage {
@@ -42,7 +42,11 @@ fn start() -> MavMessage {
 fn a_strangers_writes_are_refused_and_counted_and_its_reads_answered() {
     let cfg = Config::default();
     assert_eq!(cfg.guidance.trusted_gcs, vec![255]);
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Inline::new(
+        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        None,
+        NoClock,
+    );
 
     // Parameter write: the unchanged value comes back.
     let out = send(&mut g, 42, param_set(7.0));
@@ -98,7 +102,11 @@ fn a_strangers_writes_are_refused_and_counted_and_its_reads_answered() {
 fn the_trusted_list_comes_from_the_config() {
     let mut cfg = Config::default();
     cfg.guidance.trusted_gcs = vec![42];
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Inline::new(
+        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        None,
+        NoClock,
+    );
     send(&mut g, 255, param_set(7.0));
     assert_eq!(g.config().mpc.horizon, 4.0);
     send(&mut g, 42, param_set(7.0));
@@ -114,11 +122,15 @@ fn with_signing_only_signed_writes_from_trusted_stations_are_obeyed() {
         key_file: "unused-here.key".into(),
         link_id: 0,
     });
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Inline::new(
+        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        None,
+        NoClock,
+    );
     let with = |auth: Auth, sys: u8, msg: MavMessage, g: &mut G| {
         let mut f = frame(sys, 190, msg);
         f.auth = auth;
-        g.on_frame_inline(&f, 0.0, &NoClock)
+        g.on_frame(&f, 0.0)
     };
     // Unsigned from the trusted station: refused, counted as unsigned.
     with(Auth::Unsigned, 255, param_set(7.0), &mut g);

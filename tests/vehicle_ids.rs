@@ -6,7 +6,7 @@ mod common;
 use common::frame;
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
-use flowguide_guidance::Guidance;
+use flowguide_guidance::{Guidance, Inline};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::MavMessage;
 
@@ -22,13 +22,15 @@ fn read_to(sys: u8) -> MavMessage {
 #[test]
 fn a_guidance_answers_only_its_own_system_id() {
     let cfg = Config::default();
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None)
-        .unwrap()
-        .for_vehicle(2);
+    let mut g = Inline::new(
+        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()).for_vehicle(2),
+        None,
+        NoClock,
+    );
     assert_eq!(g.vehicle_sys(), 2);
-    let to_one = g.on_frame_inline(&frame(255, 190, read_to(1)), 0.0, &NoClock);
+    let to_one = g.on_frame(&frame(255, 190, read_to(1)), 0.0);
     assert!(to_one.is_empty(), "{to_one:?}");
-    let to_two = g.on_frame_inline(&frame(255, 190, read_to(2)), 0.0, &NoClock);
+    let to_two = g.on_frame(&frame(255, 190, read_to(2)), 0.0);
     assert!(
         to_two
             .iter()

@@ -7,11 +7,11 @@ mod common;
 use common::{frame, from_gcs, loiter_item, mission_count};
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
-use flowguide_guidance::Guidance;
+use flowguide_guidance::{Guidance, Inline};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::MavMessage;
 
-type G = Guidance<flowguide_core::flow::Flow>;
+type G = Inline<flowguide_core::flow::Flow>;
 
 fn from_vehicle(msg: MavMessage) -> flowguide_mavlink::codec::Frame {
     frame(1, 1, msg)
@@ -49,7 +49,7 @@ fn texts(out: &[MavMessage]) -> Vec<String> {
 }
 
 fn start_mission(g: &mut G) {
-    let send = |g: &mut G, m: MavMessage| g.on_frame_inline(&from_gcs(m), 0.0, &NoClock);
+    let send = |g: &mut G, m: MavMessage| g.on_frame(&from_gcs(m), 0.0);
     send(g, mission_count(1));
     send(g, loiter_item(0, 500_000, 500_000));
     let out = send(
@@ -70,19 +70,23 @@ fn start_mission(g: &mut G) {
 #[test]
 fn a_rebooted_vehicle_is_resynchronised_and_planned_for_at_once() {
     let cfg = Config::default();
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Inline::new(
+        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        None,
+        NoClock,
+    );
     start_mission(&mut g);
-    g.on_frame_inline(&from_vehicle(heartbeat_armed_guided()), 0.0, &NoClock);
+    g.on_frame(&from_vehicle(heartbeat_armed_guided()), 0.0);
     // 100 s of vehicle time at 5 Hz: a plan every dt T_s = 8 s.
     for k in 0..500u32 {
-        g.on_frame_inline(&from_vehicle(position(200_000 + 200 * k)), 0.0, &NoClock);
+        g.on_frame(&from_vehicle(position(200_000 + 200 * k)), 0.0);
     }
     let before = g.stats();
     assert!(before.solves >= 12, "{before:?}");
     assert_eq!(before.clock_resets, 0);
 
     // Reboot: the clock starts again near zero.
-    let out = g.on_frame_inline(&from_vehicle(position(400)), 0.0, &NoClock);
+    let out = g.on_frame(&from_vehicle(position(400)), 0.0);
     let t = texts(&out);
     assert!(t.iter().any(|s| s.contains("clock went back")), "{t:?}");
     let after = g.stats();
@@ -103,7 +107,7 @@ fn a_rebooted_vehicle_is_resynchronised_and_planned_for_at_once() {
     );
     // And it keeps planning on the new clock, one solve per 8 s.
     for k in 1..=200u32 {
-        g.on_frame_inline(&from_vehicle(position(400 + 200 * k)), 0.0, &NoClock);
+        g.on_frame(&from_vehicle(position(400 + 200 * k)), 0.0);
     }
     assert_eq!(g.stats().solves, after.solves + 5, "{:?}", g.stats());
     assert_eq!(g.stats().clock_resets, 1);

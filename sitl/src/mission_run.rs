@@ -22,9 +22,9 @@ use flowguide_core::frames::Ned;
 use flowguide_core::mpc::NoClock;
 use flowguide_core::sim::{simulate, Spread, StepRecord, Summary};
 use flowguide_core::validate::{check_min, InvalidField};
-use flowguide_guidance::guidance::{GUIDANCE_COMP, MODE_GUIDED};
+use flowguide_guidance::ids::{GUIDANCE_COMP, MODE_GUIDED};
 use flowguide_guidance::store::Store;
-use flowguide_guidance::{Guidance, GuidanceStats};
+use flowguide_guidance::GuidanceStats;
 use flowguide_mavlink::codec::{decode, DecodeStats, Frame};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::{text_of, Identity};
@@ -599,7 +599,8 @@ pub async fn run(
     });
 
     let store = Store::open(&state_dir).map_err(|e| RunError::Other(e.to_string()))?;
-    let g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), Some(store))
+    let g = store
+        .restore(cfg.flow.clone(), &cfg.guidance_config())
         .map_err(|e| RunError::Other(e.to_string()))?;
     let gstop = stopped(stop_rx.clone());
     let guidance = std::thread::spawn(move || {
@@ -607,7 +608,7 @@ pub async fn run(
             let glink = UdpLink::bind(local(&format!("udpout:127.0.0.1:{companion_port}")))
                 .await
                 .map_err(|e| RunError::Other(format!("guidance link: {e}")))?;
-            flowguide_guidance::run(g, glink, Some(gt), None, gstop)
+            flowguide_guidance::run(g, Some(store), glink, Some(gt), None, gstop)
                 .await
                 .map_err(|e| RunError::Other(e.to_string()))
         })

@@ -77,6 +77,7 @@ struct Task {
     sys: u8,
     endpoint: Endpoint,
     guidance: Guidance<flowguide_core::flow::Flow>,
+    store: Store,
     tlog: Option<TlogWriter>,
     signing: Option<Signing>,
 }
@@ -97,11 +98,11 @@ fn task(
             state: store
                 .load_signing()
                 .map_err(|e| CliError::Other(e.to_string()))?,
-            store: Some(store.clone()),
         }),
         _ => None,
     };
-    let guidance = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), Some(store))
+    let guidance = store
+        .restore(cfg.flow.clone(), &cfg.guidance_config())
         .map_err(|e| CliError::Input(e.to_string()))?
         .for_vehicle(sys);
     let tlog = match tlog {
@@ -115,6 +116,7 @@ fn task(
         sys,
         endpoint,
         guidance,
+        store,
         tlog,
         signing,
     })
@@ -177,7 +179,7 @@ pub fn run(args: &GuideArgs) -> Result<(), CliError> {
             };
             let sys = t.sys;
             running.spawn(async move {
-                (sys, flowguide_guidance::run(t.guidance, link, t.tlog, t.signing, shutdown).await)
+                (sys, flowguide_guidance::run(t.guidance, Some(t.store), link, t.tlog, t.signing, shutdown).await)
             });
         }
         tokio::spawn(async move {

@@ -1,24 +1,51 @@
 //! # flowguide-guidance
 //!
 //! The guidance process (`flowguide guide`): the companion computer that runs the MPC against
-//! a vehicle over MAVLink.
+//! a vehicle over MAVLink. The state machine ([`Guidance`]) does no I/O: each handler returns
+//! its [`Effect`]s (messages to send, state to persist, solves to run), and a runner performs
+//! them ([`run()`] over UDP, [`Inline`] on the caller's thread).
 //!
 //! | module | what it does |
 //! |---|---|
 //! | [`config`] | its settings (`[guidance]`, signing) and what it runs on (MPC, frames) |
-//! | [`guidance`] | the state machine: frames in, messages out, the MPC in between (no I/O) |
-//! | [`mission`] | mission items, their frames and their execution |
-//! | [`params`] | the parameter table over the MPC settings and the frames |
-//! | [`store`] | parameters and mission persisted in a state directory |
-//! | [`run`] | the async loop over one UDP link to the vehicle |
+//! | [`ids`] | the vehicle's and this component's MAVLink ids, the GUIDED mode number |
+//! | [`guidance`] | the state machine's state, and the supervision on each position report |
+//! | [`dispatch`] | who a received frame is for, and which job handles it ([`Guidance::on_frame`]) |
+//! | [`authorize`] | who may do what: the allow-lists of reads and writes, default deny |
+//! | [`params`] | the parameter table over the MPC settings, the frames and the guidance's settings |
+//! | [`upload`] | the mission protocol: upload with resends and timeout, download, clear, set current |
+//! | [`command`] | the commands it owns: MISSION_START, DO_REPOSITION |
+//! | [`mission`] | mission items, their frames and their progress |
+//! | [`schedule`] | the MPC step schedule: due steps, deadlines, solve jobs, the setpoint |
+//! | [`health`] | the vehicle as heard: heartbeat loss, armed / mode, reboots (clock going back) |
+//! | [`phase`] | idle (and why) or streaming |
+//! | [`stats`] | the counters a run reports |
+//! | [`effect`] | what the machine asks of its runner |
+//! | [`store`] | parameters, mission and signing state persisted in a state directory |
+//! | [`run`](mod@run) | the async runner over one UDP link to the vehicle |
+//! | [`inline`] | the synchronous runner (tests, simple loops) |
 
+pub mod authorize;
+pub mod command;
 pub mod config;
+pub mod dispatch;
+pub mod effect;
 pub mod guidance;
+pub mod health;
+pub mod ids;
+pub mod inline;
 pub mod mission;
 pub mod params;
+pub mod phase;
 pub mod run;
+pub mod schedule;
+pub mod stats;
 pub mod store;
+pub mod upload;
 
 pub use config::{GuidanceConfig, GuidanceSettings, SigningSettings};
-pub use guidance::{Guidance, GuidanceStats};
+pub use effect::{Effect, StateChange};
+pub use guidance::Guidance;
+pub use inline::Inline;
 pub use run::{run, NodeError, RunReport, Signing, SigningReport};
+pub use stats::GuidanceStats;

@@ -1,4 +1,5 @@
-//! Mission items and their execution.
+//! Mission items, their execution, and how it is reported (MISSION_CURRENT, and
+//! MISSION_ITEM_REACHED with a STATUSTEXT per item reached).
 //!
 //! Items (mission_type 0): `NAV_WAYPOINT` (go to the point; reached within param2 metres, or
 //! the default radius if param2 is 0), `NAV_LOITER_TIME` (keep station at the point for param1
@@ -14,8 +15,11 @@
 //! domain is `MAV_MISSION_INVALID_PARAM5_X`, east or west of it `MAV_MISSION_INVALID_PARAM6_Y`.
 
 use flowguide_mavlink::dialect::{
-    MavCmd, MavFrame, MavMissionResult, MavMissionType, MISSION_ITEM_INT_DATA,
+    MavCmd, MavFrame, MavMessage, MavMissionResult, MavMissionType, MavSeverity,
+    MissionState as WireMissionState, MISSION_CURRENT_DATA, MISSION_ITEM_INT_DATA,
+    MISSION_ITEM_REACHED_DATA,
 };
+use flowguide_mavlink::out::statustext;
 use serde::{Deserialize, Serialize};
 
 use flowguide_core::flow::{Domain, Vec2};
@@ -199,7 +203,63 @@ pub struct Progress {
     pub completed: bool,
 }
 
+impl Progress {
+    /// Whether anything changed (the mission is then persisted and MISSION_CURRENT sent).
+    pub fn changed(&self) -> bool {
+        !self.reached.is_empty() || self.advanced || self.completed
+    }
+
+    /// What the ground station is told: MISSION_ITEM_REACHED and a STATUSTEXT per item
+    /// reached, and a STATUSTEXT when the mission completes.
+    pub fn messages(&self) -> Vec<MavMessage> {
+        let mut out = Vec::new();
+        for &seq in &self.reached {
+            out.push(MavMessage::MISSION_ITEM_REACHED(
+                MISSION_ITEM_REACHED_DATA { seq: seq as u16 },
+            ));
+            out.push(statustext(
+                MavSeverity::MAV_SEVERITY_INFO,
+                &format!("reached mission item {seq}"),
+            ));
+        }
+        if self.completed {
+            out.push(statustext(
+                MavSeverity::MAV_SEVERITY_INFO,
+                "mission complete: keeping station",
+            ));
+        }
+        out
+    }
+}
+
 impl MissionState {
+    /// Makes item `seq` the current one, not yet reached.
+    pub fn set_current(&mut self, seq: usize) {
+        self.current = seq;
+        self.arrived_at = None;
+        self.reported = false;
+        self.finished = false;
+    }
+
+    /// MISSION_CURRENT: the current item, the count and the mission's state.
+    pub fn current_message(&self) -> MavMessage {
+        let state = if self.items.is_empty() {
+            WireMissionState::MISSION_STATE_NO_MISSION
+        } else if self.finished {
+            WireMissionState::MISSION_STATE_COMPLETE
+        } else if self.active {
+            WireMissionState::MISSION_STATE_ACTIVE
+        } else {
+            WireMissionState::MISSION_STATE_NOT_STARTED
+        };
+        MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+            seq: self.current as u16,
+            total: self.items.len() as u16,
+            mission_state: state,
+            ..Default::default()
+        })
+    }
+
     /// The point to steer to, if a mission is active.
     pub fn goal(&self) -> Option<Vec2> {
         self.active

@@ -15,69 +15,41 @@
 //!
 //! A value is accepted only if the whole resulting configuration validates; otherwise the old
 //! value stays and the refusal says why.
+//!
+//! The protocol (list, read, set -> PARAM_VALUE) is [`flowguide_mavlink::params`]'s, over
+//! this table; a change is persisted ([`StateChange::Params`]) and applies at the next MPC
+//! step.
 
 use flowguide_core::mpc::Mode;
+use flowguide_mavlink::dialect::{MavMessage, MavSeverity};
+use flowguide_mavlink::out::statustext;
+use flowguide_mavlink::params::{self as protocol, Answer, ParamTable, SetOutcome};
 
 use crate::config::GuidanceConfig as Config;
-
-/// One parameter's description.
-pub struct ParamSpec {
-    pub name: &'static str,
-    pub read_only: bool,
-}
+use crate::effect::{Effect, Push, StateChange};
 
 /// The parameters in index order.
-pub const PARAMS: &[ParamSpec] = &[
-    ParamSpec {
-        name: "MPC_HORIZON",
-        read_only: false,
-    },
-    ParamSpec {
-        name: "MPC_DT",
-        read_only: false,
-    },
-    ParamSpec {
-        name: "MPC_Q",
-        read_only: false,
-    },
-    ParamSpec {
-        name: "MPC_R_OVER_Q",
-        read_only: false,
-    },
-    ParamSpec {
-        name: "MPC_UMAX",
-        read_only: false,
-    },
-    ParamSpec {
-        name: "MPC_MODE",
-        read_only: false,
-    },
-    ParamSpec {
-        name: "MPC_MAX_ITER",
-        read_only: false,
-    },
-    ParamSpec {
-        name: "FG_WP_RADIUS",
-        read_only: false,
-    },
-    ParamSpec {
-        name: "FG_LEN_SCALE",
-        read_only: true,
-    },
-    ParamSpec {
-        name: "FG_TIME_SCALE",
-        read_only: true,
-    },
+pub const NAMES: &[&str] = &[
+    "MPC_HORIZON",
+    "MPC_DT",
+    "MPC_Q",
+    "MPC_R_OVER_Q",
+    "MPC_UMAX",
+    "MPC_MODE",
+    "MPC_MAX_ITER",
+    "FG_WP_RADIUS",
+    "FG_LEN_SCALE",
+    "FG_TIME_SCALE",
 ];
 
-/// Index of `name`.
-pub fn index_of(name: &str) -> Option<usize> {
-    PARAMS.iter().position(|p| p.name == name)
+/// Whether parameter `i` is read-only.
+pub fn read_only(i: usize) -> bool {
+    matches!(NAMES[i], "FG_LEN_SCALE" | "FG_TIME_SCALE")
 }
 
 /// The value of parameter `i` in `cfg`.
 pub fn get(cfg: &Config, i: usize) -> f64 {
-    match PARAMS[i].name {
+    match NAMES[i] {
         "MPC_HORIZON" => cfg.mpc.horizon,
         "MPC_DT" => cfg.mpc.dt,
         "MPC_Q" => cfg.mpc.q,
@@ -97,21 +69,21 @@ pub fn get(cfg: &Config, i: usize) -> f64 {
 
 /// `cfg` with parameter `i` set to `value`, or why not.
 pub fn set(cfg: &Config, i: usize, value: f64) -> Result<Config, String> {
-    let spec = &PARAMS[i];
-    if spec.read_only {
-        return Err(format!("{} is read-only", spec.name));
+    let name = NAMES[i];
+    if read_only(i) {
+        return Err(format!("{name} is read-only"));
     }
     if !value.is_finite() {
-        return Err(format!("{} must be finite", spec.name));
+        return Err(format!("{name} must be finite"));
     }
     let whole = |v: f64| -> Result<u32, String> {
         if v.fract() != 0.0 || !(0.0..=1e6).contains(&v) {
-            return Err(format!("{} must be a whole number, got {v}", spec.name));
+            return Err(format!("{name} must be a whole number, got {v}"));
         }
         Ok(v as u32)
     };
     let mut c = cfg.clone();
-    match spec.name {
+    match name {
         "MPC_HORIZON" => c.mpc.horizon = value,
         "MPC_DT" => c.mpc.dt = value,
         "MPC_Q" => c.mpc.q = value,
@@ -128,9 +100,60 @@ pub fn set(cfg: &Config, i: usize, value: f64) -> Result<Config, String> {
         "FG_WP_RADIUS" => c.guidance.waypoint_radius_m = value,
         other => unreachable!("parameter table and setter disagree on {other}"),
     }
-    c.validate()
-        .map_err(|e| format!("{}: {}", spec.name, e.reason))?;
+    c.validate().map_err(|e| format!("{name}: {}", e.reason))?;
     Ok(c)
+}
+
+impl ParamTable for Config {
+    fn names(&self) -> &'static [&'static str] {
+        NAMES
+    }
+
+    fn get(&self, i: usize) -> f64 {
+        get(self, i)
+    }
+
+    fn set(&mut self, i: usize, value: f64) -> Result<(), String> {
+        *self = set(self, i, value)?;
+        Ok(())
+    }
+}
+
+/// Answers a parameter message (PARAM_REQUEST_LIST, PARAM_REQUEST_READ, PARAM_SET) on `cfg`;
+/// true if a parameter changed (the change is persisted before its PARAM_VALUE goes out). A
+/// set of an unknown name is answered with a STATUSTEXT.
+pub fn on_message<F>(cfg: &mut Config, msg: &MavMessage, out: &mut Vec<Effect<F>>) -> bool {
+    let Some(answer) = protocol::answer(cfg, msg) else {
+        return false;
+    };
+    let outcome = match answer {
+        Answer::Read(values) => {
+            values.into_iter().for_each(|m| out.send(m));
+            return false;
+        }
+        Answer::Set(outcome) => outcome,
+    };
+    let value = match msg {
+        MavMessage::PARAM_SET(s) => s.param_value,
+        _ => unreachable!("a set outcome answers a PARAM_SET"),
+    };
+    match &outcome {
+        SetOutcome::Unknown(name) => out.send(statustext(
+            MavSeverity::MAV_SEVERITY_WARNING,
+            &format!("unknown parameter {name}"),
+        )),
+        SetOutcome::Taken(i) => {
+            tracing::info!(param = NAMES[*i], value, "parameter set");
+            out.persist(StateChange::Params(cfg.clone()));
+        }
+        SetOutcome::Refused(i, why) => {
+            tracing::warn!(param = NAMES[*i], value, %why, "parameter refused");
+        }
+    }
+    protocol::replies(cfg, &outcome)
+        .into_iter()
+        .for_each(|m| out.send(m));
+    matches!(outcome, SetOutcome::Taken(_))
 }
 
 #[cfg(test)]
@@ -140,12 +163,12 @@ mod tests {
     #[test]
     fn every_parameter_reads_and_the_writable_ones_write_back() {
         let cfg = Config::default();
-        for (i, p) in PARAMS.iter().enumerate() {
+        for (i, name) in NAMES.iter().enumerate() {
             let v = get(&cfg, i);
-            assert!(v.is_finite(), "{}", p.name);
+            assert!(v.is_finite(), "{name}");
             match set(&cfg, i, v) {
-                Ok(c) => assert!(!p.read_only && c == cfg, "{}", p.name),
-                Err(e) => assert!(p.read_only && e.contains("read-only"), "{e}"),
+                Ok(c) => assert!(!read_only(i) && c == cfg, "{name}"),
+                Err(e) => assert!(read_only(i) && e.contains("read-only"), "{e}"),
             }
         }
     }
@@ -153,6 +176,7 @@ mod tests {
     #[test]
     fn bad_values_are_refused_with_a_reason() {
         let cfg = Config::default();
+        let index_of = |name| protocol::index_of(&cfg, name);
         let h = index_of("MPC_HORIZON").unwrap();
         assert!(set(&cfg, h, f64::NAN).unwrap_err().contains("finite"));
         assert!(set(&cfg, h, -1.0).unwrap_err().contains("MPC_HORIZON"));

@@ -2,6 +2,11 @@
 //! an optional `.tlog` of every frame in and out, optional MAVLink 2 signing, and a shutdown
 //! signal.
 //!
+//! It performs the machine's effects ([`crate::effect`]) in order: messages are sent on the
+//! link, state is persisted through the store (a failed save is handed back to the machine,
+//! whose STATUSTEXT goes out in its place), and solves run on blocking threads, their answers
+//! handed back to the machine as they come.
+//!
 //! With signing ([`Signing`]) every received frame is checked ([`SigningState::check`]):
 //! a wrong signature or a replayed timestamp drops it (counted), an unsigned frame goes on
 //! marked [`Auth::Unsigned`] (the guidance answers reads, refuses writes), a good one marked
@@ -25,7 +30,10 @@ use flowguide_mavlink::signing::{sign, timestamp_from_unix_us, Key, SigningState
 use flowguide_mavlink::tlog::TlogWriter;
 use flowguide_mavlink::udp::UdpLink;
 
-use crate::guidance::{Guidance, GuidanceStats, GUIDANCE_COMP, VEHICLE_COMP};
+use crate::effect::Effect;
+use crate::guidance::Guidance;
+use crate::ids::{GUIDANCE_COMP, VEHICLE_COMP};
+use crate::stats::GuidanceStats;
 use crate::store::Store;
 
 /// Why the guidance loop stopped early.
@@ -46,10 +54,9 @@ pub struct Signing {
     pub key: Key,
     /// Link id of the signatures sent.
     pub link_id: u8,
-    /// Local timestamp and streams (load it from the store to refuse replays across restarts).
+    /// Local timestamp and streams (load it from the store to refuse replays across restarts;
+    /// the run saves it there).
     pub state: SigningState,
-    /// Where the state is saved.
-    pub store: Option<Store>,
 }
 
 impl Signing {
@@ -79,11 +86,9 @@ impl Signing {
         }
     }
 
-    fn save(&self) {
-        if let Some(store) = &self.store {
-            if let Err(e) = store.save_signing(&self.state) {
-                tracing::warn!(error = %e, "signing state not saved");
-            }
+    fn save(&self, store: Option<&Store>) {
+        if let Some(Err(e)) = store.map(|s| s.save_signing(&self.state)) {
+            tracing::warn!(error = %e, "signing state not saved");
         }
     }
 }
@@ -118,9 +123,11 @@ pub struct DecodeStatsReport {
     pub dropped: u64,
 }
 
-/// Runs the guidance over `link` until `shutdown` resolves.
+/// Runs the guidance over `link` until `shutdown` resolves, persisting its state (and the
+/// signing state) in `store`.
 pub async fn run<F: FlowField + Clone + Send + 'static>(
     mut g: Guidance<F>,
+    store: Option<Store>,
     link: UdpLink,
     mut tlog: Option<TlogWriter>,
     mut signing: Option<Signing>,
@@ -149,6 +156,7 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
     tokio::pin!(shutdown);
     tracing::info!(vehicle = %link.endpoint, "guidance running");
     loop {
+        let mut effects: Vec<Effect<F>> = Vec::new();
         let mut outs: Vec<MavMessage> = Vec::new();
         tokio::select! {
             _ = &mut shutdown => break,
@@ -157,13 +165,13 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
                 if let Some(sg) = signing.as_mut() {
                     sg.state.advance(now_ts());
                     if saved.as_ref() != Some(&sg.state) {
-                        sg.save();
+                        sg.save(store.as_ref());
                         saved = Some(sg.state.clone());
                     }
                 }
             }
-            _ = timer.tick() => outs.extend(g.on_timer(clock.now_s())),
-            Some(done) = solved_rx.recv() => outs.extend(g.on_solved(done)),
+            _ = timer.tick() => effects = g.on_timer(clock.now_s()),
+            Some(done) = solved_rx.recv() => effects = g.on_solved(done),
             r = link.recv(&mut buf) => {
                 let n = r.map_err(link_err)?;
                 let mut frames = decode(&buf[..n], &mut stats);
@@ -183,14 +191,23 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
                     if is_vehicle_position(f, sys) && Some(k) != newest {
                         continue;
                     }
-                    let (out, job) = g.on_frame(f, clock.now_s());
-                    outs.extend(out);
-                    if let Some(job) = job {
-                        let (tx, clock) = (solved_tx.clone(), clock.clone());
-                        tokio::task::spawn_blocking(move || {
-                            let _ = tx.send(job.run(&*clock));
-                        });
+                    effects.extend(g.on_frame(f, clock.now_s()));
+                }
+            }
+        }
+        for e in effects {
+            match e {
+                Effect::Send(m) => outs.push(m),
+                Effect::Persist(change) => {
+                    if let Some(Err(e)) = store.as_ref().map(|s| s.persist(&change)) {
+                        outs.push(g.on_save_failed(&change, &e));
                     }
+                }
+                Effect::Solve(job) => {
+                    let (tx, clock) = (solved_tx.clone(), clock.clone());
+                    tokio::task::spawn_blocking(move || {
+                        let _ = tx.send(job.run(&*clock));
+                    });
                 }
             }
         }
@@ -212,7 +229,7 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
         t.flush().map_err(NodeError::Tlog)?;
     }
     if let Some(sg) = &signing {
-        sg.save();
+        sg.save(store.as_ref());
     }
     let report = RunReport {
         guidance: g.stats(),

@@ -1,15 +1,20 @@
 //! The guidance's persistent state: parameters, mission and signing timestamps, one JSON file
-//! each in a state directory, written atomically ([`flowguide_io::fsio::write_atomic`]) on every change, so a
-//! restarted guidance comes back with both and a crash never leaves half a file.
+//! each in a state directory, written atomically ([`flowguide_io::fsio::write_atomic`]) on
+//! every change ([`Store::persist`], performed by the runner), so a restarted guidance comes
+//! back with both ([`Store::restore`]) and a crash never leaves half a file.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use flowguide_core::flow::FlowField;
+use flowguide_mavlink::params::index_of;
 use flowguide_mavlink::signing::SigningState;
 
 use crate::config::GuidanceConfig as Config;
+use crate::effect::StateChange;
+use crate::guidance::Guidance;
 use crate::mission::MissionState;
-use crate::params::{self, PARAMS};
+use crate::params::{self, NAMES};
 
 /// Why the state could not be read or written.
 #[derive(Debug, thiserror::Error)]
@@ -81,6 +86,25 @@ impl Store {
         }
     }
 
+    /// A guidance for `cfg` carrying on with the state persisted here: the parameters applied
+    /// over `cfg`, and the mission.
+    pub fn restore<F: FlowField + Clone>(
+        &self,
+        flow: F,
+        cfg: &Config,
+    ) -> Result<Guidance<F>, StoreError> {
+        let cfg = self.load_params(cfg)?;
+        Ok(Guidance::new(flow, &cfg).with_mission(self.load_mission()?))
+    }
+
+    /// Persists `change`.
+    pub fn persist(&self, change: &StateChange) -> Result<(), StoreError> {
+        match change {
+            StateChange::Mission(m) => self.save_mission(m),
+            StateChange::Params(cfg) => self.save_params(cfg),
+        }
+    }
+
     /// `cfg` with the persisted writable parameters applied (each one validated).
     pub fn load_params(&self, cfg: &Config) -> Result<Config, StoreError> {
         let Some(text) = self.read(PARAMS_FILE)? else {
@@ -90,9 +114,9 @@ impl Store {
             serde_json::from_str(&text).map_err(|e| self.damaged(PARAMS_FILE, e))?;
         let mut c = cfg.clone();
         for (name, v) in saved {
-            let i = params::index_of(&name)
+            let i = index_of(cfg, &name)
                 .ok_or_else(|| self.damaged(PARAMS_FILE, format!("unknown parameter {name}")))?;
-            if PARAMS[i].read_only {
+            if params::read_only(i) {
                 continue;
             }
             c = params::set(&c, i, v).map_err(|e| self.damaged(PARAMS_FILE, e))?;
@@ -102,11 +126,11 @@ impl Store {
 
     /// Persists the writable parameters of `cfg`.
     pub fn save_params(&self, cfg: &Config) -> Result<(), StoreError> {
-        let map: BTreeMap<&str, f64> = PARAMS
+        let map: BTreeMap<&str, f64> = NAMES
             .iter()
             .enumerate()
-            .filter(|(_, p)| !p.read_only)
-            .map(|(i, p)| (p.name, params::get(cfg, i)))
+            .filter(|&(i, _)| !params::read_only(i))
+            .map(|(i, &name)| (name, params::get(cfg, i)))
             .collect();
         let text = serde_json::to_string_pretty(&map).expect("a map of numbers serializes");
         self.write(PARAMS_FILE, &text)

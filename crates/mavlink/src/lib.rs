@@ -10,6 +10,7 @@
 //! | [`codec`] | datagram bytes <-> frames (MAVLink 1 and 2, CRC-checked; malformed frames counted) |
 //! | [`signing`] | MAVLink 2 signatures, the replay rules and a link's signing state |
 //! | [`out`] | a sender identity (system, component, sequence) and builders of common replies |
+//! | [`params`] | the parameter protocol (list, read, set -> PARAM_VALUE) over a component's table |
 //! | [`setpoint`] | the type masks of velocity setpoints |
 //! | [`route`] | the MAVLink routing table (which link each system/component was seen on) |
 //! | [`tlog`] | pymavlink telemetry logs: 8-byte big-endian microsecond timestamp, then the frame |
@@ -17,6 +18,7 @@
 
 pub mod codec;
 pub mod out;
+pub mod params;
 pub mod route;
 pub mod setpoint;
 pub mod signing;

@@ -27,11 +27,6 @@ impl Routes {
         self.seen.insert((sys, comp), link);
     }
 
-    /// The link (`sys`, `comp`) was heard on.
-    pub fn link_of(&self, sys: u8, comp: u8) -> Option<usize> {
-        self.seen.get(&(sys, comp)).copied()
-    }
-
     /// The links other than `from` to forward `msg` to, out of `n_links`.
     pub fn forward_to(&self, from: usize, msg: &MavMessage, n_links: usize) -> Vec<usize> {
         let ts = msg.target_system_id().unwrap_or(0);
