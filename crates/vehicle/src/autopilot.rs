@@ -24,7 +24,8 @@ use flowguide_core::frames::{deg_e7, Ned};
 use flowguide_io::clock::unix_us;
 use flowguide_mavlink::codec::{decode, DecodeStats, Frame};
 use flowguide_mavlink::dialect::*;
-use flowguide_mavlink::out::{command_ack, named_value, statustext, text_of, Identity};
+use flowguide_mavlink::out::{command_ack, named_value, statustext, Identity};
+use flowguide_mavlink::params::{self, ParamTable};
 use flowguide_mavlink::route::{is_for, Routes};
 use flowguide_mavlink::setpoint::{is_velocity_only, VELOCITY_ONLY};
 use flowguide_mavlink::tlog::TlogWriter;
@@ -44,6 +45,37 @@ pub const COMP: u8 = 1;
 /// run), SIM_SPEEDUP and SIM_UMAX_MS (speed limit per axis, m/s), read-only. The guidance's
 /// parameters are component 191's.
 const VEHICLE_PARAMS: [&str; 3] = ["GUID_TIMEOUT", "SIM_SPEEDUP", "SIM_UMAX_MS"];
+
+/// [`VEHICLE_PARAMS`] as the parameter protocol's table.
+struct VehicleParams<'a> {
+    v: &'a mut Vehicle,
+    cfg: &'a Config,
+}
+
+impl ParamTable for VehicleParams<'_> {
+    fn names(&self) -> &'static [&'static str] {
+        &VEHICLE_PARAMS
+    }
+
+    fn get(&self, i: usize) -> f64 {
+        match VEHICLE_PARAMS[i] {
+            "GUID_TIMEOUT" => self.v.timeout_us as f64 * 1e-6,
+            "SIM_SPEEDUP" => self.cfg.vehicle.speedup,
+            _ => self.v.umax * self.cfg.frames.speed_scale(),
+        }
+    }
+
+    fn set(&mut self, i: usize, value: f64) -> Result<(), String> {
+        match VEHICLE_PARAMS[i] {
+            "GUID_TIMEOUT" if value.is_finite() && value > 0.0 && value <= 3600.0 => {
+                self.v.timeout_us = (value * 1e6).round() as u64;
+                Ok(())
+            }
+            "GUID_TIMEOUT" => Err("GUID_TIMEOUT must be in (0, 3600] s".to_string()),
+            other => Err(format!("{other} is read-only")),
+        }
+    }
+}
 
 /// Physics steps one clock tick may run; beyond that vehicle time slips (see `run`).
 const MAX_CATCH_UP_STEPS: u64 = 10;
@@ -337,21 +369,6 @@ impl<'a, F: FlowField> Node<'a, F> {
         }
     }
 
-    fn param_value(&self, i: usize) -> MavMessage {
-        let value = match VEHICLE_PARAMS[i] {
-            "GUID_TIMEOUT" => self.v.timeout_us as f64 * 1e-6,
-            "SIM_SPEEDUP" => self.cfg.vehicle.speedup,
-            _ => self.v.umax * self.cfg.frames.speed_scale(),
-        };
-        MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
-            param_value: value as f32,
-            param_count: VEHICLE_PARAMS.len() as u16,
-            param_index: i as u16,
-            param_id: VEHICLE_PARAMS[i].into(),
-            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
-        })
-    }
-
     fn heartbeat(&self) -> MavMessage {
         let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
         if self.v.armed {
@@ -488,41 +505,16 @@ impl<'a, F: FlowField> Node<'a, F> {
                     .await;
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => self.on_setpoint(s).await,
-            MavMessage::PARAM_REQUEST_LIST(_) => {
-                for i in 0..VEHICLE_PARAMS.len() {
-                    self.send_to(link, &self.param_value(i)).await;
-                }
-            }
-            MavMessage::PARAM_REQUEST_READ(r) => {
-                let name = text_of(&r.param_id[..]);
-                let i = if r.param_index >= 0 {
-                    Some(r.param_index as usize).filter(|&i| i < VEHICLE_PARAMS.len())
-                } else {
-                    VEHICLE_PARAMS.iter().position(|&p| p == name)
+            msg @ (MavMessage::PARAM_REQUEST_LIST(_)
+            | MavMessage::PARAM_REQUEST_READ(_)
+            | MavMessage::PARAM_SET(_)) => {
+                let mut table = VehicleParams {
+                    v: &mut self.v,
+                    cfg: self.cfg,
                 };
-                if let Some(i) = i {
-                    self.send_to(link, &self.param_value(i)).await;
+                for m in &params::respond(&mut table, msg) {
+                    self.send_to(link, m).await;
                 }
-            }
-            MavMessage::PARAM_SET(s) => {
-                let name = text_of(&s.param_id[..]);
-                let Some(i) = VEHICLE_PARAMS.iter().position(|&p| p == name) else {
-                    return;
-                };
-                let v = s.param_value as f64;
-                let refusal = match name.as_str() {
-                    "GUID_TIMEOUT" if v.is_finite() && v > 0.0 && v <= 3600.0 => {
-                        self.v.timeout_us = (v * 1e6).round() as u64;
-                        None
-                    }
-                    "GUID_TIMEOUT" => Some("GUID_TIMEOUT must be in (0, 3600] s".to_string()),
-                    other => Some(format!("{other} is read-only")),
-                };
-                if let Some(why) = refusal {
-                    self.send_to(link, &statustext(MavSeverity::MAV_SEVERITY_WARNING, &why))
-                        .await;
-                }
-                self.send_to(link, &self.param_value(i)).await;
             }
             _ => {}
         }
