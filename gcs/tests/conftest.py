@@ -47,7 +47,7 @@ def free_port():
 class Sitl:
     """A running vehicle + guidance pair."""
 
-    def __init__(self, tmp, speedup=100, extra_config=""):
+    def __init__(self, tmp, speedup=100, extra_config="", guidance=True):
         if not SITL.exists() or not GUIDE.exists():
             pytest.fail(f"build first: cargo build --profile {PROFILE} --workspace ({SITL} missing)")
         self.tmp = tmp
@@ -60,7 +60,8 @@ class Sitl:
         self.vehicle = None
         self.start_vehicle()
         self.guidance = None
-        self.start_guidance()
+        if guidance:
+            self.start_guidance()
 
     def start_vehicle(self):
         self.vehicle = subprocess.Popen(
