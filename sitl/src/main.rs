@@ -162,10 +162,11 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
                 "vehicle".into()
             };
             eprintln!(
-                "{who} stopped at {:.1} s: {} frames in ({} dropped), {} setpoints applied, {} timeouts",
+                "{who} stopped at {:.1} s: {} frames in ({} dropped, {} undecodable), {} setpoints applied, {} timeouts",
                 report.tau_s,
                 report.frames_in,
                 report.frames_dropped,
+                report.frames_undecodable,
                 report.setpoints_applied,
                 report.setpoint_timeouts
             );

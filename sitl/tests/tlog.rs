@@ -29,7 +29,7 @@ fn tlog_frames_and_timestamps() {
     std::thread::sleep(std::time::Duration::from_millis(100));
     let r = v.stop();
     let (frames, stats) = tlog::read(&path).unwrap();
-    assert_eq!(stats.dropped(), 0);
+    assert_eq!(stats.corrupt(), 0);
     assert!(
         frames.windows(2).all(|w| w[0].0 <= w[1].0),
         "timestamps go forward"

@@ -8,6 +8,10 @@
 //! [`Auth::Signed`]. Every frame sent is signed. The signing state is saved to the store once a
 //! second when it changed, and when the loop ends.
 //!
+//! A frame that does not decode (a command id or an enum value the dialect does not list) is
+//! counted (`undecodable`); if it is a command addressed to the guidance it is answered
+//! COMMAND_ACK UNSUPPORTED, built from its bytes ([`flowguide_mavlink::command`]).
+//!
 //! Before acting on a burst of frames the loop takes every datagram already waiting, and of
 //! the vehicle's position reports in it keeps only the newest, so a late guidance plans from
 //! the freshest state instead of working through a backlog.
@@ -18,8 +22,10 @@ use std::time::Duration;
 use flowguide_core::flow::FlowField;
 use flowguide_core::mpc::Clock;
 use flowguide_io::clock::{unix_us, WallClock};
-use flowguide_mavlink::codec::{decode, Auth, DecodeStats, Frame};
+use flowguide_mavlink::codec::{decode_raw, parse, Auth, DecodeStats, Frame, RawFrame};
+use flowguide_mavlink::command;
 use flowguide_mavlink::dialect::MavMessage;
+use flowguide_mavlink::dialect::MavResult;
 use flowguide_mavlink::out::Identity;
 use flowguide_mavlink::signing::{sign, timestamp_from_unix_us, Key, SigningState, Verdict};
 use flowguide_mavlink::tlog::TlogWriter;
@@ -54,7 +60,7 @@ pub struct Signing {
 
 impl Signing {
     /// Checks a received frame and marks it; false if it is to be dropped.
-    fn admit(&mut self, f: &mut Frame, report: &mut SigningReport) -> bool {
+    fn admit(&mut self, f: &mut RawFrame, report: &mut SigningReport) -> bool {
         match self.state.check(&f.raw, f.sys(), f.comp(), &self.key) {
             Verdict::Accepted => {
                 report.accepted += 1;
@@ -115,7 +121,11 @@ pub struct RunReport {
 #[derive(Debug, Clone, Copy, Default, serde::Serialize)]
 pub struct DecodeStatsReport {
     pub frames: u64,
+    /// Corrupt frames (noise, truncated, bad CRC).
     pub dropped: u64,
+    /// Frames that did not decode for a reason of meaning (an unknown message id, an enum
+    /// value the dialect does not list).
+    pub undecodable: u64,
 }
 
 /// Runs the guidance over `link` until `shutdown` resolves.
@@ -150,6 +160,8 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
     tracing::info!(vehicle = %link.endpoint, "guidance running");
     loop {
         let mut outs: Vec<MavMessage> = Vec::new();
+        // Answers built from bytes (COMMAND_ACKs of commands the dialect cannot hold).
+        let mut raw_outs = Vec::new();
         tokio::select! {
             _ = &mut shutdown => break,
             _ = beat.tick() => {
@@ -166,9 +178,9 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
             Some(done) = solved_rx.recv() => outs.extend(g.on_solved(done)),
             r = link.recv(&mut buf) => {
                 let n = r.map_err(link_err)?;
-                let mut frames = decode(&buf[..n], &mut stats);
+                let mut frames = decode_raw(&buf[..n], &mut stats);
                 while let Some(n) = link.try_recv(&mut buf).map_err(link_err)? {
-                    frames.extend(decode(&buf[..n], &mut stats));
+                    frames.extend(decode_raw(&buf[..n], &mut stats));
                 }
                 if let Some(t) = tlog.as_mut() {
                     for f in &frames {
@@ -178,6 +190,16 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
                 if let Some(sg) = signing.as_mut() {
                     frames.retain_mut(|f| sg.admit(f, &mut srep));
                 }
+                let frames: Vec<Frame> = frames
+                    .into_iter()
+                    .filter_map(|f| match parse(f, &mut stats) {
+                        Ok(f) => Some(f),
+                        Err(raw) => {
+                            raw_outs.extend(unsupported(&raw, sys));
+                            None
+                        }
+                    })
+                    .collect();
                 let newest = newest_position(&frames, sys);
                 for (k, f) in frames.iter().enumerate() {
                     if is_vehicle_position(f, sys) && Some(k) != newest {
@@ -194,8 +216,9 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
                 }
             }
         }
-        for m in &outs {
-            let mut bytes = id.frame(m);
+        let framed = outs.iter().map(|m| id.frame(m)).collect::<Vec<_>>();
+        let framed_raw = raw_outs.iter().map(|m| id.frame_raw(m)).collect::<Vec<_>>();
+        for mut bytes in framed.into_iter().chain(framed_raw) {
             if let Some(sg) = signing.as_mut() {
                 let ts = sg.state.next_outgoing(now_ts());
                 if sign(&mut bytes, &sg.key, sg.link_id, ts) {
@@ -218,12 +241,21 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
         guidance: g.stats(),
         decode: DecodeStatsReport {
             frames: stats.frames,
-            dropped: stats.dropped(),
+            dropped: stats.corrupt(),
+            undecodable: stats.unknown + stats.undecodable,
         },
         signing: srep,
     };
     tracing::info!(?report, "guidance stopped");
     Ok(report)
+}
+
+/// COMMAND_ACK UNSUPPORTED for an undecodable command addressed to this guidance (broadcast
+/// ones are the autopilot's to answer).
+fn unsupported(raw: &RawFrame, sys: u8) -> Option<flowguide_mavlink::codec::RawMessage> {
+    let c = command::read(raw)?;
+    (c.target.system == sys && c.target.component == GUIDANCE_COMP)
+        .then(|| command::ack(c.from, c.command, MavResult::MAV_RESULT_UNSUPPORTED))
 }
 
 fn is_vehicle_position(f: &Frame, sys: u8) -> bool {

@@ -7,15 +7,21 @@
 //! | module | what it does |
 //! |---|---|
 //! | [`dialect`] | the MAVLink dialect every crate speaks (one re-export, so it is chosen once) |
-//! | [`codec`] | datagram bytes <-> frames (MAVLink 1 and 2, CRC-checked; malformed frames counted) |
+//! | [`catalog`] | each message id's CRC_EXTRA and target field offsets, derived from the dialect |
+//! | [`codec`] | datagram bytes <-> raw frames (MAVLink 1 and 2, CRC-checked; corrupt frames counted) <-> messages (undecodable ones counted apart) |
+//! | [`command`] | COMMAND_LONG / COMMAND_INT read from bytes, COMMAND_ACK built from bytes (any command id) |
 //! | [`signing`] | MAVLink 2 signatures, the replay rules and a link's signing state |
+//! | [`ftp`] | MAVLink FTP answered by a node without files (so GCSs fall back to the parameter protocol at once) |
 //! | [`out`] | a sender identity (system, component, sequence) and builders of common replies |
 //! | [`setpoint`] | the type masks of velocity setpoints |
-//! | [`route`] | the MAVLink routing table (which link each system/component was seen on) |
+//! | [`route`] | frame targets and the routing table (which link each system/component was seen on) |
 //! | [`tlog`] | pymavlink telemetry logs: 8-byte big-endian microsecond timestamp, then the frame |
 //! | [`udp`] | `udpin:` / `udpout:` endpoints and the UDP link that speaks them |
 
+pub mod catalog;
 pub mod codec;
+pub mod command;
+pub mod ftp;
 pub mod out;
 pub mod route;
 pub mod setpoint;
@@ -23,9 +29,10 @@ pub mod signing;
 pub mod tlog;
 pub mod udp;
 
-/// The MAVLink dialect flowguide speaks.
+/// The MAVLink dialect flowguide speaks: ArduPilot's `ardupilotmega`, a superset of `common`
+/// (its generated types include every common message and enum entry).
 pub mod dialect {
-    pub use mavlink::dialects::common::*;
+    pub use mavlink::dialects::ardupilotmega::*;
 }
 
 pub use dialect::MavMessage;

@@ -3,7 +3,7 @@
 use crate::dialect::{MavMessage, MavSeverity, STATUSTEXT_DATA};
 use mavlink::{MavHeader, MavlinkVersion};
 
-use crate::codec::encode;
+use crate::codec::{encode, encode_raw, RawMessage};
 
 /// Encodes outgoing messages as MAVLink 2 frames from one (system, component).
 #[derive(Debug, Clone)]
@@ -24,13 +24,22 @@ impl Identity {
 
     /// The next frame's bytes.
     pub fn frame(&mut self, msg: &MavMessage) -> Vec<u8> {
+        encode(MavlinkVersion::V2, self.next_header(), msg)
+    }
+
+    /// The next frame's bytes, of a message built from bytes.
+    pub fn frame_raw(&mut self, msg: &RawMessage) -> Vec<u8> {
+        encode_raw(self.next_header(), msg)
+    }
+
+    fn next_header(&mut self) -> MavHeader {
         let h = MavHeader {
             system_id: self.system as u32,
             component_id: self.component,
             sequence: self.seq,
         };
         self.seq = self.seq.wrapping_add(1);
-        encode(MavlinkVersion::V2, h, msg)
+        h
     }
 }
 

@@ -107,7 +107,7 @@ pub fn sign(frame: &mut Vec<u8>, key: &Key, link_id: u8, timestamp: u64) -> bool
         return false;
     }
     let msgid = frame[7] as u32 | (frame[8] as u32) << 8 | (frame[9] as u32) << 16;
-    let Some(extra) = crc_extra(msgid) else {
+    let Some(extra) = crate::catalog::entry(msgid).map(|e| e.crc_extra) else {
         return false;
     };
     frame[2] |= IFLAG_SIGNED;
@@ -118,12 +118,6 @@ pub fn sign(frame: &mut Vec<u8>, key: &Key, link_id: u8, timestamp: u64) -> bool
     let s = signature(key, frame);
     frame.extend_from_slice(&s);
     true
-}
-
-fn crc_extra(msgid: u32) -> Option<u8> {
-    use mavlink::Message;
-    crate::dialect::MavMessage::default_message_from_id(msgid)?;
-    Some(crate::dialect::MavMessage::extra_crc(msgid))
 }
 
 /// The signature block of a frame: `(link_id, timestamp, signature)`, if it is signed.

@@ -9,7 +9,17 @@
 //! base_mode CUSTOM_MODE_ENABLED (| SAFETY_ARMED when armed), custom_mode the Rover mode.
 //!
 //! Links: `gcs` links (several) and one `companion` link. Frames are routed between them by
-//! the rules of [`flowguide::link::route`]; frames addressed to the vehicle are handled here.
+//! the rules of [`flowguide_mavlink::route`], on their header and target fields alone: a frame
+//! whose payload this dialect cannot decode (an enum value it does not list, a message id it
+//! does not define) is forwarded byte for byte like any other. Frames addressed to the vehicle
+//! are decoded and handled here; one that does not decode is counted (`frames_undecodable`),
+//! and if it is a command it is answered COMMAND_ACK UNSUPPORTED from its bytes.
+//!
+//! What ArduPilot's ground stations send at connect is answered: MAV_CMD_DO_SEND_BANNER
+//! (STATUSTEXT banner, ACCEPTED), MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, REQUEST_MESSAGE of
+//! AUTOPILOT_VERSION and the AUTOPILOT_VERSION_REQUEST message (AUTOPILOT_VERSION), and
+//! MAVLink FTP (MAVProxy's first try at the parameters) with "no such file"
+//! ([`flowguide_mavlink::ftp`]).
 //!
 //! Faults ([`crate::faults`]), when set, act on the companion link only: datagrams to and from
 //! the guidance are dropped or held back in vehicle time; ground-station links stay clean.
@@ -22,13 +32,14 @@ use std::time::{Duration, Instant};
 use flowguide_core::flow::FlowField;
 use flowguide_core::frames::{deg_e7, Ned};
 use flowguide_io::clock::unix_us;
-use flowguide_mavlink::codec::{decode, DecodeStats, Frame};
+use flowguide_mavlink::codec::{decode_raw, parse, DecodeStats, Frame, RawFrame};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::{command_ack, named_value, statustext, text_of, Identity};
-use flowguide_mavlink::route::{is_for, Routes};
+use flowguide_mavlink::route::Routes;
 use flowguide_mavlink::setpoint::{is_velocity_only, VELOCITY_ONLY};
 use flowguide_mavlink::tlog::TlogWriter;
 use flowguide_mavlink::udp::UdpLink;
+use flowguide_mavlink::{command, ftp};
 use tokio::sync::mpsc;
 
 use crate::config::VehicleConfig as Config;
@@ -44,6 +55,22 @@ pub const COMP: u8 = 1;
 /// run), SIM_SPEEDUP and SIM_UMAX_MS (speed limit per axis, m/s), read-only. The guidance's
 /// parameters are component 191's.
 const VEHICLE_PARAMS: [&str; 3] = ["GUID_TIMEOUT", "SIM_SPEEDUP", "SIM_UMAX_MS"];
+
+/// The first STATUSTEXT of MAV_CMD_DO_SEND_BANNER (ArduPilot sends its firmware's name and
+/// version there).
+const BANNER: &str = concat!(
+    "flowguide-sitl V",
+    env!("CARGO_PKG_VERSION"),
+    " (Rover-like boat)"
+);
+
+/// AUTOPILOT_VERSION.flight_sw_version: major, minor, patch, FIRMWARE_VERSION_TYPE_DEV (0).
+fn flight_sw_version() -> u32 {
+    let n = |s: &str| s.parse::<u32>().unwrap_or(0);
+    n(env!("CARGO_PKG_VERSION_MAJOR")) << 24
+        | n(env!("CARGO_PKG_VERSION_MINOR")) << 16
+        | n(env!("CARGO_PKG_VERSION_PATCH")) << 8
+}
 
 /// Physics steps one clock tick may run; beyond that vehicle time slips (see `run`).
 const MAX_CATCH_UP_STEPS: u64 = 10;
@@ -68,7 +95,13 @@ pub struct VehicleReport {
     pub tau_s: f64,
     pub energy: f64,
     pub frames_in: u64,
+    /// Corrupt frames dropped (noise, truncated, bad CRC).
     pub frames_dropped: u64,
+    /// Frames of a message id this dialect does not define (routed as broadcasts).
+    pub frames_unknown: u64,
+    /// Frames addressed to the vehicle whose payload did not decode (an enum value the
+    /// dialect does not list); a command among them is answered UNSUPPORTED.
+    pub frames_undecodable: u64,
     pub forwarded: u64,
     pub setpoints_applied: u64,
     pub setpoints_not_finite: u64,
@@ -262,7 +295,7 @@ impl<'a, F: FlowField> Node<'a, F> {
                 current_battery: -1,
                 battery_remaining: -1,
                 drop_rate_comm: 0,
-                errors_comm: self.stats.dropped().min(u16::MAX as u64) as u16,
+                errors_comm: self.stats.corrupt().min(u16::MAX as u64) as u16,
                 ..Default::default()
             })],
             2 => vec![MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
@@ -333,8 +366,21 @@ impl<'a, F: FlowField> Node<'a, F> {
                     },
                 )]
             }
+            148 => vec![self.autopilot_version()],
             _ => vec![],
         }
+    }
+
+    fn autopilot_version(&self) -> MavMessage {
+        MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
+            capabilities: MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+                | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MAVLINK2,
+            flight_sw_version: flight_sw_version(),
+            uid: self.sys as u64,
+            ..Default::default()
+        })
     }
 
     fn param_value(&self, i: usize) -> MavMessage {
@@ -422,20 +468,36 @@ impl<'a, F: FlowField> Node<'a, F> {
     }
 
     async fn on_datagram(&mut self, link: usize, bytes: &[u8]) {
-        let frames = decode(bytes, &mut self.stats);
+        let frames = decode_raw(bytes, &mut self.stats);
         for f in frames {
             self.report.frames_in += 1;
             self.log(&f.raw);
             if !(f.sys() == self.sys && f.comp() == COMP) {
                 self.routes.learn(link, f.sys(), f.comp());
             }
-            for to in self.routes.forward_to(link, &f.msg, self.links.len()) {
+            let target = f.target();
+            for to in self.routes.forward_to(link, target, self.links.len()) {
                 self.report.forwarded += 1;
                 self.send_raw(to, &f.raw).await;
             }
-            if is_for(&f.msg, self.sys, COMP) {
-                self.handle(link, &f).await;
+            if target.includes(self.sys, COMP) {
+                match parse(f, &mut self.stats) {
+                    Ok(f) => self.handle(link, &f).await,
+                    Err(raw) => self.answer_undecodable(link, &raw).await,
+                }
             }
+        }
+    }
+
+    /// A command addressed to the vehicle that does not decode (a command id, or a
+    /// COMMAND_INT frame, outside the dialect's enums): COMMAND_ACK UNSUPPORTED.
+    async fn answer_undecodable(&mut self, link: usize, raw: &RawFrame) {
+        if let Some(c) = command::read(raw) {
+            tracing::debug!(command = c.command, "undecodable command: unsupported");
+            let ack = command::ack(c.from, c.command, MavResult::MAV_RESULT_UNSUPPORTED);
+            let bytes = self.id.frame_raw(&ack);
+            self.log(&bytes);
+            self.send_raw(link, &bytes).await;
         }
     }
 
@@ -488,6 +550,12 @@ impl<'a, F: FlowField> Node<'a, F> {
                     .await;
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => self.on_setpoint(s).await,
+            MavMessage::AUTOPILOT_VERSION_REQUEST(_) => {
+                self.send_to(link, &self.autopilot_version()).await
+            }
+            MavMessage::FILE_TRANSFER_PROTOCOL(r) => {
+                self.send_to(link, &ftp::reply_without_files(from, r)).await
+            }
             MavMessage::PARAM_REQUEST_LIST(_) => {
                 for i in 0..VEHICLE_PARAMS.len() {
                     self.send_to(link, &self.param_value(i)).await;
@@ -557,6 +625,9 @@ impl<'a, F: FlowField> Node<'a, F> {
         }
     }
 
+    // REQUEST_AUTOPILOT_CAPABILITIES is deprecated but still what MAVProxy and Mission Planner
+    // send.
+    #[allow(deprecated)]
     async fn command(
         &mut self,
         link: usize,
@@ -607,6 +678,15 @@ impl<'a, F: FlowField> Node<'a, F> {
                         MavResult::MAV_RESULT_ACCEPTED
                     }
                 }
+            }
+            MAV_CMD_DO_SEND_BANNER => {
+                self.send_to(link, &statustext(MavSeverity::MAV_SEVERITY_INFO, BANNER))
+                    .await;
+                MavResult::MAV_RESULT_ACCEPTED
+            }
+            MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
+                self.send_to(link, &self.autopilot_version()).await;
+                MavResult::MAV_RESULT_ACCEPTED
             }
             MAV_CMD_REQUEST_MESSAGE => {
                 let msgs = self.telemetry(p[0] as u32);
@@ -745,7 +825,9 @@ pub async fn run<F: FlowField + Sync>(
     node.report.tau_s = node.v.tau_s();
     node.report.slipped_s = slipped_us as f64 * 1e-6;
     node.report.energy = node.v.energy;
-    node.report.frames_dropped = node.stats.dropped();
+    node.report.frames_dropped = node.stats.corrupt();
+    node.report.frames_unknown = node.stats.unknown;
+    node.report.frames_undecodable = node.stats.undecodable;
     node.report.faults = node.faults.as_ref().map(|f| f.counts).unwrap_or_default();
     tracing::info!(report = ?node.report, "vehicle stopped");
     node.report
