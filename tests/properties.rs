@@ -1,11 +1,16 @@
 //! Property tests: the MPC's control is finite and inside its bounds from any state, time and
 //! horizon; a forced solver failure falls back; the frame decoder, the guidance's mission /
 //! parameter / command handling and the config loader take any input without a panic, and
-//! every message the guidance sends back is finite.
+//! every message the guidance sends back is finite; any payload of any message id frames as
+//! one raw frame, byte for byte, whose target read from its bytes is the decoded one.
 //!
 //! Case counts are small here (the README's test command); `scripts/fuzz` runs the same
 //! properties with `FLOWGUIDE_PROPTEST_CASES` cases each. Real frames seed the mutation
-//! tests: `tests/data/corpus/*.bin`, one datagram per message type from a recorded mission.
+//! tests: `tests/data/corpus/*.bin`, one datagram per message type from a recorded mission,
+//! and frames made with pymavlink 2.4.49 that this dialect routes but cannot all decode:
+//! commands outside MAV_CMD (12345, 65000) and ArduPilot's DO_SEND_BANNER, a COMMAND_INT in
+//! frame 77, BATTERY_STATUS with battery_function 250, ArduPilot's AUTOPILOT_VERSION_REQUEST,
+//! a payload cut to one byte, a signed command, and a message id no dialect defines.
 
 mod common;
 
@@ -13,7 +18,11 @@ use flowguide_config::Config;
 use flowguide_core::flow::{Domain, DoubleGyre, FlowField, Hess2, Mat2, Vec2};
 use flowguide_core::mpc::{Controller, Mode, MpcSettings, NoClock, PlanStatus, Thrust};
 use flowguide_guidance::Guidance;
-use flowguide_mavlink::codec::{decode, encode, DecodeStats};
+use flowguide_mavlink::codec::{
+    decode, decode_raw, encode, encode_raw, parse, DecodeStats, RawMessage,
+};
+use flowguide_mavlink::route::Target;
+use flowguide_mavlink::{catalog, command};
 use flowguide_mavlink::{MavMessage, MavlinkVersion};
 use mavlink::{MavHeader, Message};
 use proptest::prelude::*;
@@ -128,7 +137,7 @@ proptest! {
     fn any_bytes_decode_without_a_panic(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
         let mut stats = DecodeStats::default();
         let frames = decode(&bytes, &mut stats);
-        prop_assert_eq!(frames.len() as u64, stats.frames);
+        prop_assert_eq!(frames.len() as u64, stats.frames - stats.unknown - stats.undecodable);
     }
 
     #[test]
@@ -166,6 +175,39 @@ proptest! {
         let text = format!("[{section}]\n{key} = {value}\n");
         if let Ok(cfg) = Config::from_toml_str(&text, "prop") {
             let _ = cfg.validate();
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(cases(256))]
+
+    #[test]
+    fn any_payload_of_any_message_frames_and_routes_byte_for_byte(
+        k in any::<prop::sample::Index>(),
+        payload in proptest::collection::vec(any::<u8>(), 0..=255),
+        unknown_id in 0x1_0000u32..0x100_0000,
+        pick_unknown in 0u8..8,
+    ) {
+        let ids = catalog::ids();
+        let msgid = if pick_unknown == 0 { unknown_id } else { ids[k.index(ids.len())] };
+        let bytes = encode_raw(MavHeader { system_id: 255, component_id: 190, sequence: 1 },
+                               &RawMessage { msgid, payload });
+        let mut stats = DecodeStats::default();
+        let raw = decode_raw(&bytes, &mut stats);
+        prop_assert_eq!(raw.len(), 1);
+        prop_assert_eq!(&raw[0].raw, &bytes);
+        prop_assert_eq!(stats.corrupt(), 0);
+        let target = raw[0].target();
+        let cmd = command::read(&raw[0]);
+        match parse(raw[0].clone(), &mut stats) {
+            Ok(f) => {
+                prop_assert_eq!(target, Target::of(&f.msg));
+                if let (Some(c), MavMessage::COMMAND_LONG(d)) = (cmd, &f.msg) {
+                    prop_assert_eq!(c.command, d.command as u16);
+                }
+            }
+            Err(_) => prop_assert_eq!(stats.unknown + stats.undecodable, 1),
         }
     }
 }
@@ -239,17 +281,19 @@ fn feed(msgs: impl Iterator<Item = (MavMessage, (u8, u8))>) -> Result<(), TestCa
 }
 
 #[test]
-fn the_corpus_decodes_to_one_frame_each() {
+fn each_corpus_file_is_one_frame_and_the_recorded_ones_decode() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/corpus");
+    let mut decoded = 0;
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
+        let bytes = std::fs::read(&p).unwrap();
         let mut stats = DecodeStats::default();
-        assert_eq!(
-            decode(&std::fs::read(&p).unwrap(), &mut stats).len(),
-            1,
-            "{}",
-            p.display()
-        );
+        let raw = decode_raw(&bytes, &mut stats);
+        assert_eq!(raw.len(), 1, "{}", p.display());
+        assert_eq!(raw[0].raw, bytes, "{}", p.display());
+        decoded += decode(&bytes, &mut stats).len();
     }
-    assert!(corpus().len() >= 15);
+    // The recorded mission's 19 message types, ArduPilot's two, the truncated and the signed.
+    assert_eq!(decoded, 23);
+    assert_eq!(corpus().len(), 28);
 }
