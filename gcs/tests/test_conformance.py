@@ -16,7 +16,7 @@ ones, ids in no dialect) goes to the vehicle and to the guidance as COMMAND_LONG
 COMMAND_INT; every one must be answered with a COMMAND_ACK of the same command id, re-sent until
 the answer comes.
 
-Both tests print their tables (pytest -s).
+The routing and command tests print their tables (pytest -s).
 """
 
 import random
