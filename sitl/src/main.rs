@@ -2,7 +2,9 @@
 //!
 //! `--vehicles K` runs K vehicles in one process, system ids `--sysid`, `--sysid` + 1, ...;
 //! vehicle k (from 0) uses every given link port plus k (companion and ground-station links),
-//! and writes its `.tlog` to `NAME.sysN.tlog`. Each vehicle is one task on the same thread.
+//! writes its `.tlog` to `NAME.sysN.tlog` and keeps its mission in `STATE_DIR/sysN`. Each
+//! vehicle is one task on the same thread. The mission a vehicle holds persists in its state
+//! directory (`--state-dir`, default `vehicle.state_dir`, `./flowguide-sitl-state`).
 //!
 //! Exit codes: 0 success, 2 bad input (flag or config field named), 1 anything else.
 
@@ -12,7 +14,7 @@ use clap::Parser;
 use flowguide_mavlink::tlog::TlogWriter;
 use flowguide_mavlink::udp::{Endpoint, UdpLink};
 use flowguide_sitl::args;
-use flowguide_vehicle::autopilot::{run, Links, RunOptions};
+use flowguide_vehicle::{run, Links, RunOptions};
 
 /// The bundled SITL vehicle: an ArduPilot-Rover-like surface boat in the double gyre.
 #[derive(Debug, Parser)]
@@ -39,6 +41,9 @@ struct Args {
     /// Number of vehicles (see the module doc for their ports and ids).
     #[arg(long, default_value_t = 1)]
     vehicles: u16,
+    /// Where the mission persists across restarts (overrides `vehicle.state_dir`).
+    #[arg(long)]
+    state_dir: Option<PathBuf>,
     #[command(flatten)]
     faults: args::FaultArgs,
 }
@@ -83,6 +88,10 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
         )));
     }
     let several = args.vehicles > 1;
+    let state_dir = args
+        .state_dir
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(&cfg.vehicle.state_dir));
     let mut plans = Vec::new();
     for k in 0..args.vehicles {
         let sys = args.sysid + k as u8;
@@ -106,7 +115,12 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
             }
             None => None,
         };
-        plans.push((sys, gcs, companion, tlog));
+        let dir = if several {
+            state_dir.join(format!("sys{sys}"))
+        } else {
+            state_dir.clone()
+        };
+        plans.push((sys, gcs, companion, tlog, dir));
     }
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -119,7 +133,7 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
     tasks.block_on(&rt, async {
         let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
         let mut runs = Vec::new();
-        for (sys, gcs, companion, tlog) in plans {
+        for (sys, gcs, companion, tlog, dir) in plans {
             let mut links = Links {
                 gcs: Vec::new(),
                 companion: None,
@@ -139,6 +153,7 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
                 late_after_s: cfg.mpc.dt * cfg.frames.time_scale_s,
                 faults: faults.clone(),
                 sys,
+                state_dir: Some(dir),
             };
             let mut rx = stop_rx.clone();
             let shutdown = async move {
@@ -156,6 +171,8 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
             let (sys, report) = r
                 .await
                 .map_err(|e| (1, anyhow::anyhow!("a vehicle task failed: {e}")))?;
+            // A stored mission that no longer reads is bad input, named by its file.
+            let report = report.map_err(|e| (2, anyhow::anyhow!(e)))?;
             let who = if several {
                 format!("vehicle {sys}")
             } else {

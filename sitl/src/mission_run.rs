@@ -31,8 +31,9 @@ use flowguide_mavlink::out::{text_of, Identity};
 use flowguide_mavlink::tlog::{self, TlogWriter};
 use flowguide_mavlink::udp::{Endpoint, UdpLink};
 use flowguide_plot::draw::trajectory_png;
-use flowguide_vehicle::autopilot::{self as node, Links, RunOptions, VehicleReport};
+use flowguide_vehicle::autopilot as node;
 use flowguide_vehicle::faults::FaultSettings;
+use flowguide_vehicle::{Links, RunOptions, VehicleReport};
 use serde::{Deserialize, Serialize};
 use tokio::sync::{mpsc, watch};
 
@@ -425,8 +426,11 @@ impl Gcs {
                 tracing::info!(text = %t, "statustext");
                 self.statustext.push(t);
             }
-            MavMessage::MISSION_ITEM_REACHED(r) => self.reached.push((r.seq, self.tau_s)),
-            MavMessage::MISSION_CURRENT(c) => {
+            // The mission the runner flies is the guidance's (the vehicle's own stays empty).
+            MavMessage::MISSION_ITEM_REACHED(r) if f.comp() == GUIDANCE_COMP => {
+                self.reached.push((r.seq, self.tau_s))
+            }
+            MavMessage::MISSION_CURRENT(c) if f.comp() == GUIDANCE_COMP => {
                 self.current = Some(MissionProgress {
                     seq: c.seq,
                     total: c.total,
@@ -602,22 +606,25 @@ pub async fn run(
         own_runtime().block_on(async move {
             let mut gcs_links = Vec::new();
             for e in gcs_eps {
-                gcs_links.push(UdpLink::bind(e).await?);
+                gcs_links.push(UdpLink::bind(e).await.map_err(io("vehicle link"))?);
             }
-            let companion = UdpLink::bind(local(&format!("udpin:127.0.0.1:{comp_port}"))).await?;
+            let companion = UdpLink::bind(local(&format!("udpin:127.0.0.1:{comp_port}")))
+                .await
+                .map_err(io("vehicle link"))?;
             let links = Links {
                 gcs: gcs_links,
                 companion: Some(companion),
             };
+            // No state directory: every run starts without a stored mission.
             let options = RunOptions {
                 late_after_s: vcfg.mpc.dt * vcfg.frames.time_scale_s,
                 faults: vfaults,
-                sys: node::SYS,
+                ..Default::default()
             };
             let vehicle = vcfg.vehicle_config();
-            Ok::<_, std::io::Error>(
-                node::run(&vcfg.flow, &vehicle, links, Some(vt), options, vstop).await,
-            )
+            flowguide_vehicle::run(&vcfg.flow, &vehicle, links, Some(vt), options, vstop)
+                .await
+                .map_err(|e| RunError::Other(e.to_string()))
         })
     });
 
@@ -664,7 +671,7 @@ pub async fn run(
     let flown = fly(&mut gcs, cfg, mission, opts.progress).await;
     let _ = stop_tx.send(true);
     reader.abort();
-    let vreport = join(vehicle, "vehicle")?.map_err(io("vehicle link"))?;
+    let vreport = join(vehicle, "vehicle")??;
     let greport = join(guidance, "guidance")??;
     flown?;
 

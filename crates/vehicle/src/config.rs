@@ -38,6 +38,35 @@ pub struct VehicleSettings {
     pub position_rate_hz: f64,
     /// NAMED_VALUE_FLOAT ENERGY / FLOW_N / FLOW_E rate (Hz, vehicle time). Default 5.
     pub named_value_rate_hz: f64,
+    /// Every other telemetry group's rate (SRn_EXT_STAT, EXTRA1, EXTRA2, EXTRA3; Hz, vehicle
+    /// time). Default 1, as ArduPilot Rover.
+    pub stream_rate_hz: f64,
+    /// AUTO's and GUIDED's speed through the water, WP_SPEED (m/s). Default: the thrust limit
+    /// (`umax L / T_s`, 0.125 m/s in the SITL's frames); a larger value is cut to it.
+    pub wp_speed_ms: Option<f64>,
+    /// Acceptance radius of waypoints, WP_RADIUS (m). Default 2, as ArduPilot.
+    pub wp_radius_m: f64,
+    /// Station-keeping dead band, LOIT_RADIUS (m). Default 2, as ArduPilot.
+    pub loit_radius_m: f64,
+    /// What AUTO does after the last item, MIS_DONE_BEHAVE: `hold` (no thrust: a boat drifts;
+    /// ArduPilot's default) or `loiter` (keep station where it is).
+    pub mission_done: MissionDone,
+    /// Height of the GPS antenna above the water (m): the vehicle reports
+    /// `frames.origin_alt_m + antenna_height_m` above mean sea level. Default 1. A report of
+    /// exactly 0 leaves DroneKit's `location.global_frame` empty.
+    pub antenna_height_m: f64,
+    /// Where `flowguide-sitl` keeps the mission across restarts (a `sysN` directory per
+    /// vehicle when it runs several). Default `flowguide-sitl-state`.
+    pub state_dir: String,
+}
+
+/// AUTO's behaviour after the last mission item (ArduPilot's MIS_DONE_BEHAVE 0 and 1).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissionDone {
+    #[default]
+    Hold,
+    Loiter,
 }
 
 impl Default for VehicleSettings {
@@ -48,6 +77,13 @@ impl Default for VehicleSettings {
             speedup: 100.0,
             position_rate_hz: 5.0,
             named_value_rate_hz: 5.0,
+            stream_rate_hz: 1.0,
+            wp_speed_ms: None,
+            wp_radius_m: 2.0,
+            loit_radius_m: 2.0,
+            mission_done: MissionDone::Hold,
+            antenna_height_m: 1.0,
+            state_dir: "flowguide-sitl-state".into(),
         }
     }
 }
@@ -76,6 +112,21 @@ impl VehicleSettings {
             0.0,
             true,
         )?;
+        check_min("vehicle.stream_rate_hz", self.stream_rate_hz, 0.0, false)?;
+        if let Some(v) = self.wp_speed_ms {
+            check_min("vehicle.wp_speed_ms", v, 0.0, true)?;
+        }
+        check_min("vehicle.wp_radius_m", self.wp_radius_m, 0.0, true)?;
+        check_min("vehicle.loit_radius_m", self.loit_radius_m, 0.0, false)?;
+        check_min(
+            "vehicle.antenna_height_m",
+            self.antenna_height_m,
+            0.0,
+            false,
+        )?;
+        if self.state_dir.is_empty() {
+            return Err(invalid("vehicle.state_dir", "must not be empty"));
+        }
         Ok(())
     }
 }

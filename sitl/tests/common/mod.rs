@@ -3,6 +3,8 @@
 // Each test binary uses a different part of this.
 #![allow(dead_code)]
 
+pub mod bench;
+
 use std::net::UdpSocket;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -13,7 +15,7 @@ use flowguide_mavlink::out::Identity;
 use flowguide_mavlink::tlog::TlogWriter;
 use flowguide_mavlink::udp::UdpLink;
 use flowguide_mavlink::MavMessage;
-use flowguide_vehicle::autopilot::{run, Links, RunOptions, VehicleReport};
+use flowguide_vehicle::{run, Links, RunOptions, VehicleReport};
 use tokio::sync::watch;
 
 /// A blocking MAVLink endpoint with an identity.
@@ -133,8 +135,7 @@ impl Vehicle {
                 let tlog = tlog.map(|p| TlogWriter::create(&p).unwrap());
                 let options = RunOptions {
                     late_after_s: 8.0,
-                    faults: Default::default(),
-                    sys: flowguide_vehicle::autopilot::SYS,
+                    ..Default::default()
                 };
                 let mut rx = rx;
                 run(
@@ -148,6 +149,7 @@ impl Vehicle {
                     },
                 )
                 .await
+                .expect("the vehicle runs")
             })
         });
         let companion_port = port_rx.recv_timeout(Duration::from_secs(10)).unwrap();

@@ -1,0 +1,217 @@
+//! The vehicle's autopilot driven directly: no sockets, no clock; frames in, messages out,
+//! vehicle time by physics steps and wall time set by the test.
+
+use flowguide_config::Config;
+use flowguide_core::flow::Flow;
+use flowguide_mavlink::codec::{decode, encode, DecodeStats, Frame};
+use flowguide_mavlink::dialect::*;
+use flowguide_mavlink::{MavMessage, MavlinkVersion};
+use flowguide_mission::MissionItem;
+use flowguide_vehicle::autopilot::Autopilot;
+use flowguide_vehicle::outbox::Out;
+use mavlink::MavHeader;
+
+/// The ground station's identity (QGroundControl's and the runner's).
+pub const GCS: (u8, u8) = (255, 190);
+
+/// `msg` as a frame from `from`.
+pub fn frame(from: (u8, u8), msg: MavMessage) -> Frame {
+    let h = MavHeader {
+        system_id: from.0 as u32,
+        component_id: from.1,
+        sequence: 0,
+    };
+    let bytes = encode(MavlinkVersion::V2, h, &msg);
+    decode(&bytes, &mut DecodeStats::default()).remove(0)
+}
+
+/// An autopilot with a ground-station link (0) and a companion link (1).
+pub struct Bench {
+    pub ap: Autopilot<'static, Flow>,
+    pub cfg: Config,
+    /// Wall time (s) passed to the autopilot.
+    pub wall_s: f64,
+}
+
+/// Still water: the double gyre with amplitude 0.
+pub fn still_water(mut cfg: Config) -> Config {
+    if let Some(g) = cfg.flow.as_double_gyre_mut() {
+        g.amplitude = 0.0;
+    }
+    cfg
+}
+
+impl Bench {
+    pub fn new(cfg: Config) -> Self {
+        Self::with_items(cfg, Vec::new())
+    }
+
+    /// With `items` stored (as after a restart).
+    pub fn with_items(cfg: Config, items: Vec<MissionItem>) -> Self {
+        let flow: &'static Flow = Box::leak(Box::new(cfg.flow.clone()));
+        let vcfg = cfg.vehicle_config();
+        let ap = Autopilot::new(flow, &vcfg, 2, 1, 1_700_000_000_000_000, items, 8.0);
+        Self {
+            ap,
+            cfg,
+            wall_s: 0.0,
+        }
+    }
+
+    /// `msg` from `from` on `link`: everything sent in answer.
+    pub fn send_from(&mut self, link: usize, from: (u8, u8), msg: MavMessage) -> Vec<Out> {
+        self.ap.on_frame(link, &frame(from, msg), self.wall_s)
+    }
+
+    /// `msg` from the ground station on link 0: what link 0 gets back.
+    pub fn gcs(&mut self, msg: MavMessage) -> Vec<MavMessage> {
+        on_link(&self.send_from(0, GCS, msg), 0)
+    }
+
+    /// COMMAND_LONG from the ground station: the ACK's result, and the rest link 0 got.
+    pub fn command(&mut self, cmd: MavCmd, p: [f32; 7]) -> (MavResult, Vec<MavMessage>) {
+        let out = self.gcs(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            param1: p[0],
+            param2: p[1],
+            param3: p[2],
+            param4: p[3],
+            param5: p[4],
+            param6: p[5],
+            param7: p[6],
+            command: cmd,
+            target_system: 1,
+            target_component: 1,
+            confirmation: 0,
+        }));
+        split_ack(cmd, out)
+    }
+
+    /// COMMAND_INT from the ground station.
+    pub fn command_int(
+        &mut self,
+        cmd: MavCmd,
+        frame: MavFrame,
+        p: [f32; 4],
+        x: i32,
+        y: i32,
+    ) -> (MavResult, Vec<MavMessage>) {
+        let out = self.gcs(MavMessage::COMMAND_INT(COMMAND_INT_DATA {
+            param1: p[0],
+            param2: p[1],
+            param3: p[2],
+            param4: p[3],
+            x,
+            y,
+            z: 0.0,
+            command: cmd,
+            target_system: 1,
+            target_component: 1,
+            frame,
+            current: 0,
+            autocontinue: 0,
+        }));
+        split_ack(cmd, out)
+    }
+
+    /// DO_SET_MODE `mode`.
+    pub fn mode(&mut self, mode: u32) -> MavResult {
+        let custom = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;
+        self.command(
+            MavCmd::MAV_CMD_DO_SET_MODE,
+            [custom, mode as f32, 0., 0., 0., 0., 0.],
+        )
+        .0
+    }
+
+    /// Arms.
+    pub fn arm(&mut self) {
+        let r = self.command(
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            [1., 0., 0., 0., 0., 0., 0.],
+        );
+        assert_eq!(r.0, MavResult::MAV_RESULT_ACCEPTED);
+    }
+
+    /// Vehicle time (s).
+    pub fn tau_s(&self) -> f64 {
+        self.ap.tau_us() as f64 * 1e-6
+    }
+
+    /// Runs `vehicle_s` of vehicle time (wall time follows at the speedup): everything sent.
+    pub fn run_for(&mut self, vehicle_s: f64) -> Vec<Out> {
+        let end = self.ap.tau_us() + (vehicle_s * 1e6).round() as u64;
+        let mut out = Vec::new();
+        let h = self.ap.step_us() as f64 * 1e-6;
+        while self.ap.tau_us() < end {
+            self.wall_s += h / self.cfg.vehicle.speedup;
+            out.extend(self.ap.step(self.wall_s));
+        }
+        out
+    }
+
+    /// Runs until something sent satisfies `want` (at most `max_s` of vehicle time): the
+    /// vehicle time then and the message. `want` sees every message of every step run.
+    pub fn run_until(
+        &mut self,
+        max_s: f64,
+        mut want: impl FnMut(&Out) -> bool,
+    ) -> Option<(f64, MavMessage)> {
+        let end = self.ap.tau_us() + (max_s * 1e6).round() as u64;
+        let h = self.ap.step_us() as f64 * 1e-6;
+        while self.ap.tau_us() < end {
+            self.wall_s += h / self.cfg.vehicle.speedup;
+            let mut found = None;
+            for o in self.ap.step(self.wall_s) {
+                if want(&o) && found.is_none() {
+                    found = Some(o.msg);
+                }
+            }
+            if let Some(m) = found {
+                return Some((self.tau_s(), m));
+            }
+        }
+        None
+    }
+
+    /// The vehicle's position, LOCAL_NED m.
+    pub fn ned(&self) -> flowguide_core::frames::Ned {
+        self.ap.v.boat.ned()
+    }
+}
+
+/// The messages of `out` that go to `link`.
+pub fn on_link(out: &[Out], link: usize) -> Vec<MavMessage> {
+    out.iter()
+        .filter(|o| o.dest.includes(link))
+        .map(|o| o.msg.clone())
+        .collect()
+}
+
+fn split_ack(cmd: MavCmd, out: Vec<MavMessage>) -> (MavResult, Vec<MavMessage>) {
+    let mut result = None;
+    let mut rest = Vec::new();
+    for m in out {
+        match m {
+            MavMessage::COMMAND_ACK(a) if a.command == cmd && result.is_none() => {
+                assert_eq!(
+                    (a.target_system, a.target_component),
+                    GCS,
+                    "ACK to the sender"
+                );
+                result = Some(a.result);
+            }
+            m => rest.push(m),
+        }
+    }
+    (result.expect("a COMMAND_ACK"), rest)
+}
+
+/// The texts of the STATUSTEXTs among `msgs`.
+pub fn texts(msgs: &[MavMessage]) -> Vec<String> {
+    msgs.iter()
+        .filter_map(|m| match m {
+            MavMessage::STATUSTEXT(s) => Some(flowguide_mavlink::out::text_of(&s.text[..])),
+            _ => None,
+        })
+        .collect()
+}
