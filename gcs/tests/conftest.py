@@ -65,7 +65,8 @@ class Sitl:
     def start_vehicle(self):
         self.vehicle = subprocess.Popen(
             [str(SITL), "--config", str(self.config), "--gcs", f"udpout:127.0.0.1:{self.gcs_port}",
-             "--companion", f"udpin:127.0.0.1:{self.companion_port}", "--tlog", str(self.vehicle_tlog)],
+             "--companion", f"udpin:127.0.0.1:{self.companion_port}", "--tlog", str(self.vehicle_tlog),
+             "--state-dir", str(self.tmp / "vehicle-state")],
             stderr=open(self.tmp / "vehicle.log", "a"))
 
     def start_guidance(self):

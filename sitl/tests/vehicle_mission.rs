@@ -501,7 +501,7 @@ fn set_current_is_echoed_and_a_partial_write_replaces_one_item() {
 #[test]
 fn the_mission_persists_across_a_restart_and_a_damaged_file_is_named() {
     let dir = tempfile::tempdir().unwrap();
-    let store = MissionStore::open(dir.path()).unwrap();
+    let store = MissionStore::open(&dir.path().join("sys1"));
     let mut b = bench();
     let items = readme_mission(&b);
     upload(&mut b, &items);
@@ -516,7 +516,9 @@ fn the_mission_persists_across_a_restart_and_a_damaged_file_is_named() {
         frames: &cfg.frames,
         domain,
     };
-    let loaded = MissionStore::open(dir.path()).unwrap().load(&geo).unwrap();
+    let loaded = MissionStore::open(&dir.path().join("sys1"))
+        .load(&geo)
+        .unwrap();
     let mut rebooted = Bench::with_items(cfg.clone(), loaded);
     assert_eq!(stored(&mut rebooted), before);
     // Damaged: an error naming the file.

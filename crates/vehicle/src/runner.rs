@@ -287,11 +287,7 @@ pub async fn run<F: FlowField + Sync>(
     if all.len() > MAX_LINKS {
         return Err(VehicleError::TooManyLinks(all.len()));
     }
-    let store = options
-        .state_dir
-        .as_deref()
-        .map(MissionStore::open)
-        .transpose()?;
+    let store = options.state_dir.as_deref().map(MissionStore::open);
     let geo = Geo {
         frames: &cfg.frames,
         domain: flow.domain(),

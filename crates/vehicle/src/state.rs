@@ -206,7 +206,7 @@ impl VehicleState {
 
     /// A position target (LOCAL_NED m); `false` (ignored) outside a guided mode.
     pub fn set_target(&mut self, dest: Ned) -> bool {
-        if !self.in_guided_mode() || !(dest.north.is_finite() && dest.east.is_finite()) {
+        if !(self.in_guided_mode() && dest.north.is_finite() && dest.east.is_finite()) {
             return false;
         }
         self.guided.set_position(self.boat.ned(), dest);

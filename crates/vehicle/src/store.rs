@@ -47,15 +47,11 @@ pub struct MissionStore {
 }
 
 impl MissionStore {
-    /// The store in `dir` (created if missing).
-    pub fn open(dir: &Path) -> Result<Self, StoreError> {
-        std::fs::create_dir_all(dir).map_err(|source| StoreError::Io {
-            path: dir.to_path_buf(),
-            source,
-        })?;
-        Ok(Self {
+    /// The store in `dir` (created at the first save).
+    pub fn open(dir: &Path) -> Self {
+        Self {
             path: dir.join(MISSION_FILE),
-        })
+        }
     }
 
     /// The file.
@@ -94,13 +90,17 @@ impl MissionStore {
 
     /// Replaces the stored items.
     pub fn save(&self, items: &[WireItem]) -> Result<(), StoreError> {
+        let io = |source| StoreError::Io {
+            path: self.path.clone(),
+            source,
+        };
+        if let Some(dir) = self.path.parent() {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
         let json = serde_json::to_vec_pretty(&File {
             items: items.to_vec(),
         })
         .expect("wire items serialize");
-        flowguide_io::fsio::write_atomic(&self.path, &json).map_err(|source| StoreError::Io {
-            path: self.path.clone(),
-            source,
-        })
+        flowguide_io::fsio::write_atomic(&self.path, &json).map_err(io)
     }
 }

@@ -105,6 +105,20 @@ pub struct Vehicle {
 impl Vehicle {
     /// Starts a vehicle with `cfg`, GCS links to `gcs_ports`, and an optional tlog.
     pub fn start(cfg: Config, gcs_ports: &[u16], tlog: Option<PathBuf>) -> Self {
+        let options = RunOptions {
+            late_after_s: 8.0,
+            ..Default::default()
+        };
+        Self::start_with(cfg, gcs_ports, tlog, options)
+    }
+
+    /// [`Vehicle::start`] with `options` (a state directory, faults, ...).
+    pub fn start_with(
+        cfg: Config,
+        gcs_ports: &[u16],
+        tlog: Option<PathBuf>,
+        options: RunOptions,
+    ) -> Self {
         let (stop, rx) = watch::channel(false);
         let (port_tx, port_rx) = std::sync::mpsc::channel();
         let ports = gcs_ports.to_vec();
@@ -133,10 +147,6 @@ impl Vehicle {
                     companion: Some(companion),
                 };
                 let tlog = tlog.map(|p| TlogWriter::create(&p).unwrap());
-                let options = RunOptions {
-                    late_after_s: 8.0,
-                    ..Default::default()
-                };
                 let mut rx = rx;
                 run(
                     &cfg.flow,
