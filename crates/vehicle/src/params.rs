@@ -2,16 +2,17 @@
 //!
 //! | name | meaning | unit | default | settable |
 //! |---|---|---|---|---|
+//! | GUID_TIMEOUT | velocity setpoint timeout | vehicle s | 3 | (0, 3600] |
+//! | SIM_SPEEDUP | vehicle time per wall time | - | config | read-only |
+//! | SIM_UMAX_MS | thrust limit per axis, `umax L / T_s` | m/s | config | read-only |
 //! | WP_SPEED | AUTO / GUIDED / RTL speed through the water | m/s | the thrust limit | (0, limit]: larger values are cut to the limit |
 //! | WP_RADIUS | waypoint acceptance radius | m | 2 | (0, 10000] |
 //! | LOIT_RADIUS | station-keeping dead band | m | 2 | [0, 10000] |
 //! | MIS_DONE_BEHAVE | after the last item: 0 hold (drift), 1 loiter | - | 0 | 0 or 1 |
-//! | GUID_TIMEOUT | velocity setpoint timeout | vehicle s | 3 | (0, 3600] |
-//! | SIM_SPEEDUP | vehicle time per wall time | - | config | read-only |
-//! | SIM_UMAX_MS | thrust limit per axis, `umax L / T_s` | m/s | config | read-only |
 //! | SRn_EXT_STAT, SRn_POSITION, SRn_EXTRA1, SRn_EXTRA2, SRn_EXTRA3 | link n's group rates ([`crate::streams`]) | Hz | config | [0, 50] |
 //!
-//! Links are numbered as the runner lists them: the ground-station links in order, then the
+//! In this order (the first three are the vehicle's oldest). Links are numbered as the runner
+//! lists them: the ground-station links in order, then the
 //! companion link. Values come from the config at each boot; they are not persisted.
 
 use crate::config::MissionDone;
@@ -50,13 +51,13 @@ pub const MAX_STREAM_HZ: f64 = 50.0;
 /// Every parameter of a vehicle with `links` links, in index order.
 pub fn table(links: usize) -> Vec<Id> {
     let mut t = vec![
+        Id::GuidTimeout,
+        Id::SimSpeedup,
+        Id::SimUmaxMs,
         Id::WpSpeed,
         Id::WpRadius,
         Id::LoitRadius,
         Id::MisDoneBehave,
-        Id::GuidTimeout,
-        Id::SimSpeedup,
-        Id::SimUmaxMs,
     ];
     for l in 0..links {
         t.extend(Group::ALL.map(|g| Id::Sr(l, g)));
