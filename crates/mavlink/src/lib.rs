@@ -10,8 +10,9 @@
 //! | [`catalog`] | each message id's CRC_EXTRA and target field offsets, derived from the dialect |
 //! | [`codec`] | datagram bytes <-> raw frames (MAVLink 1 and 2, CRC-checked; corrupt frames counted) <-> messages (undecodable ones counted apart) |
 //! | [`command`] | COMMAND_LONG / COMMAND_INT read from bytes, COMMAND_ACK built from bytes (any command id) |
+//! | [`numbers`] | dialect enum values from their wire numbers (commands, frames) |
 //! | [`signing`] | MAVLink 2 signatures, the replay rules and a link's signing state |
-//! | [`ftp`] | MAVLink FTP answered by a node without files (so GCSs fall back to the parameter protocol at once) |
+//! | [`ftp`] | the refusal of MAVLink FTP (a NAK for every request, so clients fall back to the parameter protocol at once) |
 //! | [`out`] | a sender identity (system, component, sequence) and builders of common replies |
 //! | [`setpoint`] | the type masks of velocity setpoints |
 //! | [`route`] | frame targets and the routing table (which link each system/component was seen on) |
@@ -22,6 +23,7 @@ pub mod catalog;
 pub mod codec;
 pub mod command;
 pub mod ftp;
+pub mod numbers;
 pub mod out;
 pub mod route;
 pub mod setpoint;
