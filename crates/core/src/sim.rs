@@ -10,11 +10,15 @@
 //! state_error = dt sum |x_m - g|^2     energy = dt sum |u_m|^2
 //! j_state = Q state_error   j_control = R energy   j_total = j_state + j_control
 //! ```
+//!
+//! A flow with bounded data (a gridded file) is covered for `[t_m, t_m + N dt]` before each
+//! step; a run stops early, with its [`RunEnd`], when the data cannot cover the next horizon
+//! or the vehicle is on land or outside the grid. The metrics are then over the steps run.
 
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::step;
-use crate::flow::{FlowField, Vec2};
+use crate::flow::{FlowField, Place, Vec2};
 use crate::mpc::{Clock, Controller, MpcSettings, Plan, PlanStatus};
 use crate::validate::{check_min, invalid, InvalidField};
 
@@ -189,11 +193,34 @@ pub struct Summary {
     pub qps_total: u64,
 }
 
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum RunEnd {
+    /// All `M` steps ran.
+    Completed,
+    /// The flow's data do not cover the horizon of the step at model time `t`.
+    DataEnded { t: f64, reason: String },
+    /// The vehicle is on land at `(x, y)` at model time `t`.
+    Aground { t: f64, x: f64, y: f64 },
+    /// The vehicle left the flow's grid at `(x, y)` at model time `t`.
+    LeftGrid { t: f64, x: f64, y: f64 },
+}
+
+impl RunEnd {
+    /// Whether the run ran all its steps.
+    pub fn is_completed(&self) -> bool {
+        *self == RunEnd::Completed
+    }
+}
+
 /// A whole closed-loop run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Run {
     pub records: Vec<StepRecord>,
     pub summary: Summary,
+    /// Why it stopped.
+    pub end: RunEnd,
 }
 
 fn status_name(s: &PlanStatus) -> &'static str {
@@ -205,9 +232,10 @@ fn status_name(s: &PlanStatus) -> &'static str {
     }
 }
 
-/// Runs the closed loop of a validated scenario `sc` with the MPC `s` through `flow`.
-/// `progress(done, total)` is called after every step.
-pub fn simulate<F: FlowField + ?Sized>(
+/// Runs the closed loop of a validated scenario `sc` with the MPC `s` through `flow` (a clone
+/// of it, whose data window the loop advances). `progress(done, total)` is called after every
+/// step.
+pub fn simulate<F: FlowField + Clone>(
     flow: &F,
     s: &MpcSettings,
     sc: &Scenario,
@@ -216,6 +244,10 @@ pub fn simulate<F: FlowField + ?Sized>(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Run {
     let m_total = sc.steps(s.dt);
+    let mut flow = flow.clone();
+    let flow = &mut flow;
+    let mut end = RunEnd::Completed;
+    let reach = s.intervals() as f64 * s.dt;
     let mut ctl = Controller::new(s, sc.goal);
     let mut x = sc.start;
     let mut records = Vec::with_capacity(m_total);
@@ -226,6 +258,11 @@ pub fn simulate<F: FlowField + ?Sized>(
     let (mut shortcuts, mut qps) = (0u64, 0u64);
     for m in 0..m_total {
         let t = sc.t0 + m as f64 * s.dt;
+        if let Some(stop) = stop_reason(flow, x, t, reach) {
+            end = stop;
+            break;
+        }
+        let flow = &*flow;
         let plan: Plan = ctl.plan(flow, x, t, clock);
         let u = plan.first_control();
         let v = flow.velocity(x, t);
@@ -258,6 +295,12 @@ pub fn simulate<F: FlowField + ?Sized>(
         x = step(flow, x, u, t, s.dt, sc.plant_substeps);
         progress(m + 1, m_total);
     }
+    if end.is_completed() {
+        let t = sc.t0 + m_total as f64 * s.dt;
+        if let Some(stop) = stop_reason(flow, x, t, 0.0) {
+            end = stop;
+        }
+    }
     let j_state = s.q * state_error;
     let j_control = s.r() * energy;
     let it_spread = Spread::of(&iters);
@@ -267,7 +310,7 @@ pub fn simulate<F: FlowField + ?Sized>(
         j_control,
         state_error,
         energy,
-        steps: m_total,
+        steps: records.len(),
         final_state: x,
         final_error: (x[0] - sc.goal[0]).hypot(x[1] - sc.goal[1]),
         fallbacks,
@@ -281,7 +324,36 @@ pub fn simulate<F: FlowField + ?Sized>(
         qp_shortcuts_total: shortcuts,
         qps_total: qps,
     };
-    Run { records, summary }
+    Run {
+        records,
+        summary,
+        end,
+    }
+}
+
+/// Why the step at `(x, t)` cannot run: off the water, or no data for `[t, t + reach]`.
+fn stop_reason<F: FlowField>(flow: &mut F, x: Vec2, t: f64, reach: f64) -> Option<RunEnd> {
+    match flow.place(x) {
+        Place::Land => {
+            return Some(RunEnd::Aground {
+                t,
+                x: x[0],
+                y: x[1],
+            })
+        }
+        Place::OutsideGrid => {
+            return Some(RunEnd::LeftGrid {
+                t,
+                x: x[0],
+                y: x[1],
+            })
+        }
+        Place::Water => {}
+    }
+    flow.cover(t, t + reach).err().map(|e| RunEnd::DataEnded {
+        t,
+        reason: e.to_string(),
+    })
 }
 
 #[cfg(test)]

@@ -11,14 +11,23 @@
 //! | module | model |
 //! |---|---|
 //! | [`double_gyre`] | the periodically forced double gyre of the seed paper (analytic) |
+//! | [`gridded`] | a current on a grid (model output read from a file at the edge), interpolated |
 //!
 //! [`Flow`] is the one seam: every command takes its flow as a `Flow`, chosen by the config's
 //! `[flow] kind` (default `double_gyre`). Adding a flow is one file here, one arm of [`Flow`]
-//! and its validation beside it.
+//! and its validation beside it. A flow from data (`kind = "gridded"`) is built by the edge
+//! from its file; its config is the edge's (`flowguide-netcdf`), not the core's.
+//!
+//! Flows with data bounded in time and space say so: [`FlowField::data_span`],
+//! [`FlowField::cover`] (make a time span's data resident), [`FlowField::place`] (water, land,
+//! outside the grid) and [`FlowField::keep_out`] (the planner's cost near land). Analytic flows
+//! keep the defaults: everywhere water, always covered, nothing to keep out of.
 
 pub mod double_gyre;
+pub mod gridded;
 
 pub use double_gyre::DoubleGyre;
+pub use gridded::GriddedFlow;
 
 use serde::{Deserialize, Serialize};
 
@@ -45,6 +54,31 @@ impl Domain {
     pub fn contains(&self, p: Vec2) -> bool {
         p[0] >= self.x_min && p[0] <= self.x_max && p[1] >= self.y_min && p[1] <= self.y_max
     }
+}
+
+/// Where a point lies in a flow with bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Place {
+    Water,
+    Land,
+    OutsideGrid,
+}
+
+/// Why a flow cannot answer for a time span.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DataEnd {
+    /// The span `[t_from, t_to]` is not inside the data's `[start, end]` (model time).
+    #[error("model times {t_from}..{t_to} are outside the data ({start}..{end})")]
+    OutsideSpan {
+        t_from: f64,
+        t_to: f64,
+        start: f64,
+        end: f64,
+    },
+    /// A frame could not be read.
+    #[error("cannot read frame {frame}: {message}")]
+    ReadFailed { frame: usize, message: String },
 }
 
 /// A time-dependent 2-D velocity field with analytic first and second spatial derivatives.
@@ -78,6 +112,24 @@ pub trait FlowField: Sync {
     fn eddy_centre(&self) -> Option<Vec2> {
         None
     }
+    /// Water, land or outside the grid at `p` (analytic flows: water everywhere).
+    fn place(&self, _p: Vec2) -> Place {
+        Place::Water
+    }
+    /// The planner's cost of being at `p` (1 / model time), with its gradient and Hessian, for
+    /// a flow with places to keep out of (land); `None`: nothing to avoid.
+    fn keep_out(&self, _p: Vec2) -> Option<(f64, Vec2, Mat2)> {
+        None
+    }
+    /// The model times the data cover, if bounded (a file's time axis).
+    fn data_span(&self) -> Option<(f64, f64)> {
+        None
+    }
+    /// Makes the data for model times `[t_from, t_to]` resident (a gridded flow's window of
+    /// frames), or says why not. Evaluation outside the resident data is NaN.
+    fn cover(&mut self, _t_from: f64, _t_to: f64) -> Result<(), DataEnd> {
+        Ok(())
+    }
 }
 
 /// Advects passive drifters `(xs[i], ys[i])` in place through `flow` from `t0` over
@@ -107,6 +159,9 @@ pub fn advect_pointwise<F: FlowField + ?Sized>(
 pub enum Flow {
     /// `kind = "double_gyre"`.
     DoubleGyre(DoubleGyre),
+    /// `kind = "gridded"`: built by the edge from a file (it has no fields of its own in the
+    /// core's TOML; `flowguide-netcdf` reads its config).
+    Gridded(GriddedFlow),
 }
 
 impl Default for Flow {
@@ -120,6 +175,7 @@ impl Flow {
     pub fn kind(&self) -> &'static str {
         match self {
             Flow::DoubleGyre(_) => "double_gyre",
+            Flow::Gridded(_) => "gridded",
         }
     }
 
@@ -127,6 +183,7 @@ impl Flow {
     pub fn validate(&self) -> Result<(), InvalidField> {
         match self {
             Flow::DoubleGyre(g) => g.validate(),
+            Flow::Gridded(g) => g.layout().validate(),
         }
     }
 
@@ -134,6 +191,15 @@ impl Flow {
     pub fn as_double_gyre(&self) -> Option<&DoubleGyre> {
         match self {
             Flow::DoubleGyre(g) => Some(g),
+            _ => None,
+        }
+    }
+
+    /// The gridded flow, if that is the kind.
+    pub fn as_gridded(&self) -> Option<&GriddedFlow> {
+        match self {
+            Flow::Gridded(g) => Some(g),
+            _ => None,
         }
     }
 
@@ -141,6 +207,7 @@ impl Flow {
     pub fn as_double_gyre_mut(&mut self) -> Option<&mut DoubleGyre> {
         match self {
             Flow::DoubleGyre(g) => Some(g),
+            _ => None,
         }
     }
 }
@@ -150,6 +217,7 @@ macro_rules! each_flow {
     ($self:ident, $f:ident => $e:expr) => {
         match $self {
             Flow::DoubleGyre($f) => $e,
+            Flow::Gridded($f) => $e,
         }
     };
 }
@@ -182,6 +250,18 @@ impl FlowField for Flow {
     fn eddy_centre(&self) -> Option<Vec2> {
         each_flow!(self, f => f.eddy_centre())
     }
+    fn place(&self, p: Vec2) -> Place {
+        each_flow!(self, f => f.place(p))
+    }
+    fn keep_out(&self, p: Vec2) -> Option<(f64, Vec2, Mat2)> {
+        each_flow!(self, f => f.keep_out(p))
+    }
+    fn data_span(&self) -> Option<(f64, f64)> {
+        each_flow!(self, f => f.data_span())
+    }
+    fn cover(&mut self, t_from: f64, t_to: f64) -> Result<(), DataEnd> {
+        each_flow!(self, f => f.cover(t_from, t_to))
+    }
 }
 
 impl Serialize for Flow {
@@ -189,15 +269,36 @@ impl Serialize for Flow {
         match self {
             // The default kind is written as before kinds existed: its fields alone.
             Flow::DoubleGyre(g) => g.serialize(s),
+            // The file's config is the edge's to write (flowguide-netcdf's spec); the core
+            // knows only the layout.
+            Flow::Gridded(g) => {
+                use serde::ser::SerializeMap;
+                let l = g.layout();
+                let mut m = s.serialize_map(Some(5))?;
+                m.serialize_entry("kind", "gridded")?;
+                m.serialize_entry("source", &l.name)?;
+                m.serialize_entry("x", &l.x)?;
+                m.serialize_entry("y", &l.y)?;
+                m.serialize_entry("time", &l.t)?;
+                m.end()
+            }
         }
     }
 }
 
 impl<'de> Deserialize<'de> for Flow {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        crate::tagged::deserialize_tagged(d, "kind", "double_gyre", |kind, fields| match kind {
+        crate::tagged::deserialize_tagged(d, "kind", "double_gyre", |kind, fields| {
+            match kind {
             "double_gyre" => DoubleGyre::deserialize(fields).map(Flow::DoubleGyre),
-            other => Err(serde::de::Error::unknown_variant(other, &["double_gyre"])),
+            "gridded" => Err(serde::de::Error::custom(
+                "a gridded flow is read from its file by the edge (flowguide-netcdf), not from a table",
+            )),
+            other => Err(serde::de::Error::unknown_variant(
+                other,
+                &["double_gyre", "gridded"],
+            )),
+        }
         })
     }
 }

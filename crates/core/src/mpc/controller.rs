@@ -136,7 +136,8 @@ impl Controller {
             qp_iterations: out.qp_iterations,
             shortcut_qps: out.shortcut_qps,
             kkt_residual: out.kkt_residual,
-            cost: plan_cost(&s, self.goal, &it.x, &it.u),
+            cost: plan_cost(&s, self.goal, &it.x, &it.u)
+                + super::keep_out_cost(flow, &s, &it.x).unwrap_or(0.0),
             solve_time_s: clock.now_s() - started,
         };
         self.last = Some(it);

@@ -14,6 +14,11 @@
 //!
 //! Model frame and units: x east, y north, model lengths and times (see [`crate::flow`]).
 //!
+//! A flow with land ([`FlowField::keep_out`], a gridded file) adds its cost of being near
+//! the coast to the state cost: `J += dt * sum_{k=1}^{N} P(x_k)`, with its exact gradient and
+//! Hessian in the SQP (a smooth penalty, not a constraint: the QP keeps its shape and the
+//! active-set shortcut applies unchanged).
+//!
 //! # The solver
 //!
 //! [`sqp::Sqp`] is a sequential quadratic programming method. Its QPs go first to the
@@ -36,7 +41,7 @@ pub mod sqp;
 
 use serde::{Deserialize, Serialize};
 
-use crate::flow::Vec2;
+use crate::flow::{FlowField, Vec2};
 use crate::validate::{check_min, invalid, InvalidField};
 
 pub use controller::{Clock, Controller, NoClock};
@@ -263,6 +268,20 @@ pub fn plan_cost(s: &MpcSettings, goal: Vec2, x: &[Vec2], u: &[Vec2]) -> f64 {
         j += s.dt * (s.q * sq(x[k]) + s.r() * (u[k][0].powi(2) + u[k][1].powi(2)));
     }
     j + s.q_terminal * sq(x[n])
+}
+
+/// The flow's keep-out cost along a plan, `dt * sum_{k>=1} P(x_k)` (`None` for a flow with
+/// nothing to keep out of).
+pub fn keep_out_cost<F: FlowField + ?Sized>(flow: &F, s: &MpcSettings, x: &[Vec2]) -> Option<f64> {
+    let mut any = false;
+    let mut j = 0.0;
+    for p in x.iter().skip(1) {
+        if let Some((c, _, _)) = flow.keep_out(*p) {
+            any = true;
+            j += s.dt * c;
+        }
+    }
+    any.then_some(j)
 }
 
 #[cfg(test)]

@@ -20,7 +20,7 @@ use super::qp::{thrust_rows, var, QpError, StageQp};
 use super::riccati;
 use super::{Hessian, MpcSettings, Thrust};
 use crate::dynamics::{linearize, linearize_with_curvature, step, Linearization, Mat4};
-use crate::flow::{FlowField, Vec2};
+use crate::flow::{FlowField, Mat2, Vec2};
 
 /// Smallest eigenvalue kept in a convexified Hessian block.
 pub const EIG_FLOOR: f64 = 1e-9;
@@ -148,6 +148,10 @@ pub struct Sqp {
     nu_qp: Vec<f64>,
     /// l1 penalty parameter, non-decreasing within a solve.
     mu: f64,
+    /// The flow's keep-out cost `P(x_k)`, gradient and Hessian at the iterate, `k = 0..=N`
+    /// (all zero unless `keeps_out`).
+    keep: Vec<(f64, Vec2, Mat2)>,
+    keeps_out: bool,
 }
 
 /// Which solver answered a QP.
@@ -187,6 +191,8 @@ impl Sqp {
             lam_qp: vec![0.0; 2 * n],
             nu_qp: vec![0.0; thrust_rows(settings.thrust) * n],
             mu: 0.0,
+            keep: vec![(0.0, [0.0; 2], [[0.0; 2]; 2]); n + 1],
+            keeps_out: false,
         }
     }
 
@@ -316,6 +322,17 @@ impl Sqp {
             self.lin[k] = lin;
             self.curv[k] = c;
         }
+        self.keeps_out = false;
+        for k in 1..it.x.len() {
+            self.keep[k] = match flow.keep_out(it.x[k]) {
+                Some(c) => {
+                    self.keeps_out = true;
+                    ok &= c.0.is_finite();
+                    c
+                }
+                None => (0.0, [0.0; 2], [[0.0; 2]; 2]),
+            };
+        }
         ok
     }
 
@@ -337,7 +354,14 @@ impl Sqp {
     fn gradient(&self, goal: Vec2, it: &Iterate, k: usize) -> ([f64; 2], [f64; 2]) {
         let n = it.u.len();
         let d = self.cost_diag(k, n);
-        let gx = [d[0] * (it.x[k][0] - goal[0]), d[1] * (it.x[k][1] - goal[1])];
+        let mut gx = [d[0] * (it.x[k][0] - goal[0]), d[1] * (it.x[k][1] - goal[1])];
+        if self.keeps_out && k >= 1 {
+            let dt = self.settings.dt;
+            gx = [
+                gx[0] + dt * self.keep[k].1[0],
+                gx[1] + dt * self.keep[k].1[1],
+            ];
+        }
         let gu = if k < n {
             [d[2] * it.u[k][0], d[3] * it.u[k][1]]
         } else {
@@ -354,6 +378,14 @@ impl Sqp {
             let mut h = if k < n { self.curv[k] } else { [[0.0; 4]; 4] };
             for (r, dr) in d.iter().enumerate() {
                 h[r][r] += dr;
+            }
+            if self.keeps_out && k >= 1 {
+                let dt = self.settings.dt;
+                for r in 0..2 {
+                    for c in 0..2 {
+                        h[r][c] += dt * self.keep[k].2[r][c];
+                    }
+                }
             }
             // Only the variables that exist count: x_0 is fixed, u_N does not exist.
             let (lo, hi) = match k {
@@ -489,7 +521,10 @@ impl Sqp {
         u: &[Vec2],
     ) -> (f64, f64) {
         let s = &self.settings;
-        let cost = super::plan_cost(s, goal, x, u);
+        let mut cost = super::plan_cost(s, goal, x, u);
+        if self.keeps_out {
+            cost += super::keep_out_cost(flow, s, x).unwrap_or(0.0);
+        }
         let mut viol = 0.0;
         for k in 0..u.len() {
             let next = step(
@@ -535,7 +570,10 @@ impl Sqp {
                 }
             }
         }
-        let f0 = super::plan_cost(&self.settings, goal, &it.x, &it.u);
+        let mut f0 = super::plan_cost(&self.settings, goal, &it.x, &it.u);
+        if self.keeps_out {
+            f0 += self.settings.dt * self.keep[1..].iter().map(|c| c.0).sum::<f64>();
+        }
         let phi0 = f0 + self.mu * viol0;
         let dphi = slope - self.mu * viol0;
         let mut x = it.x.clone();
