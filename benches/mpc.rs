@@ -33,8 +33,17 @@ fn samples(cfg: &Config) -> Vec<Sample> {
                 });
             }
         }
-        let u = ctl.plan(&cfg.flow, x, t, &NoClock).first_control();
-        x = step(&cfg.flow, x, u, t, cfg.mpc.dt, cfg.scenario.plant_substeps);
+        let u = ctl
+            .plan(cfg.flow.model().unwrap(), x, t, &NoClock)
+            .first_control();
+        x = step(
+            cfg.flow.model().unwrap(),
+            x,
+            u,
+            t,
+            cfg.mpc.dt,
+            cfg.scenario.plant_substeps,
+        );
     }
     out
 }
@@ -59,7 +68,10 @@ fn mpc_step(c: &mut Criterion) {
                     let smp = &s[i % s.len()];
                     i += 1;
                     ctl.set_warm_start(smp.warm.clone());
-                    black_box(ctl.plan(&cfg.flow, smp.x, smp.t, &NoClock).first_control())
+                    black_box(
+                        ctl.plan(cfg.flow.model().unwrap(), smp.x, smp.t, &NoClock)
+                            .first_control(),
+                    )
                 })
             });
         }
@@ -75,7 +87,7 @@ fn closed_loop(c: &mut Criterion) {
         b.iter(|| {
             black_box(
                 simulate(
-                    &cfg.flow,
+                    cfg.flow.model().unwrap(),
                     &cfg.mpc,
                     &cfg.scenario,
                     &NoClock,

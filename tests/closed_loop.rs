@@ -15,7 +15,7 @@ const SUM_TOL: f64 = 1e-12;
 fn run(cfg: &Config) -> Run {
     cfg.validate().unwrap();
     simulate(
-        &cfg.flow,
+        cfg.flow.model().unwrap(),
         &cfg.mpc,
         &cfg.scenario,
         &NoClock,

@@ -57,7 +57,7 @@ fn params_and_mission_survive_a_restart() {
     let cfg = Config::default();
     {
         let mut g = Guidance::new(
-            cfg.flow.clone(),
+            cfg.flow.model().unwrap().clone(),
             &cfg.guidance_config(),
             Some(Store::open(dir.path()).unwrap()),
         )
@@ -76,7 +76,7 @@ fn params_and_mission_survive_a_restart() {
         .collect();
     assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
     let g = Guidance::new(
-        cfg.flow.clone(),
+        cfg.flow.model().unwrap().clone(),
         &cfg.guidance_config(),
         Some(Store::open(dir.path()).unwrap()),
     )
@@ -94,7 +94,7 @@ fn a_damaged_state_file_is_an_error_naming_it() {
     std::fs::write(dir.path().join("params.json"), "{ half").unwrap();
     let cfg = Config::default();
     let e = Guidance::new(
-        cfg.flow.clone(),
+        cfg.flow.model().unwrap().clone(),
         &cfg.guidance_config(),
         Some(Store::open(dir.path()).unwrap()),
     )

@@ -110,7 +110,7 @@ fn cases() -> Vec<(Vec2, f64, f64)> {
 #[test]
 fn converged_solves_satisfy_kkt_and_are_local_minima() {
     let cfg = Config::default();
-    let flow = cfg.flow;
+    let flow = cfg.flow.model().unwrap().clone();
     let (mut active, mut free) = (0, 0);
     for (x0, t0, rq) in cases() {
         let mut s = cfg.mpc.clone();

@@ -23,7 +23,12 @@ fn requests(out: &[MavMessage]) -> Vec<u16> {
 #[test]
 fn silence_is_met_with_resends_then_a_cancel() {
     let cfg = Config::default();
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Guidance::new(
+        cfg.flow.model().unwrap().clone(),
+        &cfg.guidance_config(),
+        None,
+    )
+    .unwrap();
     let out = g.on_frame_inline(&from_gcs(mission_count(2)), 0.0, &NoClock);
     assert_eq!(requests(&out), vec![0]);
     // Nothing before the resend interval.
@@ -44,7 +49,12 @@ fn silence_is_met_with_resends_then_a_cancel() {
 #[test]
 fn download_and_out_of_range_requests() {
     let cfg = Config::default();
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Guidance::new(
+        cfg.flow.model().unwrap().clone(),
+        &cfg.guidance_config(),
+        None,
+    )
+    .unwrap();
     g.on_frame_inline(&from_gcs(mission_count(1)), 0.0, &NoClock);
     let out = g.on_frame_inline(&from_gcs(loiter_item(0, 500_000, 500_000)), 0.1, &NoClock);
     assert!(out.iter().any(|m| matches!(m, MavMessage::MISSION_ACK(a)

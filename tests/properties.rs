@@ -220,7 +220,12 @@ proptest! {
 /// bounded in number, and carry no NaN in a setpoint.
 fn feed(msgs: impl Iterator<Item = (MavMessage, (u8, u8))>) -> Result<(), TestCaseError> {
     let cfg = Config::default();
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Guidance::new(
+        cfg.flow.model().unwrap().clone(),
+        &cfg.guidance_config(),
+        None,
+    )
+    .unwrap();
     let mut now = 0.0;
     for (msg, (sys, comp)) in msgs {
         let f = common::frame(sys, comp, msg);

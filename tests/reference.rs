@@ -24,7 +24,7 @@ fn closed_loop_cost_matches_ipopt() {
         cfg.scenario.duration = c["duration"].as_f64().unwrap();
         cfg.validate().unwrap();
         let ours = simulate(
-            &cfg.flow,
+            cfg.flow.model().unwrap(),
             &cfg.mpc,
             &cfg.scenario,
             &NoClock,

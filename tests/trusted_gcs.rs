@@ -42,7 +42,12 @@ fn start() -> MavMessage {
 fn a_strangers_writes_are_refused_and_counted_and_its_reads_answered() {
     let cfg = Config::default();
     assert_eq!(cfg.guidance.trusted_gcs, vec![255]);
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Guidance::new(
+        cfg.flow.model().unwrap().clone(),
+        &cfg.guidance_config(),
+        None,
+    )
+    .unwrap();
 
     // Parameter write: the unchanged value comes back.
     let out = send(&mut g, 42, param_set(7.0));
@@ -98,7 +103,12 @@ fn a_strangers_writes_are_refused_and_counted_and_its_reads_answered() {
 fn the_trusted_list_comes_from_the_config() {
     let mut cfg = Config::default();
     cfg.guidance.trusted_gcs = vec![42];
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Guidance::new(
+        cfg.flow.model().unwrap().clone(),
+        &cfg.guidance_config(),
+        None,
+    )
+    .unwrap();
     send(&mut g, 255, param_set(7.0));
     assert_eq!(g.config().mpc.horizon, 4.0);
     send(&mut g, 42, param_set(7.0));
@@ -114,7 +124,12 @@ fn with_signing_only_signed_writes_from_trusted_stations_are_obeyed() {
         key_file: "unused-here.key".into(),
         link_id: 0,
     });
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Guidance::new(
+        cfg.flow.model().unwrap().clone(),
+        &cfg.guidance_config(),
+        None,
+    )
+    .unwrap();
     let with = |auth: Auth, sys: u8, msg: MavMessage, g: &mut G| {
         let mut f = frame(sys, 190, msg);
         f.auth = auth;

@@ -22,9 +22,13 @@ fn read_to(sys: u8) -> MavMessage {
 #[test]
 fn a_guidance_answers_only_its_own_system_id() {
     let cfg = Config::default();
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None)
-        .unwrap()
-        .for_vehicle(2);
+    let mut g = Guidance::new(
+        cfg.flow.model().unwrap().clone(),
+        &cfg.guidance_config(),
+        None,
+    )
+    .unwrap()
+    .for_vehicle(2);
     assert_eq!(g.vehicle_sys(), 2);
     let to_one = g.on_frame_inline(&frame(255, 190, read_to(1)), 0.0, &NoClock);
     assert!(to_one.is_empty(), "{to_one:?}");

@@ -70,7 +70,12 @@ fn start_mission(g: &mut G) {
 #[test]
 fn a_rebooted_vehicle_is_resynchronised_and_planned_for_at_once() {
     let cfg = Config::default();
-    let mut g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), None).unwrap();
+    let mut g = Guidance::new(
+        cfg.flow.model().unwrap().clone(),
+        &cfg.guidance_config(),
+        None,
+    )
+    .unwrap();
     start_mission(&mut g);
     g.on_frame_inline(&from_vehicle(heartbeat_armed_guided()), 0.0, &NoClock);
     // 100 s of vehicle time at 5 Hz: a plan every dt T_s = 8 s.

@@ -70,6 +70,11 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
     let input = |e: String| (2, anyhow::anyhow!(e));
     let cfg = args::config(args.config.as_deref(), args.speedup)
         .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?;
+    let flow = cfg
+        .clone()
+        .load_flow()
+        .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?
+        .flow;
     let gcs = args::gcs_endpoints(&args.gcs).map_err(input)?;
     let faults = args.faults.settings().map_err(|e| input(e.to_string()))?;
     let companion: Endpoint = args
@@ -144,8 +149,9 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
             let shutdown = async move {
                 let _ = rx.wait_for(|&s| s).await;
             };
+            let flow = flow.clone();
             runs.push(tokio::task::spawn_local(async move {
-                (sys, run(&cfg.flow, vehicle, links, tlog, options, shutdown).await)
+                (sys, run(&flow, vehicle, links, tlog, options, shutdown).await)
             }));
         }
         tokio::task::spawn_local(async move {

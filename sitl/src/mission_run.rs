@@ -76,13 +76,19 @@ impl MissionFile {
         toml::from_str(text).map_err(|e| e.to_string())
     }
 
-    /// Checks every item; the error names the first bad field.
+    /// Checks every item against the config's flow (its domain, its land); the error names
+    /// the first bad field.
     pub fn validate(&self, cfg: &Config) -> Result<(), InvalidField> {
         let bad = |field: String, reason: &str| InvalidField {
             field,
             reason: reason.to_string(),
         };
         check_min("duration", self.duration, 0.0, true)?;
+        let flow = cfg
+            .clone()
+            .load_flow()
+            .map_err(|e| bad("flow.file".into(), &e.to_string()))?
+            .flow;
         if self.item.is_empty() {
             return Err(bad("item".into(), "a mission needs at least one item"));
         }
@@ -104,9 +110,10 @@ impl MissionFile {
             check_min(&f("radius_m"), it.radius_m, 0.0, false)?;
             check_min(&f("hold_s"), it.hold_s, 0.0, false)?;
             let p = self.target(i, cfg);
-            if !(p[0].is_finite() && p[1].is_finite() && cfg.flow.domain().contains(p)) {
-                return Err(bad(f("model"), "the point is outside the flow domain"));
+            if !(p[0].is_finite() && p[1].is_finite()) {
+                return Err(bad(f("model"), "the point is not finite"));
             }
+            flowguide_config::flow::check_water(&flow, &f("model"), p)?;
         }
         Ok(())
     }
@@ -250,6 +257,11 @@ pub fn score(
     duration: f64,
 ) -> Result<(Score, Vec<StepRecord>), RunError> {
     let fr = &cfg.frames;
+    let mut flow = cfg
+        .clone()
+        .load_flow()
+        .map_err(|e| RunError::Other(e.to_string()))?
+        .flow;
     let mut pos: BTreeMap<u32, Vec2> = BTreeMap::new();
     let mut energy: BTreeMap<u32, f64> = BTreeMap::new();
     let mut setpoints: BTreeMap<u32, Vec2> = BTreeMap::new();
@@ -330,7 +342,10 @@ pub fn score(
             u_held = *u;
         }
         let t = fr.model_time(ms as f64 * 1e-3);
-        let v = cfg.flow.velocity(x, t);
+        let v = match flow.cover(t, t) {
+            Ok(()) => flow.velocity(x, t),
+            Err(_) => [f64::NAN; 2],
+        };
         records.push(StepRecord {
             t,
             x: x[0],
@@ -543,6 +558,11 @@ pub async fn run(
                 .into(),
         ));
     }
+    let flow = cfg
+        .clone()
+        .load_flow()
+        .map_err(|e| RunError::Other(e.to_string()))?
+        .flow;
     let out = &opts.out_dir;
     std::fs::create_dir_all(out).map_err(io(format!("cannot create {}", out.display())))?;
     let state_dir = out.join("state");
@@ -572,6 +592,7 @@ pub async fn run(
     // Vehicle and guidance each get a thread and a runtime of their own, as separate
     // processes would, so neither's work delays the other's clock.
     let vcfg = cfg.clone();
+    let vflow = flow.clone();
     let vfaults = opts.faults.clone();
     let vstop = stopped(stop_rx.clone());
     let (gcs_eps, comp_port) = (gcs_eps, companion_port);
@@ -593,13 +614,13 @@ pub async fn run(
             };
             let vehicle = vcfg.vehicle_config();
             Ok::<_, std::io::Error>(
-                node::run(&vcfg.flow, &vehicle, links, Some(vt), options, vstop).await,
+                node::run(&vflow, &vehicle, links, Some(vt), options, vstop).await,
             )
         })
     });
 
     let store = Store::open(&state_dir).map_err(|e| RunError::Other(e.to_string()))?;
-    let g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), Some(store))
+    let g = Guidance::new(flow.clone(), &cfg.guidance_config(), Some(store))
         .map_err(|e| RunError::Other(e.to_string()))?;
     let gstop = stopped(stop_rx.clone());
     let guidance = std::thread::spawn(move || {
@@ -657,7 +678,7 @@ pub async fn run(
         rc.scenario.goal = targets[0];
         rc.scenario.duration = mission.duration;
         simulate(
-            &cfg.flow,
+            &flow,
             &rc.mpc,
             &rc.scenario,
             &NoClock,
@@ -669,7 +690,7 @@ pub async fn run(
     let j_total_ratio = reference
         .as_ref()
         .map(|r| score.summary.j_total / r.j_total);
-    let png = trajectory_png(&cfg.flow, &cfg.mpc, &cfg.scenario, &records)
+    let png = trajectory_png(&flow, &cfg.mpc, &cfg.scenario, &records)
         .map_err(|e| RunError::Other(e.to_string()))?;
     write(&out.join("track.png"), &png)?;
     let summary = MissionSummary {

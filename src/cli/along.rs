@@ -12,7 +12,8 @@ use clap::Args;
 
 use super::output::write_atomic;
 use super::CliError;
-use flowguide_core::flow::Flow;
+use flowguide_config::FlowSpec;
+use flowguide_core::frames::ModelFrame;
 use flowguide_core::lcs::along::crossings;
 use flowguide_core::lcs::ftle::DEFAULT_STEP;
 use flowguide_core::lcs::ridges::RidgeSettings;
@@ -54,9 +55,18 @@ pub fn run(a: &AlongArgs) -> Result<(), CliError> {
     })?;
     let doc: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| bad(format!("{} is not JSON: {e}", a.run.display())))?;
-    let flow: Flow = serde_json::from_value(doc["params"]["flow"].clone())
+    let spec: FlowSpec = serde_json::from_value(doc["params"]["flow"].clone())
         .map_err(|e| bad(format!("{}: `params.flow`: {e}", a.run.display())))?;
-    flow.validate()?;
+    spec.validate()?;
+    let mut frames: ModelFrame = match doc["params"].get("frames") {
+        Some(f) => serde_json::from_value(f.clone())
+            .map_err(|e| bad(format!("{}: `params.frames`: {e}", a.run.display())))?,
+        None => ModelFrame::default(),
+    };
+    let flow = spec
+        .load(&mut frames)
+        .map_err(flowguide_config::ConfigError::from)?
+        .flow;
     let records = doc["trajectory"]
         .as_array()
         .ok_or_else(|| bad(format!("{}: no `trajectory` list", a.run.display())))?;

@@ -125,7 +125,8 @@ pub fn run_series(
     a: &LcsArgs,
 ) -> Result<[along::FieldSeries; 2], CliError> {
     let span = (records[0].t, records[records.len() - 1].t);
-    series_over(&cfg.flow, span, a, DEFAULT_STEP)
+    let flow = super::load_flow(&mut cfg.clone())?.flow;
+    series_over(&flow, span, a, DEFAULT_STEP)
 }
 
 /// Forward and backward FTLE series (|T| = `a.ftle_duration`, drifter RK4 step `step`) with
@@ -235,6 +236,7 @@ pub fn analyze_run(
     bins: usize,
 ) -> Result<RunAnalysis, CliError> {
     let cfg = &doc.config;
+    let flow = super::load_flow(&mut cfg.clone())?.flow;
     let lcs = match lcs {
         Some(a) => {
             let s = run_series(cfg, &doc.records, a)?;
@@ -248,14 +250,14 @@ pub fn analyze_run(
             &doc.records,
             cfg.scenario.goal,
             &ApproachSettings {
-                centre: cfg.flow.eddy_centre(),
+                centre: flow.eddy_centre(),
                 ..Default::default()
             },
         ),
         orbit: orbit(
             &doc.records,
             cfg.scenario.goal,
-            cfg.flow.forcing_omega(),
+            flow.forcing_omega(),
             &OrbitSettings::default(),
         ),
         histograms: histograms(&doc.records, bins, cfg.mpc.umax),

@@ -94,9 +94,14 @@ pub enum ComposeScheme {
 /// Runs `flowguide ftle`.
 pub fn run(a: &FtleArgs) -> Result<(), CliError> {
     let mut cfg = super::load_config(a.config.as_deref())?;
-    a.flow.apply(&mut cfg.flow)?;
+    a.flow.apply(&mut cfg)?;
     cfg.flow.validate()?;
-    let flow = cfg.flow;
+    cfg.frames.validate()?;
+    let flow = cfg
+        .flow
+        .load(&mut cfg.frames)
+        .map_err(flowguide_config::ConfigError::from)?
+        .flow;
     let domain = flow.domain();
     let mut grid = Grid::over(domain, a.nx, a.ny);
     if let Some([x0, x1]) = a.x_range {
@@ -109,6 +114,31 @@ pub fn run(a: &FtleArgs) -> Result<(), CliError> {
     }
     grid.validate(&domain)?;
     validate_times(a.t0, a.duration, a.step)?;
+    if let Some((start, end)) = flow.data_span() {
+        let last = a.t0 + a.frames.unwrap_or(1).saturating_sub(1) as f64 * a.frame_step;
+        let reach = if a.both { a.duration.abs() } else { a.duration };
+        let ends = [
+            a.t0,
+            last,
+            a.t0 + reach,
+            last + reach,
+            a.t0 - reach.abs() * a.both as u8 as f64,
+        ];
+        let lo = ends.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = ends.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if lo < start || hi > end {
+            return Err(CliError::Input(format!(
+                "invalid `ftle.t0`: the drifters need model times {lo}..{hi}, outside the data of {} ({start}..{end})",
+                flow.as_gridded().map_or("the flow", |g| g.layout().name.as_str())
+            )));
+        }
+        if a.compose.is_some() {
+            return Err(CliError::Input(
+                "invalid `--compose`: not for a gridded current (its drifters leave the grid)"
+                    .into(),
+            ));
+        }
+    }
     if let Some(delta) = a.aux_delta {
         flowguide_core::validate::check_min("ftle.aux_delta", delta, 0.0, true)?;
         if delta > 0.5 * grid.dx().min(grid.dy()) {

@@ -101,7 +101,8 @@ fn task(
         }),
         _ => None,
     };
-    let guidance = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), Some(store))
+    let flow = super::load_flow(&mut cfg.clone())?.flow;
+    let guidance = Guidance::new(flow, &cfg.guidance_config(), Some(store))
         .map_err(|e| CliError::Input(e.to_string()))?
         .for_vehicle(sys);
     let tlog = match tlog {

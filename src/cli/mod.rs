@@ -7,6 +7,7 @@
 
 pub mod along;
 pub mod analyze;
+pub mod flow;
 pub mod ftle;
 pub mod guide;
 pub mod output;
@@ -16,8 +17,9 @@ pub mod sweep;
 
 use clap::{Parser, Subcommand};
 
-use flowguide_config::{ConfigError, InvalidField};
-use flowguide_core::flow::Flow;
+use flowguide_config::{Config, ConfigError, FlowSpec, InvalidField, LoadedFlow};
+use flowguide_core::frames::UtcTime;
+use flowguide_netcdf::GriddedSpec;
 use flowguide_plot::PlotError;
 
 /// The `flowguide` command line.
@@ -49,6 +51,9 @@ pub enum Command {
     Plot(plot::PlotCmd),
     /// Run the MAVLink guidance (companion computer) against a vehicle, e.g. flowguide-sitl.
     Guide(guide::GuideArgs),
+    /// Gridded currents: export a flow to CF NetCDF, write the synthetic ocean, describe a file.
+    #[command(subcommand)]
+    Flow(flow::FlowCmd),
 }
 
 /// Why a command failed.
@@ -102,6 +107,8 @@ impl From<ConfigError> for CliError {
                 context: format!("cannot read config {path}"),
                 source,
             },
+            ConfigError::Flow(e) if e.is_bad_input() => CliError::Input(e.to_string()),
+            ConfigError::Flow(e) => CliError::Other(e.to_string()),
         }
     }
 }
@@ -122,12 +129,14 @@ fn flag_for(field: &str) -> Option<&'static str> {
         "scenario.start" => "start",
         "scenario.goal" => "goal",
         "scenario.plant_substeps" => "plant-substeps",
+        "scenario.t0" => "start-time",
+        "flow.file" => "flow",
         "vehicle.speedup" => "speedup",
         _ => return None,
     })
 }
 
-/// The double-gyre flags shared by the subcommands; each overrides the config's `[flow]`.
+/// The flow flags shared by the subcommands; each overrides the config's `[flow]`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct FlowArgs {
     /// Double-gyre amplitude A.
@@ -139,16 +148,38 @@ pub struct FlowArgs {
     /// Double-gyre angular frequency omega (rad / model time).
     #[arg(long)]
     pub omega: Option<f64>,
+    /// A gridded current (CF NetCDF: HYCOM, CMEMS, ... ) instead of the config's `[flow]`;
+    /// the config's other gridded fields (variable names, depth) are kept if it has them.
+    #[arg(long = "flow", value_name = "FILE.nc")]
+    pub file: Option<std::path::PathBuf>,
+    /// The run's start, a UTC date-time inside the file's span (e.g. 2024-01-02T06:00:00Z):
+    /// model time 0 (`frames.epoch`), with `scenario.t0 = 0`.
+    #[arg(long = "start-time", value_name = "UTC")]
+    pub start_time: Option<UtcTime>,
 }
 
 impl FlowArgs {
-    /// Applies the given flags to `flow` (they are the double gyre's: refused for another kind).
-    pub fn apply(&self, flow: &mut Flow) -> Result<(), CliError> {
+    /// Applies the given flags to `cfg` (the gyre's are refused for another kind).
+    pub fn apply(&self, cfg: &mut Config) -> Result<(), CliError> {
+        if let Some(path) = &self.file {
+            cfg.flow = match std::mem::take(&mut cfg.flow) {
+                FlowSpec::Gridded(g) => FlowSpec::Gridded(GriddedSpec {
+                    file: path.clone(),
+                    ..g
+                }),
+                FlowSpec::Model(_) => FlowSpec::Gridded(GriddedSpec::for_file(path)),
+            };
+        }
+        if let Some(t) = self.start_time {
+            cfg.frames.epoch = Some(t);
+            cfg.frames.t0 = 0.0;
+            cfg.scenario.t0 = 0.0;
+        }
         if self.amplitude.is_none() && self.epsilon.is_none() && self.omega.is_none() {
             return Ok(());
         }
-        let kind = flow.kind();
-        let Some(g) = flow.as_double_gyre_mut() else {
+        let kind = cfg.flow.kind();
+        let Some(g) = cfg.flow.model_mut().and_then(|f| f.as_double_gyre_mut()) else {
             return Err(CliError::Input(format!(
                 "--amplitude / --epsilon / --omega set the double gyre, but `flow.kind` is `{kind}`"
             )));
@@ -166,6 +197,38 @@ impl FlowArgs {
     }
 }
 
+/// The validated config's flow, loaded (a gridded file opened); errors name the file.
+pub fn load_flow(cfg: &mut Config) -> Result<LoadedFlow, CliError> {
+    let loaded = cfg.load_flow()?;
+    if let Some(info) = &loaded.file {
+        tracing::info!(
+            file = %info.path,
+            u = %info.u,
+            v = %info.v,
+            nx = info.nx,
+            ny = info.ny,
+            frames = info.frames,
+            first = %info.first_time,
+            last = %info.last_time,
+            "gridded current"
+        );
+    }
+    Ok(loaded)
+}
+
+/// The config at `path` for a command that draws the seed's figures of an analytic flow
+/// (a gridded `[flow]` is refused).
+pub fn load_model_config(path: Option<&std::path::Path>) -> Result<Config, CliError> {
+    let cfg = load_config(path)?;
+    if cfg.flow.model().is_none() {
+        return Err(CliError::Input(format!(
+            "`flowguide plot` draws the seed's figures of an analytic flow; `flow.kind` is `{}` (use `simulate --plot` or `ftle --plot` for a gridded current)",
+            cfg.flow.kind()
+        )));
+    }
+    Ok(cfg)
+}
+
 /// The config file at `path`, or the defaults; unknown keys are errors (not yet validated).
 pub fn load_config(path: Option<&std::path::Path>) -> Result<flowguide_config::Config, CliError> {
     Ok(flowguide_config::load_config(path)?)
@@ -181,5 +244,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Sweep(cmd) => sweep::run(&cmd),
         Command::Analyze(args) => analyze::run(&args),
         Command::Plot(cmd) => plot::run(&cmd),
+        Command::Flow(cmd) => flow::run(&cmd),
     }
 }

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use super::CliError;
 use flowguide_config::Config;
-use flowguide_core::sim::{Run, StepRecord, Summary};
+use flowguide_core::sim::{Run, RunEnd, StepRecord, Summary};
 
 /// Writes `bytes` to `path` atomically ([`flowguide_io::fsio::write_atomic`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
@@ -38,6 +38,9 @@ struct Params<'a> {
 struct Document<'a> {
     params: Params<'a>,
     summary: &'a Summary,
+    /// Why the run stopped, unless it ran all its steps.
+    #[serde(skip_serializing_if = "RunEnd::is_completed")]
+    end: &'a RunEnd,
     trajectory: &'a [StepRecord],
 }
 
@@ -51,6 +54,7 @@ pub fn run_json(cfg: &Config, run: &Run) -> Result<Vec<u8>, CliError> {
             steps: run.summary.steps,
         },
         summary: &run.summary,
+        end: &run.end,
         trajectory: &run.records,
     };
     let mut out = serde_json::to_vec_pretty(&doc)

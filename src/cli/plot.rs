@@ -192,6 +192,13 @@ pub struct AnimationArgs {
     pub ftle: LcsArgs,
 }
 
+/// The config's analytic flow (`load_model_config` refused any other).
+fn model(c: &Config) -> &flowguide_core::flow::Flow {
+    c.flow
+        .model()
+        .expect("load_model_config refuses a gridded flow")
+}
+
 fn bad(msg: impl Into<String>) -> CliError {
     CliError::Input(msg.into())
 }
@@ -209,7 +216,8 @@ fn config_for(
     if let Some(w) = omega {
         let kind = c.flow.kind();
         c.flow
-            .as_double_gyre_mut()
+            .model_mut()
+            .and_then(|f| f.as_double_gyre_mut())
             .ok_or_else(|| {
                 CliError::Input(format!(
                     "a gyre frequency needs a double-gyre flow, not `{kind}`"
@@ -226,7 +234,7 @@ fn runs(cfgs: &[Config], predictions: bool) -> Vec<Run> {
     cfgs.par_iter()
         .map(|c| {
             simulate(
-                &c.flow,
+                model(c),
                 &c.mpc,
                 &c.scenario,
                 &NoClock,
@@ -281,10 +289,10 @@ fn trajectory_panel<DB: DrawingBackend>(
     emax: f64,
     caption: &str,
 ) -> Result<(), CliError> {
-    let d = cfg.flow.domain();
+    let d = model(cfg).domain();
     let mut chart = domain_chart(area, caption, (d.x_min, d.x_max), (d.y_min, d.y_max))?;
     let t_end = run.records.last().map(|r| r.t + cfg.mpc.dt).unwrap_or(0.0);
-    quiver(&mut chart, &cfg.flow, t_end, 24)?;
+    quiver(&mut chart, model(cfg), t_end, 24)?;
     energy_path(&mut chart, &run.records, emax, 2)?;
     let (s, g) = (cfg.scenario.start, cfg.scenario.goal);
     chart
@@ -455,7 +463,7 @@ fn near(a: f64, b: f64) -> bool {
 /// Rows of a sweep at the config's frequency (if the sweep varies it).
 fn same_flow(r: &Row, cfg: &Config) -> bool {
     r.param("flow.omega")
-        .is_none_or(|w| cfg.flow.forcing_omega().is_some_and(|o| near(w, o)))
+        .is_none_or(|w| model(cfg).forcing_omega().is_some_and(|o| near(w, o)))
 }
 
 fn runs_series_of(cfgs: &[Config], runs: &[Run], x: impl Fn(&Config) -> f64) -> Vec<Series> {
@@ -509,7 +517,7 @@ fn panel_runs(
     points: &[(f64, f64)],
     label: impl Fn(&Config) -> String,
 ) -> Result<Panels, CliError> {
-    let base = super::load_config(common.config.as_deref())?;
+    let base = super::load_model_config(common.config.as_deref())?;
     let cfgs: Vec<Config> = points
         .iter()
         .map(|&(h, q)| config_for(&base, h, q, None))
@@ -519,7 +527,7 @@ fn panel_runs(
         .iter()
         .zip(&rs)
         .map(|(c, r)| {
-            let f = flowguide_core::analysis::features(&r.records, c.scenario.goal, &c.flow);
+            let f = flowguide_core::analysis::features(&r.records, c.scenario.goal, model(c));
             format!(
                 "{}: J = {:.2}, {}",
                 label(c),
@@ -616,7 +624,7 @@ fn spike_time(records: &[StepRecord], spikes: &[f64], repelling: &[f64], window:
 }
 
 fn fig_ridge(a: &RidgeArgs) -> Result<Vec<u8>, CliError> {
-    let base = super::load_config(a.common.config.as_deref())?;
+    let base = super::load_model_config(a.common.config.as_deref())?;
     let cfg = config_for(&base, a.horizon, a.r_over_q, None)?;
     let run = runs(std::slice::from_ref(&cfg), true).remove(0);
     let series = run_series(&cfg, &run.records, &a.ftle)?;
@@ -650,7 +658,7 @@ fn fig_ridge(a: &RidgeArgs) -> Result<Vec<u8>, CliError> {
     let dt = cfg.mpc.dt;
     png(w, h, |root| {
         let (left, right) = root.split_horizontally(900);
-        let d = cfg.flow.domain();
+        let d = model(&cfg).domain();
         let mut chart = domain_chart(
             &left,
             &format!(
@@ -757,14 +765,14 @@ fn fig_ridge(a: &RidgeArgs) -> Result<Vec<u8>, CliError> {
 }
 
 fn fig_orbit(a: &OrbitArgs) -> Result<Vec<u8>, CliError> {
-    let base = super::load_config(a.common.config.as_deref())?;
+    let base = super::load_model_config(a.common.config.as_deref())?;
     let cfg = config_for(&base, a.horizon, a.r_over_q, None)?;
     let run = runs(std::slice::from_ref(&cfg), false).remove(0);
     let s = OrbitSettings::default();
     let o = orbit(
         &run.records,
         cfg.scenario.goal,
-        cfg.flow.forcing_omega(),
+        model(&cfg).forcing_omega(),
         &s,
     );
     let start = run
@@ -776,7 +784,7 @@ fn fig_orbit(a: &OrbitArgs) -> Result<Vec<u8>, CliError> {
     let e: Vec<f64> = settled.iter().map(energy).collect();
     let amp = amplitude_spectrum(&e);
     let n = e.len();
-    let f_g = cfg.flow.forcing_omega().unwrap_or(0.0) / (2.0 * std::f64::consts::PI);
+    let f_g = model(&cfg).forcing_omega().unwrap_or(0.0) / (2.0 * std::f64::consts::PI);
     let spec: Vec<(f64, f64)> = amp
         .iter()
         .enumerate()
@@ -844,7 +852,7 @@ fn fig_orbit(a: &OrbitArgs) -> Result<Vec<u8>, CliError> {
 }
 
 fn fig_frequency(a: &FrequencyArgs) -> Result<Vec<u8>, CliError> {
-    let base = super::load_config(a.common.config.as_deref())?;
+    let base = super::load_model_config(a.common.config.as_deref())?;
     if a.periods.iter().any(|p| !(p.is_finite() && *p > 0.0)) {
         return Err(bad("invalid `--periods`: every period must be > 0"));
     }
@@ -869,7 +877,7 @@ fn fig_frequency(a: &FrequencyArgs) -> Result<Vec<u8>, CliError> {
     png(pw * cols as u32 + 90, ph * rows as u32, |root| {
         let (grid, bar) = root.split_horizontally(pw * cols as u32);
         for ((cell, c), r) in grid.split_evenly((rows, cols)).iter().zip(&cfgs).zip(&rs) {
-            let omega = c.flow.forcing_omega().unwrap_or(0.0);
+            let omega = model(c).forcing_omega().unwrap_or(0.0);
             let o = orbit(&r.records, c.scenario.goal, Some(omega), &s);
             let period = 2.0 * std::f64::consts::PI / omega;
             let cap = format!(
@@ -878,7 +886,7 @@ fn fig_frequency(a: &FrequencyArgs) -> Result<Vec<u8>, CliError> {
                     .map(|p| format!("{p:.2} ({})", o.locked.as_deref().unwrap_or("unlocked")))
                     .unwrap_or_else(|| "none".into())
             );
-            let d = c.flow.domain();
+            let d = model(c).domain();
             let mut chart = domain_chart(cell, &cap, (d.x_min, d.x_max), (d.y_min, d.y_max))?;
             let all: Vec<(f64, f64)> = r.records.iter().map(|q| (q.x, q.y)).collect();
             chart
@@ -1107,7 +1115,7 @@ fn fig_histograms(a: &HistogramArgs) -> Result<Vec<u8>, CliError> {
     if a.bins == 0 || a.bins > 1000 {
         return Err(bad("invalid `--bins`: must be in 1..=1000"));
     }
-    let base = super::load_config(a.common.config.as_deref())?;
+    let base = super::load_model_config(a.common.config.as_deref())?;
     let cfgs: Vec<Config> = a
         .r_over_q
         .iter()
@@ -1159,7 +1167,7 @@ fn fig_animation(a: &AnimationArgs) -> Result<Vec<u8>, CliError> {
     if a.every == 0 {
         return Err(bad("invalid `--every`: must be >= 1"));
     }
-    let base = super::load_config(a.common.config.as_deref())?;
+    let base = super::load_model_config(a.common.config.as_deref())?;
     let cfg = config_for(&base, a.horizon, a.r_over_q, None)?;
     let run = runs(std::slice::from_ref(&cfg), true).remove(0);
     let series = run_series(&cfg, &run.records, &a.ftle)?;
@@ -1181,7 +1189,7 @@ fn fig_animation(a: &AnimationArgs) -> Result<Vec<u8>, CliError> {
         {
             let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
             root.fill(&WHITE).map_err(draw_err)?;
-            let d = cfg.flow.domain();
+            let d = model(&cfg).domain();
             let mut chart = domain_chart(
                 &root,
                 &format!(

@@ -120,7 +120,7 @@ pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
     if args.no_qp_shortcut {
         m.qp_shortcut = false;
     }
-    args.flow.apply(&mut cfg.flow)?;
+    args.flow.apply(&mut cfg)?;
     set!(cfg.scenario.duration, args.duration);
     set!(cfg.scenario.start, args.start);
     set!(cfg.scenario.goal, args.goal);
@@ -131,7 +131,8 @@ pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
 
 /// Runs `flowguide simulate`.
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
-    let cfg = resolve(args)?;
+    let mut cfg = resolve(args)?;
+    let flow = super::load_flow(&mut cfg)?.flow;
     let total = cfg.scenario.steps(cfg.mpc.dt);
     tracing::info!(
         horizon = cfg.mpc.horizon,
@@ -153,7 +154,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         }
     };
     let run = simulate(
-        &cfg.flow,
+        &flow,
         &cfg.mpc,
         &cfg.scenario,
         clock,
@@ -177,8 +178,15 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         write_atomic(path, &trajectory_csv(&run.records))?;
     }
     if let Some(path) = &args.plot {
-        let png = plot::trajectory_png(&cfg.flow, &cfg.mpc, &cfg.scenario, &run.records)?;
+        let png = plot::trajectory_png(&flow, &cfg.mpc, &cfg.scenario, &run.records)?;
         write_atomic(path, &png)?;
+    }
+    if !run.end.is_completed() {
+        eprintln!(
+            "the run stopped after {} of {total} steps: {:?}",
+            run.records.len(),
+            run.end
+        );
     }
     println!(
         "j_total {:.6}  j_state {:.6}  j_control {:.6}  energy {:.6}  final error {:.4}  fallbacks {}  solve ms median {:.3}",

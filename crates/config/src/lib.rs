@@ -12,15 +12,19 @@
 //! | module | what it does |
 //! |---|---|
 //! | (this) | [`Config`]: the file, loading, validation, and each layer's view of it |
+//! | [`flow`] | the `[flow]` table: a core model or a gridded file (`kind = "gridded"`), and loading it |
 //! | [`sweep`] | sweep files: axes over a base config, points, and one closed-loop run per point |
 
+pub mod flow;
 pub mod sweep;
+
+pub use flow::{FlowSpec, LoadedFlow};
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use flowguide_core::flow::{Flow, FlowField};
+use flowguide_core::flow::{Domain, FlowField};
 use flowguide_core::frames::ModelFrame;
 use flowguide_core::mpc::MpcSettings;
 use flowguide_core::sim::Scenario;
@@ -41,14 +45,18 @@ pub enum ConfigError {
     Parse { path: String, message: String },
     #[error(transparent)]
     Invalid(#[from] InvalidField),
+    /// The flow's file cannot be used.
+    #[error(transparent)]
+    Flow(#[from] flowguide_netcdf::NetcdfError),
 }
 
 /// Everything `flowguide simulate` needs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
-    /// The background current (`kind` picks the model; default the double gyre).
-    pub flow: Flow,
+    /// The background current (`kind` picks the model or a gridded file; default the double
+    /// gyre). [`Config::load_flow`] makes it a flow.
+    pub flow: FlowSpec,
     /// The controller.
     pub mpc: MpcSettings,
     /// The closed-loop run.
@@ -67,6 +75,7 @@ impl ConfigError {
     pub fn exit_code(&self) -> i32 {
         match self {
             ConfigError::Read { .. } => 1,
+            ConfigError::Flow(e) if !e.is_bad_input() => 1,
             _ => 2,
         }
     }
@@ -99,15 +108,50 @@ impl Config {
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
-    /// Checks every field; the error names the first bad one.
+    /// Checks every field; the error names the first bad one. A gridded flow's domain, land
+    /// and time span are checked when it is loaded ([`Config::load_flow`]).
     pub fn validate(&self) -> Result<(), InvalidField> {
         self.flow.validate()?;
         self.mpc.validate()?;
-        self.scenario.validate(&self.flow.domain(), self.mpc.dt)?;
+        let everywhere = Domain {
+            x_min: f64::NEG_INFINITY,
+            x_max: f64::INFINITY,
+            y_min: f64::NEG_INFINITY,
+            y_max: f64::INFINITY,
+        };
+        let domain = self.flow.model().map_or(everywhere, |f| f.domain());
+        self.scenario.validate(&domain, self.mpc.dt)?;
         self.frames.validate()?;
         self.vehicle.validate()?;
         self.guidance.validate()?;
         Ok(())
+    }
+
+    /// The validated config's flow, ready to run: a gridded file is opened (its epoch set in
+    /// `[frames]`), and the scenario's start and goal are checked to be in its water and its
+    /// start time inside its data.
+    pub fn load_flow(&mut self) -> Result<LoadedFlow, ConfigError> {
+        let loaded = self.flow.load(&mut self.frames)?;
+        if let Some((start, end)) = loaded.flow.data_span() {
+            flow::check_water(&loaded.flow, "scenario.start", self.scenario.start)?;
+            flow::check_water(&loaded.flow, "scenario.goal", self.scenario.goal)?;
+            let t0 = self.scenario.t0;
+            if !(t0 >= start && t0 <= end) {
+                let epoch = self.frames.epoch.expect("set by the load");
+                let utc = |t: f64| self.frames.model_time_to_utc(epoch, t);
+                return Err(invalid(
+                    "scenario.t0",
+                    format!(
+                        "the run starts at {} (model time {t0}), outside the data ({} to {})",
+                        utc(t0),
+                        utc(start),
+                        utc(end)
+                    ),
+                )
+                .into());
+            }
+        }
+        Ok(loaded)
     }
 
     /// What the guidance runs on.
@@ -141,7 +185,10 @@ mod tests {
         c.validate().unwrap();
         assert_eq!(c.scenario.start, [2.0, 1.0]);
         assert_eq!(c.scenario.goal, [0.5, 0.5]);
-        assert_eq!(c.flow.as_double_gyre().unwrap().amplitude, 0.1);
+        assert_eq!(
+            c.flow.model().unwrap().as_double_gyre().unwrap().amplitude,
+            0.1
+        );
         assert_eq!(c.mpc.dt, 0.1);
         assert_eq!(c.mpc.umax, 0.1);
     }
@@ -161,7 +208,12 @@ mod tests {
         c.scenario.start = [2.5, 0.5];
         assert_eq!(c.validate().unwrap_err().field, "scenario.start");
         let mut c = Config::default();
-        c.flow.as_double_gyre_mut().unwrap().omega = f64::NAN;
+        c.flow
+            .model_mut()
+            .unwrap()
+            .as_double_gyre_mut()
+            .unwrap()
+            .omega = f64::NAN;
         assert_eq!(c.validate().unwrap_err().field, "flow.omega");
     }
 }

@@ -222,17 +222,11 @@ impl Sweep {
     /// Runs one point to its row.
     pub fn run_point(&self, p: &SweepPoint, clock: &dyn Clock) -> Row {
         let params = p.params();
-        let outcome = self.config(p).and_then(|cfg| {
+        let outcome = self.config(p).and_then(|mut cfg| {
+            let flow = cfg.load_flow().map_err(|e| e.to_string())?.flow;
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                let run = simulate(
-                    &cfg.flow,
-                    &cfg.mpc,
-                    &cfg.scenario,
-                    clock,
-                    false,
-                    &mut |_, _| {},
-                );
-                let f = features(&run.records, cfg.scenario.goal, &cfg.flow);
+                let run = simulate(&flow, &cfg.mpc, &cfg.scenario, clock, false, &mut |_, _| {});
+                let f = features(&run.records, cfg.scenario.goal, &flow);
                 (run.summary, f)
             }))
             .map_err(|e| {

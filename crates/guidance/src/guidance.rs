@@ -20,7 +20,7 @@
 //! A step that could not run on time (the report that triggers it is already a whole step
 //! past the due time, e.g. because reports were late) counts as a missed deadline.
 
-use flowguide_core::flow::{FlowField, Vec2};
+use flowguide_core::flow::{FlowField, Place, Vec2};
 use flowguide_core::frames::Ned;
 use flowguide_core::mpc::{Clock, Controller, PlanStatus};
 use flowguide_mavlink::codec::{Auth, Frame};
@@ -459,6 +459,18 @@ impl<F: FlowField + Clone> Guidance<F> {
         if !(due || replan) {
             return None;
         }
+        let reach = self.cfg.mpc.intervals() as f64 * self.cfg.mpc.dt;
+        if let Err(e) = self.flow.cover(model_t, model_t + reach) {
+            // No current data for the horizon: no plan, no thrust.
+            if self.setpoint.is_some_and(|s| s.u != [0.0, 0.0]) || self.setpoint.is_none() {
+                tracing::error!(tau, error = %e, "the current's data end: guidance stops");
+            }
+            self.setpoint = Some(Setpoint {
+                u: [0.0, 0.0],
+                planned_at_ms: time_boot_ms,
+            });
+            return None;
+        }
         let Some(mut ctl) = self.ctl.take() else {
             // The previous solve is still running: this step waits for it.
             return None;
@@ -775,7 +787,14 @@ impl<F: FlowField + Clone> Guidance<F> {
         }
         let domain = self.flow.domain();
         let radius = self.cfg.guidance.waypoint_radius_m;
-        match MissionItem::from_wire(it, &self.cfg.frames, &domain, radius) {
+        let item = MissionItem::from_wire(it, &self.cfg.frames, &domain, radius).and_then(|item| {
+            // Inside the domain but on land (or in a hole of the grid): x (latitude) refused.
+            match self.flow.place(item.target) {
+                Place::Water => Ok(item),
+                _ => Err(MavMissionResult::MAV_MISSION_INVALID_PARAM5_X),
+            }
+        });
+        match item {
             Err(result) => {
                 self.upload = None;
                 tracing::warn!(seq = it.seq, ?result, "mission item refused");
@@ -871,7 +890,11 @@ impl<F: FlowField + Clone> Guidance<F> {
             MavCmd::MAV_CMD_DO_REPOSITION => {
                 let (lat, lon) = latlon;
                 let g = self.cfg.frames.global_to_model(lat, lon);
-                if !(g[0].is_finite() && g[1].is_finite() && self.flow.domain().contains(g)) {
+                if !(g[0].is_finite()
+                    && g[1].is_finite()
+                    && self.flow.domain().contains(g)
+                    && self.flow.place(g) == Place::Water)
+                {
                     out.push(statustext(
                         MavSeverity::MAV_SEVERITY_WARNING,
                         "reposition outside the flow domain",

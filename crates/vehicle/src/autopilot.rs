@@ -111,7 +111,10 @@ enum Held {
 }
 
 struct Node<'a, F: FlowField> {
-    flow: &'a F,
+    /// The vehicle's own copy of the current (its data window follows the vehicle's time).
+    flow: F,
+    /// The current's data have ended (reported once; the vehicle holds still).
+    data_ended: bool,
     cfg: &'a Config,
     v: Vehicle,
     id: Identity,
@@ -312,7 +315,7 @@ impl<'a, F: FlowField> Node<'a, F> {
                 })]
             }
             251 => {
-                let flow = v.flow_ned(self.flow);
+                let flow = v.flow_ned(&self.flow);
                 vec![
                     named_value(ms, "ENERGY", v.energy),
                     named_value(ms, "FLOW_N", flow.north),
@@ -379,7 +382,22 @@ impl<'a, F: FlowField> Node<'a, F> {
         let h = (self.cfg.vehicle.physics_step_s * 1e6).round() as u64;
         while self.v.tau_us + h <= target_us {
             self.release_held().await;
-            if self.v.step(self.flow, h) {
+            let t = self.v.model_time();
+            let span = h as f64 * 1e-6 / self.cfg.frames.time_scale_s;
+            if let Err(e) = self.flow.cover(t, t + span) {
+                // No current to drift in: the vehicle holds still and says why, once.
+                self.v.tau_us += h;
+                if !std::mem::replace(&mut self.data_ended, true) {
+                    tracing::error!(tau = self.v.tau_s(), error = %e, "the current's data ended");
+                    let m = statustext(
+                        MavSeverity::MAV_SEVERITY_ERROR,
+                        "current data ended: vehicle stopped",
+                    );
+                    self.send_all(&m).await;
+                }
+                continue;
+            }
+            if self.v.step(&self.flow, h) {
                 self.report.setpoint_timeouts += 1;
                 tracing::warn!(tau = self.v.tau_s(), "setpoint timeout");
                 let m = statustext(
@@ -628,7 +646,7 @@ impl<'a, F: FlowField> Node<'a, F> {
 }
 
 /// Runs the vehicle until `shutdown` resolves; returns its counters.
-pub async fn run<F: FlowField + Sync>(
+pub async fn run<F: FlowField + Sync + Clone>(
     flow: &F,
     cfg: &Config,
     links: Links,
@@ -670,7 +688,8 @@ pub async fn run<F: FlowField + Sync>(
         cfg.start,
     );
     let mut node = Node {
-        flow,
+        flow: flow.clone(),
+        data_ended: false,
         cfg,
         v,
         id: Identity::new(options.sys, COMP),

@@ -138,7 +138,7 @@ impl Vehicle {
                 };
                 let mut rx = rx;
                 run(
-                    &cfg.flow,
+                    cfg.flow.model().unwrap(),
                     &cfg.vehicle_config(),
                     links,
                     tlog,
