@@ -45,13 +45,13 @@ pub struct ExportArgs {
     /// Grid y range Y0,Y1.
     #[arg(long = "y-range", value_parser = super::simulate::parse_point)]
     pub y_range: Option<Vec2>,
-    /// Node spacing (model length; default: the file's, or 0.02).
+    /// Node spacing (model length; default: a file's own nodes, else 0.02).
     #[arg(long)]
     pub spacing: Option<f64>,
     /// Time range T0,T1 (model time; default 0,15 for an analytic flow, the file's span).
     #[arg(long = "t-range", value_parser = super::simulate::parse_point)]
     pub t_range: Option<Vec2>,
-    /// Time between frames (model time; default: the file's, or 0.1).
+    /// Time between frames (model time; default: a file's own frames, else 0.1).
     #[arg(long = "t-step")]
     pub t_step: Option<f64>,
     /// Axes in degrees of longitude / latitude (through `[frames]`) instead of metres.
@@ -151,21 +151,34 @@ fn run_export(a: &ExportArgs) -> Result<(), CliError> {
         .map_err(flowguide_config::ConfigError::from)?;
     let mut flow = loaded.flow;
     let d = flow.domain();
-    let (dx, dt, span) = match flow.as_gridded() {
-        Some(g) => {
-            let l = g.layout();
-            (l.x.step.min(l.y.step), l.t.step, (l.t.start, l.t.end()))
-        }
-        None => (0.02, 0.1, (0.0, 15.0)),
-    };
-    let h = a.spacing.unwrap_or(dx);
+    let own = flow.as_gridded().map(|g| {
+        let l = g.layout();
+        (l.x, l.y, l.t)
+    });
     let xr = a.x_range.map_or((d.x_min, d.x_max), |r| (r[0], r[1]));
     let yr = a.y_range.map_or((d.y_min, d.y_max), |r| (r[0], r[1]));
-    let tr = a.t_range.map_or(span, |r| (r[0], r[1]));
+    // A file's own nodes and frames unless a grid or span is asked for.
+    let (x, y) = match own {
+        Some((x, y, _)) if a.spacing.is_none() && a.x_range.is_none() && a.y_range.is_none() => {
+            (x, y)
+        }
+        _ => {
+            let h = a.spacing.unwrap_or(0.02);
+            (axis("--x-range", xr, h)?, axis("--y-range", yr, h)?)
+        }
+    };
+    let t = match own {
+        Some((_, _, t)) if a.t_range.is_none() && a.t_step.is_none() => t,
+        _ => {
+            let span = own.map_or((0.0, 15.0), |(_, _, t)| (t.start, t.end()));
+            let step = a.t_step.unwrap_or(own.map_or(0.1, |(_, _, t)| t.step));
+            axis("--t-range", a.t_range.map_or(span, |r| (r[0], r[1])), step)?
+        }
+    };
     let grid = ExportGrid {
-        x: axis("--x-range", xr, h)?,
-        y: axis("--y-range", yr, h)?,
-        t: axis("--t-range", tr, a.t_step.unwrap_or(dt))?,
+        x,
+        y,
+        t,
         coords: if a.latlon {
             Coords::LatLon
         } else {

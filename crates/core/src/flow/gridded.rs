@@ -63,6 +63,8 @@ use crate::validate::{check_min, invalid, InvalidField};
 
 /// Frame intervals one segment of batch advection spans (frames read per segment: this + 3).
 pub const ADVECT_SEGMENT_FRAMES: usize = 4;
+/// How far (in steps) outside its ends a coordinate still counts as on the axis.
+const AXIS_SLACK: f64 = 1e-9;
 /// Drifters per parallel task in batch advection.
 const ADVECT_CHUNK: usize = 4096;
 
@@ -90,9 +92,11 @@ impl Axis {
     fn locate(&self, x: f64) -> Option<(usize, f64)> {
         let u = (x - self.start) / self.step;
         let last = (self.len - 1) as f64;
-        if !(u >= 0.0 && u <= last) {
+        // A node computed as `start + i step` may land a rounding error outside.
+        if !(u >= -AXIS_SLACK && u <= last + AXIS_SLACK) {
             return None;
         }
+        let u = u.clamp(0.0, last);
         let i = (u.floor() as usize).min(self.len - 2);
         Some((i, u - i as f64))
     }
@@ -613,6 +617,9 @@ impl FlowField for GriddedFlow {
 
     fn keep_out(&self, p: Vec2) -> Option<(f64, Vec2, Mat2)> {
         let KeepOut { margin, weight } = self.shared.keep_out;
+        if weight == 0.0 {
+            return None;
+        }
         let (s, g, h) = self.distance(p)?;
         if s >= margin {
             return Some((0.0, [0.0; 2], [[0.0; 2]; 2]));

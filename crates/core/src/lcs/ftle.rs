@@ -138,6 +138,19 @@ pub fn flow_map<F: FlowField + ?Sized>(
     let n = grid.nx * grid.ny;
     let mut xs = vec![0.0; n];
     let mut ys = vec![0.0; n];
+    if flow.data_span().is_some() {
+        // A flow from data advances all drifters together, one pass through its frames
+        // (it parallelizes within the pass).
+        for (k, (x, y)) in xs.iter_mut().zip(ys.iter_mut()).enumerate() {
+            (*x, *y) = (grid.x(k % grid.nx), grid.y(k / grid.nx));
+        }
+        flow.advect(&mut xs, &mut ys, t0, duration, step);
+        return FlowMap {
+            grid: *grid,
+            x: xs,
+            y: ys,
+        };
+    }
     // Blocks of rows: enough tasks to balance two to a few dozen cores, long enough rows for
     // the vector kernel.
     let rows_per_task = (grid.ny / 64).max(1);

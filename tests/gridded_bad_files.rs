@@ -1,0 +1,164 @@
+//! A file that is not a usable current is refused with exit code 2 and a message naming the
+//! file and the problem; so is a start on land.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::cli::{flowguide, s};
+
+/// A small lat/lon file: `u` / `v` as given, dims (time, lat, lon).
+fn write(
+    dir: &Path,
+    name: &str,
+    units: &str,
+    with_time: bool,
+    fill_all: bool,
+    names: (&str, &str),
+) -> PathBuf {
+    let path = dir.join(name);
+    let mut f = netcdf::create(&path).unwrap();
+    let (nt, ny, nx) = (5, 6, 7);
+    f.add_dimension("time", nt).unwrap();
+    f.add_dimension("lat", ny).unwrap();
+    f.add_dimension("lon", nx).unwrap();
+    let mut t = f.add_variable::<f64>("time", &["time"]).unwrap();
+    t.put_attribute("units", "hours since 2000-01-01 00:00:00")
+        .unwrap();
+    t.put_values(&[0.0, 1.0, 2.0, 3.0, 4.0], ..).unwrap();
+    let mut lat = f.add_variable::<f64>("lat", &["lat"]).unwrap();
+    lat.put_attribute("units", "degrees_north").unwrap();
+    lat.put_values(
+        &(0..ny).map(|j| -35.4 + 0.01 * j as f64).collect::<Vec<_>>(),
+        ..,
+    )
+    .unwrap();
+    let mut lon = f.add_variable::<f64>("lon", &["lon"]).unwrap();
+    lon.put_attribute("units", "degrees_east").unwrap();
+    lon.put_values(
+        &(0..nx).map(|i| 149.1 + 0.01 * i as f64).collect::<Vec<_>>(),
+        ..,
+    )
+    .unwrap();
+    let dims: &[&str] = if with_time {
+        &["time", "lat", "lon"]
+    } else {
+        &["lat", "lon"]
+    };
+    let n: usize = if with_time { nt * ny * nx } else { ny * nx };
+    let value = if fill_all { f32::NAN } else { 0.1 };
+    for name in [names.0, names.1] {
+        let mut v = f.add_variable::<f32>(name, dims).unwrap();
+        v.put_attribute("units", units).unwrap();
+        v.put_values(&vec![value; n], ..).unwrap();
+    }
+    f.close().unwrap();
+    path
+}
+
+/// `flowguide flow info --flow FILE`: its exit code and stderr.
+fn info(file: &Path) -> (Option<i32>, String) {
+    let o = flowguide(&["flow", "info", "--flow", s(file)]);
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn bad_files_are_refused_naming_the_file_and_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let good = write(d, "good.nc", "m/s", true, false, ("uo", "vo"));
+    let (code, err) = info(&good);
+    assert_eq!(code, Some(0), "{err}");
+    let cases = [
+        (
+            write(d, "novars.nc", "m/s", true, false, ("temp", "salt")),
+            "no eastward velocity",
+        ),
+        (
+            write(d, "notime.nc", "m/s", false, false, ("uo", "vo")),
+            "no time axis",
+        ),
+        (
+            write(d, "units.nc", "degC", true, false, ("uo", "vo")),
+            "not a velocity",
+        ),
+        (
+            write(d, "nan.nc", "m/s", true, true, ("uo", "vo")),
+            "missing",
+        ),
+    ];
+    for (file, want) in &cases {
+        let (code, err) = info(file);
+        assert_eq!(code, Some(2), "{}: {err}", file.display());
+        assert!(
+            err.contains(s(file)) && err.contains(want),
+            "{}: {err}",
+            file.display()
+        );
+    }
+    // Truncated: half of a good file.
+    let bytes = std::fs::read(&good).unwrap();
+    let cut = d.join("truncated.nc");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let (code, err) = info(&cut);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains(s(&cut)), "{err}");
+    // Missing.
+    let (code, err) = info(&d.join("absent.nc"));
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("absent.nc") && err.contains("no such file"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_start_on_land_or_outside_the_grid_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("gulf.nc");
+    let o = flowguide(&[
+        "flow",
+        "synth",
+        "--nx",
+        "60",
+        "--ny",
+        "44",
+        "--frames",
+        "8",
+        "--out",
+        s(&file),
+    ]);
+    common::cli::ok(&o);
+    let cfg = dir.path().join("c.toml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("config/gulf-synthetic.toml"),
+    )
+    .unwrap()
+    .replace("out/gulf.nc", s(&file));
+    std::fs::write(&cfg, text).unwrap();
+    let out = dir.path().join("run.json");
+    // 97.5 W, 30.8 N: the synthetic basin's north-west coast (land).
+    for (start, want) in [("-86.4,69.5", "on land"), ("500,0", "outside")] {
+        let o = flowguide(&[
+            "simulate",
+            "--config",
+            s(&cfg),
+            "--start",
+            start,
+            "--duration",
+            "1",
+            "--out",
+            s(&out),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{start}: {err}");
+        assert!(
+            err.contains("scenario.start") && err.contains(want),
+            "{start}: {err}"
+        );
+    }
+    assert!(!out.exists());
+}

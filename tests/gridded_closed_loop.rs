@@ -1,0 +1,91 @@
+//! The closed loop in a gridded current: it stays off land near a coast, and a run that
+//! would outlast the data stops with `data_ended`.
+
+mod common;
+
+use std::path::Path;
+
+use common::cli::{flowguide, ok, s};
+use flowguide_config::{Config, FlowSpec};
+use flowguide_core::flow::{FlowField, Place};
+
+/// The synthetic ocean (60 x 44 nodes, 30 hourly frames) and the example config over it.
+fn setup(dir: &Path) -> std::path::PathBuf {
+    let file = dir.join("gulf.nc");
+    ok(&flowguide(&[
+        "flow",
+        "synth",
+        "--nx",
+        "60",
+        "--ny",
+        "44",
+        "--frames",
+        "30",
+        "--out",
+        s(&file),
+    ]));
+    let cfg = dir.join("c.toml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("config/gulf-synthetic.toml"),
+    )
+    .unwrap()
+    .replace("out/gulf.nc", s(&file));
+    std::fs::write(&cfg, text).unwrap();
+    cfg
+}
+
+fn run_json(cfg: &Path, extra: &[&str], out: &Path) -> serde_json::Value {
+    let mut args = vec![
+        "simulate",
+        "--config",
+        s(cfg),
+        "--no-timing",
+        "--out",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    ok(&flowguide(&args));
+    serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
+}
+
+#[test]
+fn a_run_along_a_coast_stays_in_the_water() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = setup(dir.path());
+    // From just off the synthetic north coast (near 90 W, 29.9 N) to a goal along it.
+    let doc = run_json(
+        &cfg,
+        &["--start", "-10,57", "--goal", "-40,55", "--duration", "20"],
+        &dir.path().join("r.json"),
+    );
+    let mut c = Config::from_toml_str(&std::fs::read_to_string(&cfg).unwrap(), "c").unwrap();
+    let flow = c.load_flow().unwrap().flow;
+    assert!(matches!(c.flow, FlowSpec::Gridded(_)));
+    let traj = doc["trajectory"].as_array().unwrap();
+    assert!(
+        traj.len() >= 150,
+        "{} steps; end {:?}",
+        traj.len(),
+        doc.get("end")
+    );
+    for r in traj {
+        let p = [r["x"].as_f64().unwrap(), r["y"].as_f64().unwrap()];
+        assert_eq!(flow.place(p), Place::Water, "at {p:?}");
+    }
+    assert!(doc.get("end").is_none(), "{:?}", doc.get("end"));
+}
+
+#[test]
+fn a_run_past_the_data_stops_with_data_ended() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = setup(dir.path());
+    // 30 hourly frames from the file's start; the config starts 6 h in and plans 4 h ahead.
+    let doc = run_json(&cfg, &["--duration", "40"], &dir.path().join("r.json"));
+    let end = &doc["end"];
+    assert_eq!(end["kind"], "data_ended", "{doc:?}");
+    let t = end["t"].as_f64().unwrap();
+    // The last horizon that fits ends at the data's last frame, model time 29 - 6 = 23.
+    assert!((t - 19.1).abs() < 0.11, "stopped at {t}");
+    let steps = doc["summary"]["steps"].as_u64().unwrap();
+    assert_eq!(steps as usize, doc["trajectory"].as_array().unwrap().len());
+}
