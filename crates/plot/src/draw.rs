@@ -95,7 +95,7 @@ pub fn encode_png(buf: &[u8], w: u32, h: u32) -> Result<Vec<u8>, PlotError> {
 
 /// The trajectory figure as PNG bytes: `records` of a run with the MPC `mpc` in `scenario`,
 /// over `flow`.
-pub fn trajectory_png<F: FlowField + ?Sized>(
+pub fn trajectory_png<F: FlowField + Clone>(
     flow: &F,
     mpc: &MpcSettings,
     scenario: &Scenario,
@@ -166,24 +166,49 @@ pub fn trajectory_png<F: FlowField + ?Sized>(
 /// A chart in model coordinates.
 pub type ModelChart<'a, 'b, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-/// A grey quiver of `flow` at time `t` on `nx x nx/2` cells of the domain.
-pub fn quiver<DB: DrawingBackend, F: FlowField + ?Sized>(
+/// A grey quiver of `flow` at time `t` on `nx x nx/2` cells of the domain, over its land
+/// (a flow from data: drawn where [`FlowField::place`] is not water; no arrow where the flow
+/// has no value at `t`).
+pub fn quiver<DB: DrawingBackend, F: FlowField + Clone>(
     chart: &mut ModelChart<'_, '_, DB>,
     flow: &F,
     t: f64,
     nx: usize,
 ) -> Result<(), PlotError> {
+    // A flow from data draws what it has at `t` (no arrows where it has none).
+    let mut flow = flow.clone();
+    let _ = flow.cover(t, t);
+    let flow = &flow;
     let d = flow.domain();
     let ny = (nx / 2).max(1);
     let vmax = flow.max_speed().max(1e-12);
     let cell = (d.x_max - d.x_min) / nx as f64;
     let grey = RGBColor(170, 170, 170);
+    if flow.data_span().is_some() {
+        let (lx, ly) = (4 * nx, 4 * ny);
+        let (wx, wy) = (
+            (d.x_max - d.x_min) / lx as f64,
+            (d.y_max - d.y_min) / ly as f64,
+        );
+        let land = RGBColor(205, 190, 150);
+        let cells = (0..lx)
+            .flat_map(|i| (0..ly).map(move |j| (i, j)))
+            .filter_map(|(i, j)| {
+                let (x, y) = (d.x_min + i as f64 * wx, d.y_min + j as f64 * wy);
+                (flow.place([x + 0.5 * wx, y + 0.5 * wy]) != flowguide_core::flow::Place::Water)
+                    .then(|| Rectangle::new([(x, y), (x + wx, y + wy)], land.filled()))
+            });
+        chart.draw_series(cells).map_err(draw_err)?;
+    }
     let mut arrows = Vec::new();
     for i in 0..nx {
         for j in 0..ny {
             let x = d.x_min + (i as f64 + 0.5) * (d.x_max - d.x_min) / nx as f64;
             let y = d.y_min + (j as f64 + 0.5) * (d.y_max - d.y_min) / ny as f64;
             let v = flow.velocity([x, y], t);
+            if !(v[0].is_finite() && v[1].is_finite()) {
+                continue;
+            }
             let s = 0.9 * cell / vmax;
             let tip = (x + v[0] * s, y + v[1] * s);
             arrows.push(PathElement::new(vec![(x, y), tip], grey.stroke_width(1)));
