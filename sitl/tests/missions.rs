@@ -11,12 +11,33 @@ fn every_mission_file_is_valid() {
         "sitl.toml",
     )
     .unwrap();
+    // The gulf missions fly config/sitl-gulf.toml over a small synthetic file.
+    let dir = tempfile::tempdir().unwrap();
+    let gulf_file = dir.path().join("gulf.nc");
+    let spec = flowguide_netcdf::synth::SynthSpec {
+        nx: 60,
+        ny: 44,
+        frames: 20,
+        hours_per_frame: 1.0,
+        depths: vec![0.0],
+        start: flowguide_core::frames::UtcTime::parse("2024-01-01").unwrap(),
+    };
+    flowguide_netcdf::synth::write(&spec, &gulf_file, false, &mut |_| {}).unwrap();
+    let gulf = Config::from_toml_str(
+        &std::fs::read_to_string(root.join("config/sitl-gulf.toml"))
+            .unwrap()
+            .replace("out/gulf.nc", gulf_file.to_str().unwrap()),
+        "sitl-gulf.toml",
+    )
+    .unwrap();
     let mut seen = 0;
     for e in std::fs::read_dir(root.join("config/missions")).unwrap() {
         let p = e.unwrap().path();
         let m = MissionFile::from_toml_str(&std::fs::read_to_string(&p).unwrap())
             .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-        m.validate(&cfg)
+        let name = p.file_name().unwrap().to_string_lossy();
+        let against = if name.starts_with("gulf-") { &gulf } else { &cfg };
+        m.validate(against)
             .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         seen += 1;
     }
