@@ -511,7 +511,7 @@ fn the_mission_persists_across_a_restart_and_a_damaged_file_is_named() {
     let before = stored(&mut b);
     // A new boot reads it back.
     let cfg = Config::default();
-    let domain = cfg.flow.domain();
+    let domain = cfg.flow.model().unwrap().domain();
     let geo = flowguide_mission::Geo {
         frames: &cfg.frames,
         domain,

@@ -44,7 +44,7 @@ fn item(cfg: &Config, cmd: MavCmd, p: [f64; 2], p1: f32, p2: f32) -> MissionItem
     };
     let geo = flowguide_mission::Geo {
         frames: &cfg.frames,
-        domain: cfg.flow.domain(),
+        domain: cfg.flow.model().unwrap().domain(),
     };
     MissionItem::from_int(&d, &geo).expect("a valid item")
 }

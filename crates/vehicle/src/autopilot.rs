@@ -69,8 +69,12 @@ pub struct Lag {
 }
 
 /// The autopilot.
-pub struct Autopilot<'a, F: FlowField> {
-    flow: &'a F,
+pub struct Autopilot<F: FlowField> {
+    /// The vehicle's own copy of the current (a gridded flow's window of frames follows the
+    /// vehicle's time).
+    flow: F,
+    /// The current's data have ended: the vehicle holds still (said once, STATUSTEXT).
+    data_ended: bool,
     /// The vehicle.
     pub v: VehicleState,
     streams: Vec<LinkStreams>,
@@ -94,11 +98,11 @@ fn pos_ignored(mask: u16) -> bool {
     mask & POSITION_BITS != 0
 }
 
-impl<'a, F: FlowField> Autopilot<'a, F> {
+impl<F: FlowField> Autopilot<F> {
     /// An autopilot with `links` links, booted at Unix time `start_unix_us`, holding `items`
     /// (home excluded); setpoints later than `late_after_s` count as late.
     pub fn new(
-        flow: &'a F,
+        flow: F,
         cfg: &VehicleConfig,
         links: usize,
         sys: u8,
@@ -107,8 +111,9 @@ impl<'a, F: FlowField> Autopilot<'a, F> {
         late_after_s: f64,
     ) -> Self {
         Self {
-            flow,
             v: VehicleState::new(cfg, flow.domain(), items),
+            flow,
+            data_ended: false,
             streams: vec![LinkStreams::new(&cfg.vehicle); links],
             params: params::table(links),
             sys,
@@ -167,7 +172,7 @@ impl<'a, F: FlowField> Autopilot<'a, F> {
                 Event::Reached(seq) => vec![MavMessage::MISSION_ITEM_REACHED(
                     MISSION_ITEM_REACHED_DATA { seq },
                 )],
-                Event::Current => telemetry::messages(42, &self.v, self.flow, &x),
+                Event::Current => telemetry::messages(42, &self.v, &self.flow, &x),
                 Event::Text(sev, text) => vec![statustext(sev, &text)],
                 Event::SetpointTimeout => {
                     tracing::warn!(tau = self.v.boat.tau_s(), "setpoint timeout");
@@ -178,7 +183,7 @@ impl<'a, F: FlowField> Autopilot<'a, F> {
                 }
                 Event::Home => [242, 49]
                     .iter()
-                    .flat_map(|&id| telemetry::messages(id, &self.v, self.flow, &x))
+                    .flat_map(|&id| telemetry::messages(id, &self.v, &self.flow, &x))
                     .collect(),
             };
             out.extend(msgs.into_iter().map(Out::all));
@@ -188,7 +193,22 @@ impl<'a, F: FlowField> Autopilot<'a, F> {
     /// One physics step of vehicle time: what falls due, on the links it is due on.
     pub fn step(&mut self, wall_s: f64) -> Vec<Out> {
         let mut out = Vec::new();
-        self.v.step(self.flow, self.h_us);
+        let t = self.v.boat.model_time();
+        let span = self.h_us as f64 * 1e-6 / self.v.boat.frames.time_scale_s;
+        match self.flow.cover(t, t + span) {
+            Ok(()) => self.v.step(&self.flow, self.h_us),
+            Err(e) => {
+                // No current to drift in: time goes on, the vehicle holds still and says why.
+                self.v.boat.tau_us += self.h_us;
+                if !std::mem::replace(&mut self.data_ended, true) {
+                    tracing::error!(tau = self.v.boat.tau_s(), error = %e, "the current's data ended");
+                    out.push(Out::all(statustext(
+                        MavSeverity::MAV_SEVERITY_ERROR,
+                        "current data ended: vehicle stopped",
+                    )));
+                }
+            }
+        }
         let events = self.v.take_events();
         self.announce(events, &mut out);
         self.guided_enable_target(&mut out);
@@ -208,7 +228,7 @@ impl<'a, F: FlowField> Autopilot<'a, F> {
         }
         let x = self.extras();
         for (id, set) in due {
-            for msg in telemetry::messages(id, &self.v, self.flow, &x) {
+            for msg in telemetry::messages(id, &self.v, &self.flow, &x) {
                 out.push(Out {
                     dest: Dest::Links(set),
                     msg,
@@ -495,7 +515,7 @@ impl<'a, F: FlowField> Autopilot<'a, F> {
             link,
             v: &mut self.v,
             streams: &mut self.streams,
-            flow: self.flow,
+            flow: &self.flow,
             extras,
         };
         let mut out = Vec::new();

@@ -122,8 +122,8 @@ enum Held {
     Out(usize, Vec<u8>),
 }
 
-struct Node<'a, F: FlowField> {
-    ap: Autopilot<'a, F>,
+struct Node<F: FlowField> {
+    ap: Autopilot<F>,
     sys: u8,
     /// One identity (sequence numbers) per link.
     ids: Vec<Identity>,
@@ -143,7 +143,7 @@ struct Node<'a, F: FlowField> {
     store: Option<MissionStore>,
 }
 
-impl<'a, F: FlowField> Node<'a, F> {
+impl<F: FlowField> Node<F> {
     fn wall_s(&self) -> f64 {
         self.wall0.elapsed().as_secs_f64()
     }
@@ -300,7 +300,7 @@ impl<'a, F: FlowField> Node<'a, F> {
 }
 
 /// Runs the vehicle until `shutdown` resolves; returns its counters.
-pub async fn run<F: FlowField + Sync>(
+pub async fn run<F: FlowField + Sync + Clone>(
     flow: &F,
     cfg: &Config,
     links: Links,
@@ -352,7 +352,7 @@ pub async fn run<F: FlowField + Sync>(
     drop(tx);
     let start_unix_us = unix_us();
     let ap = Autopilot::new(
-        flow,
+        flow.clone(),
         cfg,
         all.len(),
         options.sys,

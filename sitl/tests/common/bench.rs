@@ -27,7 +27,7 @@ pub fn frame(from: (u8, u8), msg: MavMessage) -> Frame {
 
 /// An autopilot with a ground-station link (0) and a companion link (1).
 pub struct Bench {
-    pub ap: Autopilot<'static, Flow>,
+    pub ap: Autopilot<Flow>,
     pub cfg: Config,
     /// Wall time (s) passed to the autopilot.
     pub wall_s: f64,
@@ -35,7 +35,7 @@ pub struct Bench {
 
 /// Still water: the double gyre with amplitude 0.
 pub fn still_water(mut cfg: Config) -> Config {
-    if let Some(g) = cfg.flow.as_double_gyre_mut() {
+    if let Some(g) = cfg.flow.model_mut().and_then(|f| f.as_double_gyre_mut()) {
         g.amplitude = 0.0;
     }
     cfg
@@ -48,7 +48,7 @@ impl Bench {
 
     /// With `items` stored (as after a restart).
     pub fn with_items(cfg: Config, items: Vec<MissionItem>) -> Self {
-        let flow: &'static Flow = Box::leak(Box::new(cfg.flow.clone()));
+        let flow = cfg.flow.model().expect("a core model").clone();
         let vcfg = cfg.vehicle_config();
         let ap = Autopilot::new(flow, &vcfg, 2, 1, 1_700_000_000_000_000, items, 8.0);
         Self {

@@ -149,7 +149,7 @@ impl Vehicle {
                 let tlog = tlog.map(|p| TlogWriter::create(&p).unwrap());
                 let mut rx = rx;
                 run(
-                    &cfg.flow,
+                    cfg.flow.model().unwrap(),
                     &cfg.vehicle_config(),
                     links,
                     tlog,
