@@ -29,7 +29,7 @@ const GCS_COMP: u8 = 190;
 fn guidance() -> G {
     let cfg = Config::default();
     Inline::new(
-        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()),
         None,
         NoClock,
     )

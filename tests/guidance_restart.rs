@@ -56,7 +56,7 @@ fn params_and_mission_survive_a_restart() {
     {
         let store = Store::open(dir.path()).unwrap();
         let g = store
-            .restore(cfg.flow.clone(), &cfg.guidance_config())
+            .restore(cfg.flow.model().unwrap().clone(), &cfg.guidance_config())
             .unwrap();
         let mut g = Inline::new(g, Some(store), NoClock);
         g.on_frame(&from_gcs(param_set("MPC_HORIZON", 6.0)), 0.0);
@@ -74,7 +74,7 @@ fn params_and_mission_survive_a_restart() {
     assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
     let g = Store::open(dir.path())
         .unwrap()
-        .restore(cfg.flow.clone(), &cfg.guidance_config())
+        .restore(cfg.flow.model().unwrap().clone(), &cfg.guidance_config())
         .unwrap();
     assert_eq!(g.config().mpc.horizon, 6.0);
     assert_eq!(g.config().mpc.r_over_q, 5.0);
@@ -90,7 +90,7 @@ fn a_damaged_state_file_is_an_error_naming_it() {
     let cfg = Config::default();
     let e = Store::open(dir.path())
         .unwrap()
-        .restore(cfg.flow.clone(), &cfg.guidance_config())
+        .restore(cfg.flow.model().unwrap().clone(), &cfg.guidance_config())
         .err()
         .expect("damaged file refused");
     assert!(e.to_string().contains("params.json"), "{e}");
@@ -104,7 +104,7 @@ fn a_failed_save_is_told_to_the_ground_station_and_the_change_stays_in_force() {
     let store = Store::open(&state).unwrap();
     let mut g = Inline::new(
         store
-            .restore(cfg.flow.clone(), &cfg.guidance_config())
+            .restore(cfg.flow.model().unwrap().clone(), &cfg.guidance_config())
             .unwrap(),
         Some(store),
         NoClock,

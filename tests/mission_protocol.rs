@@ -24,7 +24,7 @@ fn requests(out: &[MavMessage]) -> Vec<u16> {
 fn silence_is_met_with_resends_then_a_cancel() {
     let cfg = Config::default();
     let mut g = Inline::new(
-        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()),
         None,
         NoClock,
     );
@@ -49,7 +49,7 @@ fn silence_is_met_with_resends_then_a_cancel() {
 fn download_and_out_of_range_requests() {
     let cfg = Config::default();
     let mut g = Inline::new(
-        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()),
         None,
         NoClock,
     );

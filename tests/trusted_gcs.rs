@@ -43,7 +43,7 @@ fn a_strangers_writes_are_refused_and_counted_and_its_reads_answered() {
     let cfg = Config::default();
     assert_eq!(cfg.guidance.trusted_gcs, vec![255]);
     let mut g = Inline::new(
-        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()),
         None,
         NoClock,
     );
@@ -103,7 +103,7 @@ fn the_trusted_list_comes_from_the_config() {
     let mut cfg = Config::default();
     cfg.guidance.trusted_gcs = vec![42];
     let mut g = Inline::new(
-        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()),
         None,
         NoClock,
     );
@@ -123,7 +123,7 @@ fn with_signing_only_signed_writes_from_trusted_stations_are_obeyed() {
         link_id: 0,
     });
     let mut g = Inline::new(
-        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()),
         None,
         NoClock,
     );

@@ -23,7 +23,7 @@ fn read_to(sys: u8) -> MavMessage {
 fn a_guidance_answers_only_its_own_system_id() {
     let cfg = Config::default();
     let mut g = Inline::new(
-        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()).for_vehicle(2),
+        Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()).for_vehicle(2),
         None,
         NoClock,
     );

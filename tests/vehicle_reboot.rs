@@ -71,7 +71,7 @@ fn start_mission(g: &mut G) {
 fn a_rebooted_vehicle_is_resynchronised_and_planned_for_at_once() {
     let cfg = Config::default();
     let mut g = Inline::new(
-        Guidance::new(cfg.flow.clone(), &cfg.guidance_config()),
+        Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()),
         None,
         NoClock,
     );

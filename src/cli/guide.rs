@@ -101,8 +101,9 @@ fn task(
         }),
         _ => None,
     };
+    let flow = super::load_flow(&mut cfg.clone())?.flow;
     let guidance = store
-        .restore(cfg.flow.clone(), &cfg.guidance_config())
+        .restore(flow, &cfg.guidance_config())
         .map_err(|e| CliError::Input(e.to_string()))?
         .for_vehicle(sys);
     let tlog = match tlog {

@@ -3,12 +3,13 @@
 //! * `MAV_CMD_MISSION_START` (param1 = first item, default 0): starts the mission and ends any
 //!   station-keeping; DENIED without a mission.
 //! * `MAV_CMD_DO_REPOSITION` (lat/lon in param5/6, or x/y of COMMAND_INT): keeps station at the
-//!   point at once and pauses the mission; DENIED outside the flow domain.
+//!   point at once and pauses the mission; DENIED outside the flow domain or off its water
+//!   (land, a hole of the grid).
 //!
 //! Any other command addressed to component 191 is UNSUPPORTED; one broadcast to the system
 //! (component 0) is the autopilot's to answer, so the guidance stays silent.
 
-use flowguide_core::flow::{Domain, Vec2};
+use flowguide_core::flow::{FlowField, Place, Vec2};
 use flowguide_core::frames::ModelFrame;
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::{command_ack, statustext};
@@ -52,12 +53,13 @@ impl Command {
 }
 
 /// Carries out `cmd` from `from` on the `mission` and the station to keep (`reposition`, in
-/// the model frame; `frames` and `domain` place it), and acknowledges it.
-pub fn on_command<F>(
+/// the model frame; `frames` place it, and it must be on the `flow`'s water), and acknowledges
+/// it.
+pub fn on_command<F: FlowField>(
     from: (u8, u8),
     cmd: &Command,
     frames: &ModelFrame,
-    domain: &Domain,
+    flow: &F,
     mission: &mut MissionState,
     reposition: &mut Option<Vec2>,
     out: &mut Vec<Effect<F>>,
@@ -92,7 +94,11 @@ pub fn on_command<F>(
         MavCmd::MAV_CMD_DO_REPOSITION => {
             let (lat, lon) = cmd.latlon;
             let g = frames.global_to_model(lat, lon);
-            if !(g[0].is_finite() && g[1].is_finite() && domain.contains(g)) {
+            if !(g[0].is_finite()
+                && g[1].is_finite()
+                && flow.domain().contains(g)
+                && flow.place(g) == Place::Water)
+            {
                 out.send(statustext(
                     MavSeverity::MAV_SEVERITY_WARNING,
                     "reposition outside the flow domain",

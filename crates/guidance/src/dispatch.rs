@@ -77,7 +77,7 @@ impl<F: FlowField + Clone> Guidance<F> {
             | MavMessage::MISSION_SET_CURRENT(_)) => {
                 let check = ItemCheck {
                     frames: &self.cfg.frames,
-                    domain: self.flow.domain(),
+                    flow: &self.flow,
                     default_radius_m: self.cfg.guidance.waypoint_radius_m,
                 };
                 self.upload
@@ -95,7 +95,7 @@ impl<F: FlowField + Clone> Guidance<F> {
             from,
             cmd,
             &self.cfg.frames,
-            &self.flow.domain(),
+            &self.flow,
             &mut self.mission,
             &mut self.reposition,
             out,

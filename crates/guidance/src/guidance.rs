@@ -209,7 +209,7 @@ impl<F: FlowField + Clone> Guidance<F> {
         };
         let job = self.schedule.due(
             &self.cfg,
-            &self.flow,
+            &mut self.flow,
             pos,
             goal,
             time_boot_ms,

@@ -139,10 +139,10 @@ impl Schedule {
 
     /// The solve due at the report of vehicle `pos` (model) at `time_boot_ms`, if any (and if
     /// the controller is not busy with one).
-    pub fn due<F: Clone>(
+    pub fn due<F: FlowField + Clone>(
         &mut self,
         cfg: &GuidanceConfig,
-        flow: &F,
+        flow: &mut F,
         pos: Vec2,
         goal: Vec2,
         time_boot_ms: u32,
@@ -153,6 +153,16 @@ impl Schedule {
         let due = self.next_due_s.is_none_or(|t| tau + DUE_SLACK_S >= t);
         let replan = self.cfg_changed || self.ctl.as_ref().is_some_and(|c| c.goal() != goal);
         if !(due || replan) {
+            return None;
+        }
+        let model_t = cfg.frames.model_time(tau);
+        let reach = cfg.mpc.intervals() as f64 * cfg.mpc.dt;
+        if let Err(e) = flow.cover(model_t, model_t + reach) {
+            // No current data for the horizon: no plan, no thrust.
+            if self.setpoint.is_none_or(|s| s.u != [0.0, 0.0]) {
+                tracing::error!(tau, error = %e, "the current's data end: guidance stops");
+            }
+            self.setpoint = Some(Setpoint::stop(time_boot_ms));
             return None;
         }
         let Some(mut ctl) = self.ctl.take() else {
@@ -182,7 +192,7 @@ impl Schedule {
             ctl,
             flow: flow.clone(),
             x0: pos,
-            t: cfg.frames.model_time(tau),
+            t: model_t,
             planned_at_ms: time_boot_ms,
             goal,
         })

@@ -4,7 +4,8 @@
 //! * Upload: MISSION_COUNT -> MISSION_REQUEST_INT 0 -> MISSION_ITEM_INT 0 -> ... -> MISSION_ACK
 //!   ACCEPTED. A request unanswered for [`MISSION_RESEND_S`] (wall) is sent again; after
 //!   [`MISSION_RETRIES`] resends the upload is cancelled (MAV_MISSION_OPERATION_CANCELLED). An
-//!   item is checked as it arrives ([`MissionItem::from_wire`]); a bad one ends the upload
+//!   item is checked as it arrives ([`MissionItem::from_wire`], and on the current's water: land is
+//!   MAV_MISSION_INVALID_PARAM5_X); a bad one ends the upload
 //!   with its MISSION_ACK result. A count of 0 clears the mission. The last item sent again
 //!   after the final ACK (the ACK was lost) is ACKed again.
 //! * Download: MISSION_REQUEST_LIST -> MISSION_COUNT, MISSION_REQUEST_INT (or MISSION_REQUEST)
@@ -14,7 +15,7 @@
 //!
 //! Every change to the mission is persisted ([`StateChange::Mission`]).
 
-use flowguide_core::flow::Domain;
+use flowguide_core::flow::{FlowField, Place};
 use flowguide_core::frames::ModelFrame;
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::statustext;
@@ -43,9 +44,10 @@ pub struct Upload {
 }
 
 /// What an uploaded item is checked against.
-pub struct ItemCheck<'a> {
+pub struct ItemCheck<'a, F> {
     pub frames: &'a ModelFrame,
-    pub domain: Domain,
+    /// The current: an item's target must be in its domain and on water.
+    pub flow: &'a F,
     /// Acceptance radius of an item that gives none (m).
     pub default_radius_m: f64,
 }
@@ -54,12 +56,12 @@ impl Upload {
     /// A mission-protocol message from `from` at wall time `now` (any other is ignored).
     // MISSION_REQUEST and MISSION_SET_CURRENT are deprecated but still sent by older GCSs.
     #[allow(deprecated)]
-    pub fn on_message<F>(
+    pub fn on_message<F: FlowField>(
         &mut self,
         from: (u8, u8),
         msg: &MavMessage,
         now: f64,
-        check: &ItemCheck,
+        check: &ItemCheck<F>,
         mission: &mut MissionState,
         out: &mut Vec<Effect<F>>,
     ) {
@@ -134,12 +136,12 @@ impl Upload {
         out.send(request_item(from, 0));
     }
 
-    fn on_item<F>(
+    fn on_item<F: FlowField>(
         &mut self,
         from: (u8, u8),
         it: &MISSION_ITEM_INT_DATA,
         now: f64,
-        check: &ItemCheck,
+        check: &ItemCheck<F>,
         mission: &mut MissionState,
         out: &mut Vec<Effect<F>>,
     ) {
@@ -162,7 +164,16 @@ impl Upload {
             }
             return;
         }
-        match MissionItem::from_wire(it, check.frames, &check.domain, check.default_radius_m) {
+        let domain = check.flow.domain();
+        let item = MissionItem::from_wire(it, check.frames, &domain, check.default_radius_m)
+            .and_then(|item| {
+                // Inside the domain but on land (or in a hole of the grid): x (latitude) refused.
+                match check.flow.place(item.target) {
+                    Place::Water => Ok(item),
+                    _ => Err(MavMissionResult::MAV_MISSION_INVALID_PARAM5_X),
+                }
+            });
+        match item {
             Err(result) => {
                 self.transfer = None;
                 tracing::warn!(seq = it.seq, ?result, "mission item refused");
