@@ -18,8 +18,8 @@ pub enum Effect<F> {
     Send(MavMessage),
     /// Persist this state.
     Persist(StateChange),
-    /// Run this MPC solve and hand its result back.
-    Solve(SolveJob<F>),
+    /// Run this MPC solve and hand its result back (boxed: it holds the controller).
+    Solve(Box<SolveJob<F>>),
 }
 
 /// State that changed and is to be persisted: the whole of it, as it now stands.

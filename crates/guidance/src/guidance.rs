@@ -221,7 +221,7 @@ impl<F: FlowField + Clone> Guidance<F> {
         }
         // Last: a runner that solves at once hands the answer back after this report's messages.
         if let Some(job) = job {
-            out.push(Effect::Solve(job));
+            out.push(Effect::Solve(Box::new(job)));
         }
     }
 }
