@@ -183,12 +183,11 @@ fn find_velocity(
     ))
 }
 
+/// A coordinate variable's values with its `units` and `calendar` attributes, if any.
+type Coordinate = (Vec<f64>, Option<String>, Option<String>);
+
 /// A coordinate variable's values, read as f64.
-fn coordinate(
-    file: &netcdf::File,
-    path: &str,
-    dim: &str,
-) -> Result<(Vec<f64>, Option<String>, Option<String>), NetcdfError> {
+fn coordinate(file: &netcdf::File, path: &str, dim: &str) -> Result<Coordinate, NetcdfError> {
     let var = file.variable(dim).ok_or_else(|| {
         content(
             path,

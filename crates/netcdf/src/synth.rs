@@ -227,13 +227,13 @@ pub fn write(
         let hours = k as f64 * spec.hours_per_frame;
         for (d, &depth) in spec.depths.iter().enumerate() {
             let decay = (-depth / 200.0).exp();
-            for j in 0..ny {
-                for i in 0..nx {
+            for (j, &lat) in lats.iter().enumerate().take(ny) {
+                for (i, &lon) in lons.iter().enumerate().take(nx) {
                     let n = j * nx + i;
                     if land[n] {
                         continue;
                     }
-                    let (u, v) = velocity(lons[i], lats[j], hours);
+                    let (u, v) = velocity(lon, lat, hours);
                     us[n] = pack(u * decay);
                     vs[n] = pack(v * decay);
                 }

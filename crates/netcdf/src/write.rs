@@ -159,7 +159,7 @@ pub fn export<F: FlowField>(
     for k in 0..nt {
         let t = grid.t.at(k);
         let covered = flow.cover(t, t).is_ok();
-        for j in 0..ny {
+        for (j, &lat) in lats.iter().enumerate().take(ny) {
             for i in 0..nx {
                 let n = j * nx + i;
                 let w = if covered {
@@ -176,7 +176,7 @@ pub fn export<F: FlowField>(
                     continue;
                 }
                 let (e, no) = match grid.coords {
-                    Coords::LatLon => frames.model_velocity_to_geo(lats[j], w),
+                    Coords::LatLon => frames.model_velocity_to_geo(lat, w),
                     Coords::Projected => {
                         let m = frames.model_velocity_to_ned(w);
                         (m.east, m.north)
