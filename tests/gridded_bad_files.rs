@@ -17,6 +17,7 @@ fn write(
     names: (&str, &str),
 ) -> PathBuf {
     let path = dir.join(name);
+    let _open = common::cli::netcdf_lock();
     let mut f = netcdf::create(&path).unwrap();
     let (nt, ny, nx) = (5, 6, 7);
     f.add_dimension("time", nt).unwrap();

@@ -46,11 +46,11 @@ pub struct SimulateArgs {
     /// Run length (model time).
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Start position X,Y.
-    #[arg(long, value_parser = parse_point)]
+    /// Start position X,Y (a negative X as `--start -1,0`).
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
     pub start: Option<Vec2>,
     /// Goal position X,Y.
-    #[arg(long, value_parser = parse_point)]
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
     pub goal: Option<Vec2>,
     /// RK4 substeps per step in the simulated plant.
     #[arg(long = "plant-substeps")]
