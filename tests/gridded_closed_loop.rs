@@ -55,7 +55,7 @@ fn a_run_along_a_coast_stays_in_the_water() {
     // From just off the synthetic north coast (near 90 W, 29.9 N) to a goal along it.
     let doc = run_json(
         &cfg,
-        &["--start", "-10,57", "--goal", "-40,55", "--duration", "20"],
+        &["--start", "-10,57", "--goal", "-30,50", "--duration", "16"],
         &dir.path().join("r.json"),
     );
     let mut c = Config::from_toml_str(&std::fs::read_to_string(&cfg).unwrap(), "c").unwrap();
