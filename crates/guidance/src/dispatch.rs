@@ -19,7 +19,7 @@
 use flowguide_core::flow::FlowField;
 use flowguide_mavlink::codec::Frame;
 use flowguide_mavlink::dialect::*;
-use flowguide_mavlink::out::command_ack;
+use flowguide_mavlink::out::{command_ack, mission_ack};
 use flowguide_mavlink::params as protocol;
 use mavlink::Message;
 
@@ -29,7 +29,7 @@ use crate::effect::{Effect, Push};
 use crate::guidance::Guidance;
 use crate::ids::GUIDANCE_COMP;
 use crate::params;
-use crate::upload::{mission_ack, ItemCheck};
+use crate::upload::ItemCheck;
 
 impl<F: FlowField + Clone> Guidance<F> {
     /// Handles one received frame at wall time `now`: its effects, in order. A solve among

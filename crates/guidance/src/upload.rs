@@ -18,7 +18,7 @@
 use flowguide_core::flow::{FlowField, Place};
 use flowguide_core::frames::ModelFrame;
 use flowguide_mavlink::dialect::*;
-use flowguide_mavlink::out::statustext;
+use flowguide_mavlink::out::{mission_ack, statustext};
 
 use crate::effect::{Effect, Push, StateChange};
 use crate::mission::{MissionItem, MissionState};
@@ -242,17 +242,6 @@ fn item(to: (u8, u8), seq: u16, mission: &MissionState) -> MavMessage {
         }
         None => mission_ack(to, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE),
     }
-}
-
-/// A MISSION_ACK (mission_type 0) to `to`.
-pub fn mission_ack(to: (u8, u8), result: MavMissionResult) -> MavMessage {
-    MavMessage::MISSION_ACK(MISSION_ACK_DATA {
-        target_system: to.0,
-        target_component: to.1,
-        mavtype: result,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-        opaque_id: 0,
-    })
 }
 
 fn request_item(to: (u8, u8), seq: u16) -> MavMessage {

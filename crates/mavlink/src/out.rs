@@ -73,6 +73,17 @@ pub fn command_ack(
     })
 }
 
+/// A MISSION_ACK (mission_type 0, the mission) to `to` = (system, component).
+pub fn mission_ack(to: (u8, u8), result: crate::dialect::MavMissionResult) -> MavMessage {
+    MavMessage::MISSION_ACK(crate::dialect::MISSION_ACK_DATA {
+        target_system: to.0,
+        target_component: to.1,
+        mavtype: result,
+        mission_type: crate::dialect::MavMissionType::MAV_MISSION_TYPE_MISSION,
+        opaque_id: 0,
+    })
+}
+
 /// A NAMED_VALUE_FLOAT.
 pub fn named_value(time_boot_ms: u32, name: &str, value: f64) -> MavMessage {
     MavMessage::NAMED_VALUE_FLOAT(crate::dialect::NAMED_VALUE_FLOAT_DATA {

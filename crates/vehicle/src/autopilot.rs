@@ -34,7 +34,7 @@ use flowguide_core::frames::Ned;
 use flowguide_mavlink::codec::Frame;
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::ftp;
-use flowguide_mavlink::out::{command_ack, statustext, text_of};
+use flowguide_mavlink::out::{command_ack, mission_ack, statustext, text_of};
 use flowguide_mavlink::setpoint::is_velocity_only;
 use flowguide_mission::{Change, Ctx, Home, MissionItem, WireItem};
 
@@ -641,16 +641,6 @@ impl<F: FlowField> Autopilot<F> {
             param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
         })
     }
-}
-
-fn mission_ack(to: (u8, u8), result: MavMissionResult) -> MavMessage {
-    MavMessage::MISSION_ACK(MISSION_ACK_DATA {
-        target_system: to.0,
-        target_component: to.1,
-        mavtype: result,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-        opaque_id: 0,
-    })
 }
 
 #[allow(deprecated)]
