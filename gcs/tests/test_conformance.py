@@ -284,8 +284,9 @@ def test_what_ardupilot_ground_stations_ask_at_connect_is_answered(gcs):
     from_vehicle = lambda msg: msg.get_srcComponent() == fgcs.AUTOPILOT  # noqa: E731
     banner = until_answered(
         gcs, lambda: gcs.mav.command_long_send(1, 1, mav.MAV_CMD_DO_SEND_BANNER, 0, 0, 0, 0, 0, 0, 0, 0),
-        "STATUSTEXT", lambda t: from_vehicle(t) and t.text.startswith("flowguide-sitl V"))
-    assert "Rover" in banner.text
+        "STATUSTEXT", lambda t: from_vehicle(t) and t.text.startswith("ArduRover V"))
+    # ArduPilot's first banner line names the firmware (MAVProxy reads the vehicle type there).
+    assert "flowguide-sitl" in banner.text
     assert fgcs.command_long(gcs, 1, mav.MAV_CMD_DO_SEND_BANNER) == mav.MAV_RESULT_ACCEPTED
     v = until_answered(
         gcs, lambda: gcs.mav.command_long_send(
