@@ -19,8 +19,9 @@ use std::time::Duration;
 use flowguide_config::Config;
 use flowguide_core::flow::{FlowField, Vec2};
 use flowguide_core::frames::Ned;
+use flowguide_core::metrics::{metrics, Sample};
 use flowguide_core::mpc::NoClock;
-use flowguide_core::sim::{simulate, Spread, StepRecord, Summary};
+use flowguide_core::sim::{simulate, StepRecord, Summary};
 use flowguide_core::validate::{check_min, InvalidField};
 use flowguide_guidance::guidance::{GUIDANCE_COMP, MODE_GUIDED};
 use flowguide_guidance::store::Store;
@@ -242,7 +243,8 @@ pub struct MissionSummary {
 /// Scores a run from the vehicle's tlog: the tick states `x_m` (LOCAL_POSITION_NED at the
 /// vehicle times `tau_0 + m dt T_s`, `tau_0` the report the first setpoint was planned from),
 /// the thrust `u_m` (the setpoint planned from that report), the goal in force (MISSION_CURRENT
-/// as the vehicle saw it), and the energy from the vehicle's own ENERGY integral.
+/// as the vehicle saw it), and each step's energy from the vehicle's own ENERGY integral (its
+/// increment over the step), summed by [`metrics`] as `flowguide simulate` sums its own.
 pub fn score(
     cfg: &Config,
     targets: &[Vec2],
@@ -313,22 +315,38 @@ pub fn score(
     };
     let end_ms = tau0_ms + m_total as u32 * step_ms;
     let short = || RunError::Protocol("the vehicle's log ends before the mission's end".into());
-    let mut records = Vec::with_capacity(m_total);
-    let mut state_error = 0.0;
-    let mut u_held = [0.0, 0.0];
-    for m in 0..m_total {
-        let ms = tau0_ms + m as u32 * step_ms;
-        let x = at(&pos, ms).ok_or_else(short)?;
+    // The ENERGY integral at `ms`: zero before its first report, none after its last.
+    let energy_at = |ms: u32| {
+        scalar(&energy, ms)
+            .or_else(|| energy.range(ms..).next().map(|_| 0.0))
+            .ok_or_else(short)
+    };
+    let goal_in_force = |ms: u32| {
         let item = goal_at
             .range(..=ms)
             .next_back()
             .map(|(_, &c)| c)
             .unwrap_or(0);
-        let g = targets[item.min(targets.len() - 1)];
-        state_error += cfg.mpc.dt * ((x[0] - g[0]).powi(2) + (x[1] - g[1]).powi(2));
+        targets[item.min(targets.len() - 1)]
+    };
+    let mut records = Vec::with_capacity(m_total);
+    let mut samples = Vec::with_capacity(m_total);
+    let mut u_held = [0.0, 0.0];
+    let mut e_prev = energy_at(tau0_ms)?;
+    for m in 0..m_total {
+        let ms = tau0_ms + m as u32 * step_ms;
+        let x = at(&pos, ms).ok_or_else(short)?;
         if let Some(u) = setpoints.get(&ms) {
             u_held = *u;
         }
+        let e_next = energy_at(ms + step_ms)?;
+        samples.push(Sample {
+            x,
+            goal: goal_in_force(ms),
+            u: u_held,
+            energy: e_next - e_prev,
+        });
+        e_prev = e_next;
         let t = fr.model_time(ms as f64 * 1e-3);
         let v = cfg.flow.velocity(x, t);
         records.push(StepRecord {
@@ -346,36 +364,10 @@ pub fn score(
             predicted_controls: None,
         });
     }
-    let e0 = scalar(&energy, tau0_ms).unwrap_or(0.0);
-    let e1 = scalar(&energy, end_ms).ok_or_else(short)?;
-    let energy_used = e1 - e0;
     let final_state = at(&pos, end_ms).ok_or_else(short)?;
-    let g_end = targets[goal_at
-        .range(..=end_ms)
-        .next_back()
-        .map(|(_, &c)| c)
-        .unwrap_or(0)
-        .min(targets.len() - 1)];
-    let j_state = cfg.mpc.q * state_error;
-    let j_control = cfg.mpc.r() * energy_used;
+    let met = metrics(&samples, final_state, goal_in_force(end_ms), &cfg.mpc);
     let start = at(&pos, tau0_ms).ok_or_else(short)?;
-    let summary = Summary {
-        j_total: j_state + j_control,
-        j_state,
-        j_control,
-        state_error,
-        energy: energy_used,
-        steps: m_total,
-        final_state,
-        final_error: (final_state[0] - g_end[0]).hypot(final_state[1] - g_end[1]),
-        fallbacks: 0,
-        iteration_limits: 0,
-        solve_ms: Spread::of(&[]),
-        sqp_iterations: Default::default(),
-        qp_iterations_total: 0,
-        qp_shortcuts_total: 0,
-        qps_total: 0,
-    };
+    let summary = Summary::of_metrics(&met, m_total, final_state);
     Ok((
         Score {
             t_start: fr.model_time(tau0_ms as f64 * 1e-3),

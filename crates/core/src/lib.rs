@@ -18,6 +18,7 @@
 //! | [`integrate`] | the one RK4 integrator (values, jets, drifter batches) |
 //! | [`dynamics`] | the discrete vehicle dynamics `x+ = Phi(x, u, t)` and its exact derivatives |
 //! | [`mpc`] | the MPC problem, SQP / RTI with an active-set Riccati QP path and Clarabel, the receding-horizon controller |
+//! | [`metrics`] | the one metrics function of a trajectory (state error, energy, costs) |
 //! | [`sim`] | the offline closed loop and the scenario it runs |
 //! | [`lcs`] | FTLE fields, their composed time series, ridges, FTLE along a trajectory |
 //! | [`analysis`] | the seed's studies: Pareto fronts, bifurcations, orbits and spectra, LCS alignment, histograms, sweep rows |
@@ -55,6 +56,7 @@ pub mod flow;
 pub mod frames;
 pub mod integrate;
 pub mod lcs;
+pub mod metrics;
 pub mod mpc;
 pub mod random;
 pub mod sim;

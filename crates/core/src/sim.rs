@@ -4,17 +4,14 @@
 //! true state `x_m`, apply the plan's first control `u_m` for one `dt` (zero-order hold), and
 //! advance the plant by `plant_substeps` RK4 steps of `dx/dt = v(x, t) + u_m`.
 //!
-//! Metrics over the `M` steps (model units; `x_m` is the state where `u_m` is applied):
-//!
-//! ```text
-//! state_error = dt sum |x_m - g|^2     energy = dt sum |u_m|^2
-//! j_state = Q state_error   j_control = R energy   j_total = j_state + j_control
-//! ```
+//! The run's metrics are [`crate::metrics`]'s, with the scenario's goal in force throughout and
+//! each step's energy `dt |u_m|^2`.
 
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::step;
 use crate::flow::{FlowField, Vec2};
+use crate::metrics::{metrics, Metrics, Sample};
 use crate::mpc::{Clock, Controller, MpcSettings, Plan, PlanStatus};
 use crate::validate::{check_min, invalid, InvalidField};
 
@@ -189,6 +186,30 @@ pub struct Summary {
     pub qps_total: u64,
 }
 
+impl Summary {
+    /// The summary of `steps` steps with the metrics `m`, ending at `final_state`, with no
+    /// solver statistics (zero counts, zero spreads).
+    pub fn of_metrics(m: &Metrics, steps: usize, final_state: Vec2) -> Self {
+        Self {
+            j_total: m.j_total,
+            j_state: m.j_state,
+            j_control: m.j_control,
+            state_error: m.state_error,
+            energy: m.energy,
+            steps,
+            final_state,
+            final_error: m.final_error,
+            fallbacks: 0,
+            iteration_limits: 0,
+            solve_ms: Spread::of(&[]),
+            sqp_iterations: IterationSpread::default(),
+            qp_iterations_total: 0,
+            qp_shortcuts_total: 0,
+            qps_total: 0,
+        }
+    }
+}
+
 /// A whole closed-loop run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Run {
@@ -219,7 +240,7 @@ pub fn simulate<F: FlowField + ?Sized>(
     let mut ctl = Controller::new(s, sc.goal);
     let mut x = sc.start;
     let mut records = Vec::with_capacity(m_total);
-    let (mut state_error, mut energy) = (0.0, 0.0);
+    let mut samples = Vec::with_capacity(m_total);
     let mut solve_ms = Vec::with_capacity(m_total);
     let mut iters = Vec::with_capacity(m_total);
     let (mut fallbacks, mut limits, mut qp_total) = (0usize, 0usize, 0u64);
@@ -229,8 +250,7 @@ pub fn simulate<F: FlowField + ?Sized>(
         let plan: Plan = ctl.plan(flow, x, t, clock);
         let u = plan.first_control();
         let v = flow.velocity(x, t);
-        state_error += s.dt * ((x[0] - sc.goal[0]).powi(2) + (x[1] - sc.goal[1]).powi(2));
-        energy += s.dt * (u[0] * u[0] + u[1] * u[1]);
+        samples.push(Sample::held(x, sc.goal, u, s.dt));
         match plan.status {
             PlanStatus::Fallback(_) => fallbacks += 1,
             PlanStatus::IterationLimit => limits += 1,
@@ -258,18 +278,9 @@ pub fn simulate<F: FlowField + ?Sized>(
         x = step(flow, x, u, t, s.dt, sc.plant_substeps);
         progress(m + 1, m_total);
     }
-    let j_state = s.q * state_error;
-    let j_control = s.r() * energy;
+    let met = metrics(&samples, x, sc.goal, s);
     let it_spread = Spread::of(&iters);
     let summary = Summary {
-        j_total: j_state + j_control,
-        j_state,
-        j_control,
-        state_error,
-        energy,
-        steps: m_total,
-        final_state: x,
-        final_error: (x[0] - sc.goal[0]).hypot(x[1] - sc.goal[1]),
         fallbacks,
         iteration_limits: limits,
         solve_ms: Spread::of(&solve_ms),
@@ -280,6 +291,7 @@ pub fn simulate<F: FlowField + ?Sized>(
         qp_iterations_total: qp_total,
         qp_shortcuts_total: shortcuts,
         qps_total: qps,
+        ..Summary::of_metrics(&met, m_total, x)
     };
     Run { records, summary }
 }
