@@ -3,7 +3,7 @@
 
 use flowguide_config::Config;
 use flowguide_core::mpc::{Mode, NoClock, Thrust};
-use flowguide_core::sim::{simulate, Run};
+use flowguide_core::sim::{simulate, Run, StepStatus};
 
 /// Distance to the goal accepted at the end of an 80-unit run (model lengths).
 const FINAL_ERROR_TOL: f64 = 0.05;
@@ -95,6 +95,6 @@ fn real_time_iteration_runs_without_fallbacks() {
         .records
         .iter()
         .skip(1)
-        .all(|p| p.status == "real_time" && p.iterations == 1));
+        .all(|p| p.status == StepStatus::RealTime && p.iterations == 1));
     assert!(r.summary.final_error < FINAL_ERROR_TOL);
 }

@@ -6,7 +6,14 @@ use std::collections::{BTreeSet, HashMap};
 use std::process::Command;
 
 /// What `flowguide-core` may depend on directly.
-const ALLOWED_DIRECT: &[&str] = &["clarabel", "nalgebra", "rayon", "serde", "thiserror", "tracing"];
+const ALLOWED_DIRECT: &[&str] = &[
+    "clarabel",
+    "nalgebra",
+    "rayon",
+    "serde",
+    "thiserror",
+    "tracing",
+];
 
 /// Crates that belong to the edges and must not be anywhere in the core's tree.
 const FORBIDDEN: &[&str] = &[
@@ -113,5 +120,8 @@ fn the_core_depends_on_the_allowed_crates_only() {
         "the core's dependency tree holds edge crates {bad:?}"
     );
     // The check sees the tree at all: the core's own allowed dependencies are in it.
-    assert!(tree.contains("clarabel") && tree.contains("nalgebra"), "{tree:?}");
+    assert!(
+        tree.contains("clarabel") && tree.contains("nalgebra"),
+        "{tree:?}"
+    );
 }

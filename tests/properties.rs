@@ -11,7 +11,9 @@ mod common;
 
 use flowguide_config::Config;
 use flowguide_core::flow::{Domain, DoubleGyre, FlowField, Hess2, Mat2, Vec2};
-use flowguide_core::mpc::{Controller, Mode, MpcSettings, NoClock, PlanStatus, Thrust};
+use flowguide_core::mpc::{
+    Controller, FallbackReason, Mode, MpcSettings, NoClock, PlanStatus, SolveFailure, Thrust,
+};
 use flowguide_guidance::Guidance;
 use flowguide_mavlink::codec::{decode, encode, DecodeStats};
 use flowguide_mavlink::{MavMessage, MavlinkVersion};
@@ -119,7 +121,14 @@ proptest! {
         let mut ctl = Controller::new(&s, [0.5, 0.5]);
         ctl.plan(&good, [x, y], t, &NoClock);
         let p = ctl.plan(&NanFlow(good), [x, y], t + s.dt, &NoClock);
-        prop_assert!(matches!(p.status, PlanStatus::Fallback(_)), "{:?}", p.status);
+        prop_assert!(
+            matches!(
+                p.status,
+                PlanStatus::Fallback(FallbackReason { failure: SolveFailure::NonFiniteModel, .. })
+            ),
+            "{:?}",
+            p.status
+        );
         let u = p.first_control();
         prop_assert!(u[0].is_finite() && u[1].is_finite() && inside(u, &s));
     }

@@ -21,7 +21,7 @@ use flowguide_core::flow::{FlowField, Vec2};
 use flowguide_core::frames::Ned;
 use flowguide_core::metrics::{metrics, Sample};
 use flowguide_core::mpc::NoClock;
-use flowguide_core::sim::{simulate, StepRecord, Summary};
+use flowguide_core::sim::{simulate, StepRecord, StepStatus, Summary};
 use flowguide_core::validate::{check_min, InvalidField};
 use flowguide_guidance::guidance::{GUIDANCE_COMP, MODE_GUIDED};
 use flowguide_guidance::store::Store;
@@ -359,7 +359,7 @@ pub fn score(
             vy: v[1],
             iterations: 0,
             solve_ms: 0.0,
-            status: "mavlink".into(),
+            status: StepStatus::Mavlink,
             predicted: None,
             predicted_controls: None,
         });

@@ -3,7 +3,9 @@
 //! The JSON document (`flowguide simulate --out`):
 //! `{"params": {...every resolved parameter...}, "summary": {...}, "trajectory": [{t, x, y,
 //! ux, uy, vx, vy, iterations, solve_ms, status[, predicted, predicted_controls]}, ...]}`.
-//! Numbers are model units; `solve_ms` milliseconds.
+//! Numbers are model units; `solve_ms` milliseconds. `mpc.qp` (Clarabel's settings) is listed
+//! only when it differs from the defaults; `status` is the step's
+//! [`StepStatus`](flowguide_core::sim::StepStatus) by its serde name, in the CSV too.
 
 use std::path::Path;
 

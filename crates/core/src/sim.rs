@@ -6,6 +6,8 @@
 //!
 //! The run's metrics are [`crate::metrics`]'s, with the scenario's goal in force throughout and
 //! each step's energy `dt |u_m|^2`.
+//!
+//! Each step is recorded as a [`StepRecord`] whose [`StepStatus`] says how its thrust came about.
 
 use serde::{Deserialize, Serialize};
 
@@ -84,6 +86,53 @@ impl Scenario {
     }
 }
 
+/// How a step's thrust came about: a [`PlanStatus`] without its details, or a step flown over
+/// MAVLink (a mission scored from the vehicle's log). Serialised as its name (`converged`, ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepStatus {
+    /// [`PlanStatus::Converged`].
+    Converged,
+    /// [`PlanStatus::IterationLimit`].
+    IterationLimit,
+    /// [`PlanStatus::RealTime`].
+    RealTime,
+    /// [`PlanStatus::Fallback`] (the reason is in the plan, not in the record).
+    Fallback,
+    /// The thrust was a setpoint sent to the vehicle over MAVLink.
+    Mavlink,
+}
+
+impl StepStatus {
+    /// The serialised name (as in the run JSON and CSV).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Converged => "converged",
+            Self::IterationLimit => "iteration_limit",
+            Self::RealTime => "real_time",
+            Self::Fallback => "fallback",
+            Self::Mavlink => "mavlink",
+        }
+    }
+}
+
+impl std::fmt::Display for StepStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl From<&PlanStatus> for StepStatus {
+    fn from(s: &PlanStatus) -> Self {
+        match s {
+            PlanStatus::Converged => Self::Converged,
+            PlanStatus::IterationLimit => Self::IterationLimit,
+            PlanStatus::RealTime => Self::RealTime,
+            PlanStatus::Fallback(_) => Self::Fallback,
+        }
+    }
+}
+
 /// One control step of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StepRecord {
@@ -105,8 +154,8 @@ pub struct StepRecord {
     pub iterations: u32,
     /// Solve time (milliseconds) by the caller's clock.
     pub solve_ms: f64,
-    /// The plan's status (`converged`, `iteration_limit`, `real_time`, `fallback`).
-    pub status: String,
+    /// How the thrust came about.
+    pub status: StepStatus,
     /// The predicted states `x_0..x_N`, if asked for.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub predicted: Option<Vec<Vec2>>,
@@ -217,15 +266,6 @@ pub struct Run {
     pub summary: Summary,
 }
 
-fn status_name(s: &PlanStatus) -> &'static str {
-    match s {
-        PlanStatus::Converged => "converged",
-        PlanStatus::IterationLimit => "iteration_limit",
-        PlanStatus::RealTime => "real_time",
-        PlanStatus::Fallback(_) => "fallback",
-    }
-}
-
 /// Runs the closed loop of a validated scenario `sc` with the MPC `s` through `flow`.
 /// `progress(done, total)` is called after every step.
 pub fn simulate<F: FlowField + ?Sized>(
@@ -271,7 +311,7 @@ pub fn simulate<F: FlowField + ?Sized>(
             vy: v[1],
             iterations: plan.iterations,
             solve_ms: plan.solve_time_s * 1e3,
-            status: status_name(&plan.status).to_string(),
+            status: StepStatus::from(&plan.status),
             predicted: keep_predictions.then(|| plan.x.clone()),
             predicted_controls: keep_predictions.then(|| plan.u.clone()),
         });
@@ -309,5 +349,17 @@ mod tests {
         assert_eq!(s.median, 2.5);
         let v: Vec<f64> = (1..=100).map(f64::from).collect();
         assert_eq!(Spread::of(&v).p95, 95.0);
+    }
+
+    /// Each status' display name is its serde name, so the CSV and the JSON agree.
+    #[test]
+    fn step_status_names_are_the_serde_names() {
+        use serde::de::IntoDeserializer;
+        use StepStatus::*;
+        for s in [Converged, IterationLimit, RealTime, Fallback, Mavlink] {
+            let de: serde::de::value::StrDeserializer<'_, serde::de::value::Error> =
+                s.name().into_deserializer();
+            assert_eq!(StepStatus::deserialize(de), Ok(s), "{s}");
+        }
     }
 }

@@ -106,7 +106,7 @@ pub(crate) fn record(t: f64, p: [f64; 2], u: [f64; 2], v: [f64; 2]) -> StepRecor
         vy: v[1],
         iterations: 0,
         solve_ms: 0.0,
-        status: "converged".into(),
+        status: crate::sim::StepStatus::Converged,
         predicted: None,
         predicted_controls: None,
     }

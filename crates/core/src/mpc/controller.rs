@@ -7,12 +7,15 @@
 //! NaN quarantine: a non-finite measured state or time, a non-finite model evaluation or a
 //! failed QP never panics and never reaches the vehicle: the controller returns the previous
 //! plan shifted by one step (or, with none, zero thrust) with [`PlanStatus::Fallback`] naming
-//! the reason, and logs it.
+//! the [`SolveFailure`] and the [`Substitute`], and logs it.
 //!
 //! Time is never read here: solve times come from the [`Clock`] the caller passes in.
 
 use super::sqp::{Iterate, Sqp, SqpStatus};
-use super::{plan_cost, Mode, MpcSettings, Plan, PlanStatus, Thrust};
+use super::{
+    plan_cost, FallbackReason, Mode, MpcSettings, Plan, PlanStatus, SolveFailure, Substitute,
+    Thrust,
+};
 use crate::flow::{FlowField, Vec2};
 
 /// A source of elapsed time in seconds (the caller's; the core never reads a clock).
@@ -96,8 +99,8 @@ impl Controller {
         let s = self.sqp.settings().clone();
         let shifted = self.last.as_ref().map(|it| it.shifted(flow, &s, t));
         if !(x0[0].is_finite() && x0[1].is_finite() && t.is_finite()) {
-            let reason = "measured state or time is not finite";
-            return self.fallback(shifted, t, reason, started, clock);
+            let failure = SolveFailure::NonFiniteMeasurement;
+            return self.fallback(shifted, t, failure, started, clock);
         }
         let real_time = s.mode == Mode::Rti && shifted.is_some();
         let mut it = match &shifted {
@@ -120,11 +123,11 @@ impl Controller {
             }
             SqpStatus::RealTime => PlanStatus::RealTime,
             SqpStatus::QpFailed(e) => {
-                return self.fallback(shifted, t, &e.to_string(), started, clock);
+                return self.fallback(shifted, t, SolveFailure::Qp(e), started, clock);
             }
             SqpStatus::NonFinite => {
-                let reason = "the model returned a non-finite value";
-                return self.fallback(shifted, t, reason, started, clock);
+                let failure = SolveFailure::NonFiniteModel;
+                return self.fallback(shifted, t, failure, started, clock);
             }
         };
         let plan = Plan {
@@ -148,7 +151,7 @@ impl Controller {
         &mut self,
         guess: Option<Iterate>,
         t: f64,
-        reason: &str,
+        failure: SolveFailure,
         started: f64,
         clock: &dyn Clock,
     ) -> Plan {
@@ -164,11 +167,14 @@ impl Controller {
         if !it.u.iter().all(|u| u[0].is_finite() && u[1].is_finite()) {
             it.u.iter_mut().for_each(|u| *u = [0.0, 0.0]);
         }
-        tracing::warn!(t, reason, had_previous, "MPC fallback");
-        let reason = if had_previous {
-            format!("{reason}; using the previous plan shifted by one step")
-        } else {
-            format!("{reason}; no previous plan, zero thrust")
+        tracing::warn!(t, reason = %failure, had_previous, "MPC fallback");
+        let reason = FallbackReason {
+            failure,
+            substitute: if had_previous {
+                Substitute::ShiftedPlan
+            } else {
+                Substitute::ZeroThrust
+            },
         };
         let plan = Plan {
             t0: t,

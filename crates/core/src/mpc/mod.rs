@@ -28,6 +28,10 @@
 //!
 //! [`controller::Controller`] is the receding-horizon loop around it: warm start from the
 //! previous plan shifted by one step, and a fallback to that shifted plan when a solve fails.
+//!
+//! Outcomes are values: a plan's [`PlanStatus`], a fallback's [`FallbackReason`] (the
+//! [`SolveFailure`] and the [`Substitute`] used), a QP's [`QpError`] with Clarabel's status as a
+//! [`QpFailure`].
 
 pub mod controller;
 pub mod qp;
@@ -40,6 +44,7 @@ use crate::flow::Vec2;
 use crate::validate::{check_min, invalid, InvalidField};
 
 pub use controller::{Clock, Controller, NoClock};
+pub use qp::{QpData, QpError, QpFailure, QpSettings};
 pub use sqp::{Iterate, Sqp, SqpOutcome, SqpStatus};
 
 /// Parses a unit enum variant by its serde name, so the names are written once (in the
@@ -135,6 +140,10 @@ pub struct MpcSettings {
     pub max_iterations: u32,
     /// KKT-residual tolerance of a converged solve (infinity norm). Default 1e-6.
     pub kkt_tol: f64,
+    /// Clarabel's settings (`[mpc.qp]`). Defaults: see [`QpSettings`]. Serialised only when
+    /// they differ from the defaults, so run documents of default settings read as before.
+    #[serde(skip_serializing_if = "QpSettings::is_default")]
+    pub qp: QpSettings,
 }
 
 impl Default for MpcSettings {
@@ -153,6 +162,7 @@ impl Default for MpcSettings {
             qp_shortcut: true,
             max_iterations: 100,
             kkt_tol: 1e-6,
+            qp: QpSettings::default(),
         }
     }
 }
@@ -204,7 +214,7 @@ impl MpcSettings {
             return Err(invalid("mpc.max_iterations", "must be >= 1"));
         }
         check_min("mpc.kkt_tol", self.kkt_tol, 0.0, true)?;
-        Ok(())
+        self.qp.validate()
     }
 }
 
@@ -218,8 +228,50 @@ pub enum PlanStatus {
     IterationLimit,
     /// One real-time iteration (a single QP step, not iterated to convergence).
     RealTime,
-    /// The solve failed; the plan is the previous one shifted by a step.
-    Fallback(String),
+    /// The solve failed; the plan is the previous one shifted by a step (or zero thrust).
+    Fallback(FallbackReason),
+}
+
+/// Why a solve failed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, thiserror::Error)]
+#[serde(rename_all = "snake_case")]
+pub enum SolveFailure {
+    /// The measured state or the time is NaN or infinite.
+    #[error("measured state or time is not finite")]
+    NonFiniteMeasurement,
+    /// The model (flow, dynamics) returned NaN or infinity, or an SQP iterate became one.
+    #[error("the model returned a non-finite value")]
+    NonFiniteModel,
+    /// A QP of the SQP could not be solved.
+    #[error(transparent)]
+    Qp(QpError),
+}
+
+/// What a fallback plan is made of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Substitute {
+    /// The previous plan shifted by one step.
+    ShiftedPlan,
+    /// There was no previous plan: zero thrust.
+    ZeroThrust,
+}
+
+/// Why a plan is a fallback, and what it falls back to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FallbackReason {
+    pub failure: SolveFailure,
+    pub substitute: Substitute,
+}
+
+impl std::fmt::Display for FallbackReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let used = match self.substitute {
+            Substitute::ShiftedPlan => "using the previous plan shifted by one step",
+            Substitute::ZeroThrust => "no previous plan, zero thrust",
+        };
+        write!(f, "{}; {used}", self.failure)
+    }
 }
 
 /// The outcome of one MPC solve: the predicted trajectory and how it was obtained.
@@ -306,5 +358,8 @@ mod tests {
         assert_eq!(bad(|s| s.umax = 0.0), "mpc.umax");
         assert_eq!(bad(|s| s.r_over_q = f64::NAN), "mpc.r_over_q");
         assert_eq!(bad(|s| s.model_substeps = 0), "mpc.model_substeps");
+        assert_eq!(bad(|s| s.qp.max_iter = 0), "mpc.qp.max_iter");
+        assert_eq!(bad(|s| s.qp.tol_gap_rel = 0.0), "mpc.qp.tol_gap_rel");
+        assert_eq!(bad(|s| s.qp.tol_feas = f64::NAN), "mpc.qp.tol_feas");
     }
 }

@@ -15,27 +15,190 @@
 //! equality duals are the multipliers of the dynamics constraints `c_k = Phi_k - x_{k+1}`.
 //! The sparsity of `H` and `A` is fixed at construction; every solve overwrites the nonzero
 //! values in place (`update_P`, `update_A`, `update_q`, `update_b`).
+//!
+//! Clarabel's settings that matter are [`QpSettings`] (`[mpc.qp]`); the rest are fixed here.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
+use serde::{Deserialize, Serialize};
 
 use super::Thrust;
 use crate::dynamics::{Linearization, Mat4};
 use crate::flow::Vec2;
+use crate::validate::{check_min, invalid, InvalidField};
+
+/// Clarabel's settings for the MPC's QPs (`[mpc.qp]` in the config file).
+///
+/// | setting | default | meaning |
+/// |---|---|---|
+/// | `max_iter` | 100 | interior-point iteration cap per QP (Clarabel's own default is 200) |
+/// | `tol_gap_abs` | 1e-8 (Clarabel's) | absolute duality-gap tolerance |
+/// | `tol_gap_rel` | 1e-8 (Clarabel's) | relative duality-gap tolerance |
+/// | `tol_feas` | 1e-8 (Clarabel's) | primal and dual feasibility tolerance |
+/// | `tol_infeas_abs` | 1e-8 (Clarabel's) | absolute primal / dual infeasibility tolerance |
+/// | `tol_infeas_rel` | 1e-8 (Clarabel's) | relative primal / dual infeasibility tolerance |
+/// | `equilibrate` | true (Clarabel's) | rescale the data; the scaling is computed once, from the first QP |
+///
+/// Fixed, not settings: no presolve and no dropping of structural zeros (the in-place updates
+/// need the sparsity fixed), no iterative refinement, no printing, and no time limit (the core
+/// reads no clock).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct QpSettings {
+    /// Interior-point iteration cap per QP. Default 100.
+    pub max_iter: u32,
+    /// Absolute duality-gap tolerance. Default Clarabel's, 1e-8.
+    pub tol_gap_abs: f64,
+    /// Relative duality-gap tolerance. Default Clarabel's, 1e-8.
+    pub tol_gap_rel: f64,
+    /// Primal and dual feasibility tolerance. Default Clarabel's, 1e-8.
+    pub tol_feas: f64,
+    /// Absolute infeasibility tolerance. Default Clarabel's, 1e-8.
+    pub tol_infeas_abs: f64,
+    /// Relative infeasibility tolerance. Default Clarabel's, 1e-8.
+    pub tol_infeas_rel: f64,
+    /// Equilibrate the data. Default Clarabel's, true.
+    pub equilibrate: bool,
+}
+
+impl Default for QpSettings {
+    fn default() -> Self {
+        let c = DefaultSettings::<f64>::default();
+        Self {
+            max_iter: 100,
+            tol_gap_abs: c.tol_gap_abs,
+            tol_gap_rel: c.tol_gap_rel,
+            tol_feas: c.tol_feas,
+            tol_infeas_abs: c.tol_infeas_abs,
+            tol_infeas_rel: c.tol_infeas_rel,
+            equilibrate: c.equilibrate_enable,
+        }
+    }
+}
+
+impl QpSettings {
+    /// Whether these are the defaults.
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Checks every field; the error names the first bad one (`mpc.qp.max_iter`).
+    pub fn validate(&self) -> Result<(), InvalidField> {
+        if self.max_iter == 0 {
+            return Err(invalid("mpc.qp.max_iter", "must be >= 1"));
+        }
+        for (field, v) in [
+            ("mpc.qp.tol_gap_abs", self.tol_gap_abs),
+            ("mpc.qp.tol_gap_rel", self.tol_gap_rel),
+            ("mpc.qp.tol_feas", self.tol_feas),
+            ("mpc.qp.tol_infeas_abs", self.tol_infeas_abs),
+            ("mpc.qp.tol_infeas_rel", self.tol_infeas_rel),
+        ] {
+            check_min(field, v, 0.0, true)?;
+        }
+        Ok(())
+    }
+
+    /// Clarabel's settings: these, and the fixed ones.
+    fn clarabel(&self) -> DefaultSettings<f64> {
+        DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .input_sparse_dropzeros(false)
+            .iterative_refinement_enable(false)
+            .equilibrate_enable(self.equilibrate)
+            .max_iter(self.max_iter)
+            .tol_gap_abs(self.tol_gap_abs)
+            .tol_gap_rel(self.tol_gap_rel)
+            .tol_feas(self.tol_feas)
+            .tol_infeas_abs(self.tol_infeas_abs)
+            .tol_infeas_rel(self.tol_infeas_rel)
+            .build()
+            .expect("Clarabel accepts these settings (it checks only the KKT solver's)")
+    }
+}
+
+/// How Clarabel ended a QP it did not solve: its `SolverStatus` other than `Solved` and
+/// `AlmostSolved`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, thiserror::Error)]
+#[serde(rename_all = "snake_case")]
+pub enum QpFailure {
+    #[error("primal infeasible")]
+    PrimalInfeasible,
+    #[error("dual infeasible")]
+    DualInfeasible,
+    #[error("primal infeasible (reduced accuracy)")]
+    AlmostPrimalInfeasible,
+    #[error("dual infeasible (reduced accuracy)")]
+    AlmostDualInfeasible,
+    #[error("iteration limit (mpc.qp.max_iter)")]
+    MaxIterations,
+    #[error("time limit")]
+    MaxTime,
+    #[error("numerical error")]
+    NumericalError,
+    #[error("insufficient progress")]
+    InsufficientProgress,
+    #[error("terminated by a callback")]
+    CallbackTerminated,
+    #[error("not run")]
+    Unsolved,
+}
+
+impl QpFailure {
+    /// The failure a status means, or `None` for a solution.
+    pub fn of(status: SolverStatus) -> Option<Self> {
+        use SolverStatus as S;
+        Some(match status {
+            S::Solved | S::AlmostSolved => return None,
+            S::PrimalInfeasible => Self::PrimalInfeasible,
+            S::DualInfeasible => Self::DualInfeasible,
+            S::AlmostPrimalInfeasible => Self::AlmostPrimalInfeasible,
+            S::AlmostDualInfeasible => Self::AlmostDualInfeasible,
+            S::MaxIterations => Self::MaxIterations,
+            S::MaxTime => Self::MaxTime,
+            S::NumericalError => Self::NumericalError,
+            S::InsufficientProgress => Self::InsufficientProgress,
+            S::CallbackTerminated => Self::CallbackTerminated,
+            S::Unsolved => Self::Unsolved,
+        })
+    }
+}
+
+/// A part of the QP's data or answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, thiserror::Error)]
+#[serde(rename_all = "snake_case")]
+pub enum QpData {
+    #[error("hessian")]
+    Hessian,
+    #[error("gradient")]
+    Gradient,
+    #[error("jacobian")]
+    Jacobian,
+    #[error("rhs")]
+    Rhs,
+    #[error("solution")]
+    Solution,
+}
 
 /// Why a QP could not be solved.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, thiserror::Error)]
+#[serde(rename_all = "snake_case")]
 pub enum QpError {
+    /// Clarabel refused the problem (its message).
     #[error("QP solver setup failed: {0}")]
     Setup(String),
+    /// Clarabel refused an in-place data update (its message).
     #[error("QP data update refused: {0}")]
     Update(String),
-    #[error("QP not solved: {status}")]
-    NotSolved { status: String },
-    #[error("QP data is not finite ({what})")]
-    NonFinite { what: &'static str },
+    /// Clarabel ran and did not solve the QP.
+    #[error("QP not solved: {0}")]
+    NotSolved(QpFailure),
+    /// NaN or infinity in the data or in Clarabel's answer.
+    #[error("QP data is not finite ({0})")]
+    NonFinite(QpData),
 }
 
 /// What one QP solve returned (borrowed from the solver's buffers).
@@ -81,6 +244,7 @@ pub struct StageQp {
     a_nz: Vec<f64>,
     q: Vec<f64>,
     b: Vec<f64>,
+    settings: DefaultSettings<f64>,
     solver: Option<DefaultSolver<f64>>,
 }
 
@@ -93,7 +257,14 @@ type AEntry = (usize, usize, Option<(usize, usize, usize)>, f64);
 impl StageQp {
     /// Builds the sparsity pattern for `n` intervals; `diagonal_hessian` keeps only the
     /// diagonal of each Hessian block (Gauss-Newton), which gives Clarabel a sparser KKT system.
-    pub fn new(n: usize, thrust: Thrust, umax: f64, diagonal_hessian: bool) -> Self {
+    /// `settings` are validated.
+    pub fn new(
+        n: usize,
+        thrust: Thrust,
+        umax: f64,
+        diagonal_hessian: bool,
+        settings: &QpSettings,
+    ) -> Self {
         let nv = 4 * n;
         let tr = thrust_rows(thrust);
         let m = 2 * n + tr * n;
@@ -177,13 +348,9 @@ impl StageQp {
             a_pos,
             q: vec![0.0; nv],
             b: vec![0.0; m],
+            settings: settings.clarabel(),
             solver: None,
         }
-    }
-
-    /// Number of intervals.
-    pub fn intervals(&self) -> usize {
-        self.n
     }
 
     /// Sets Hessian block `k` (only the entries whose variables exist are read).
@@ -236,29 +403,17 @@ impl StageQp {
         &mut self.q
     }
 
-    fn settings() -> DefaultSettings<f64> {
-        DefaultSettingsBuilder::default()
-            .verbose(false)
-            .presolve_enable(false)
-            .input_sparse_dropzeros(false)
-            .iterative_refinement_enable(false)
-            .equilibrate_enable(true)
-            .max_iter(100)
-            .build()
-            .expect("static Clarabel settings are valid")
-    }
-
     /// Solves the QP with the data set so far.
     pub fn solve(&mut self) -> Result<QpSolution<'_>, QpError> {
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         for (what, ok) in [
-            ("hessian", finite(&self.p_nz)),
-            ("gradient", finite(&self.q)),
-            ("jacobian", finite(&self.a_nz)),
-            ("rhs", finite(&self.b)),
+            (QpData::Hessian, finite(&self.p_nz)),
+            (QpData::Gradient, finite(&self.q)),
+            (QpData::Jacobian, finite(&self.a_nz)),
+            (QpData::Rhs, finite(&self.b)),
         ] {
             if !ok {
-                return Err(QpError::NonFinite { what });
+                return Err(QpError::NonFinite(what));
             }
         }
         match self.solver.as_mut() {
@@ -276,7 +431,8 @@ impl StageQp {
                 p.nzval.copy_from_slice(&self.p_nz);
                 let mut a = self.a_pattern.clone();
                 a.nzval.copy_from_slice(&self.a_nz);
-                let s = DefaultSolver::new(&p, &self.q, &a, &self.b, &self.cones, Self::settings())
+                let settings = self.settings.clone();
+                let s = DefaultSolver::new(&p, &self.q, &a, &self.b, &self.cones, settings)
                     .map_err(|e| QpError::Setup(e.to_string()))?;
                 self.solver = Some(s);
             }
@@ -284,16 +440,11 @@ impl StageQp {
         let s = self.solver.as_mut().expect("set up above");
         s.solve();
         let sol = &s.solution;
-        match sol.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-            other => {
-                return Err(QpError::NotSolved {
-                    status: format!("{other:?}"),
-                })
-            }
+        if let Some(failure) = QpFailure::of(sol.status) {
+            return Err(QpError::NotSolved(failure));
         }
         if !finite(&sol.x) || !finite(&sol.z) {
-            return Err(QpError::NonFinite { what: "solution" });
+            return Err(QpError::NonFinite(QpData::Solution));
         }
         let m_dyn = 2 * self.n;
         Ok(QpSolution {
@@ -333,7 +484,7 @@ mod tests {
         // N = 1: variables du_0 (2), dx_1 (2). Minimize 1/2 |dx_1|^2 + 1/2 eps |du_0|^2
         // s.t. B du_0 - dx_1 = -c with B = I and defect c = (1, 0), i.e. dx_1 = du_0 + (1, 0),
         // and |du| <= 0.1 (u = 0).
-        let mut qp = StageQp::new(1, Thrust::Box, 0.1, false);
+        let mut qp = StageQp::new(1, Thrust::Box, 0.1, false, &QpSettings::default());
         let eps = 1e-3;
         let mut h0 = [[0.0; 4]; 4];
         h0[2][2] = eps;

@@ -169,6 +169,7 @@ impl Sqp {
                 settings.thrust,
                 settings.umax,
                 settings.hessian == Hessian::GaussNewton,
+                &settings.qp,
             ),
             lin: vec![
                 Linearization {
