@@ -32,8 +32,9 @@ use flowguide_mavlink::out::{text_of, Identity};
 use flowguide_mavlink::tlog::{self, TlogWriter};
 use flowguide_mavlink::udp::{Endpoint, UdpLink};
 use flowguide_plot::draw::trajectory_png;
-use flowguide_vehicle::autopilot::{self as node, Links, RunOptions, VehicleReport};
+use flowguide_vehicle::autopilot as node;
 use flowguide_vehicle::faults::FaultSettings;
+use flowguide_vehicle::{Links, RunOptions, VehicleReport};
 use serde::{Deserialize, Serialize};
 use tokio::sync::{mpsc, watch};
 
@@ -77,13 +78,19 @@ impl MissionFile {
         toml::from_str(text).map_err(|e| e.to_string())
     }
 
-    /// Checks every item; the error names the first bad field.
+    /// Checks every item against the config's flow (its domain, its land); the error names
+    /// the first bad field.
     pub fn validate(&self, cfg: &Config) -> Result<(), InvalidField> {
         let bad = |field: String, reason: &str| InvalidField {
             field,
             reason: reason.to_string(),
         };
         check_min("duration", self.duration, 0.0, true)?;
+        let flow = cfg
+            .clone()
+            .load_flow()
+            .map_err(|e| bad("flow.file".into(), &e.to_string()))?
+            .flow;
         if self.item.is_empty() {
             return Err(bad("item".into(), "a mission needs at least one item"));
         }
@@ -105,9 +112,10 @@ impl MissionFile {
             check_min(&f("radius_m"), it.radius_m, 0.0, false)?;
             check_min(&f("hold_s"), it.hold_s, 0.0, false)?;
             let p = self.target(i, cfg);
-            if !(p[0].is_finite() && p[1].is_finite() && cfg.flow.domain().contains(p)) {
-                return Err(bad(f("model"), "the point is outside the flow domain"));
+            if !(p[0].is_finite() && p[1].is_finite()) {
+                return Err(bad(f("model"), "the point is not finite"));
             }
+            flowguide_config::flow::check_water(&flow, &f("model"), p)?;
         }
         Ok(())
     }
@@ -235,9 +243,24 @@ pub struct MissionSummary {
     pub j_total_ratio: Option<f64>,
     pub guidance: GuidanceStats,
     pub vehicle: VehicleReport,
-    /// (item, vehicle time s) of each MISSION_ITEM_REACHED.
+    /// (item, vehicle time s) of each MISSION_ITEM_REACHED heard (one datagram each: a lossy
+    /// link can lose one).
     pub reached: Vec<(u16, f64)>,
+    /// The mission's progress as a ground station reads it: the last MISSION_CURRENT heard
+    /// (sent once a second and on every change, so a lost one is made good by the next).
+    pub mission_current: Option<MissionProgress>,
     pub statustext: Vec<String>,
+}
+
+/// A MISSION_CURRENT as heard by the runner's ground station.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MissionProgress {
+    /// The current item.
+    pub seq: u16,
+    /// Items in the mission.
+    pub total: u16,
+    /// MAV_MISSION_STATE: 1 not started, 2 active, 3 paused, 4 complete.
+    pub state: u8,
 }
 
 /// Scores a run from the vehicle's tlog: the tick states `x_m` (LOCAL_POSITION_NED at the
@@ -252,6 +275,11 @@ pub fn score(
     duration: f64,
 ) -> Result<(Score, Vec<StepRecord>), RunError> {
     let fr = &cfg.frames;
+    let mut flow = cfg
+        .clone()
+        .load_flow()
+        .map_err(|e| RunError::Other(e.to_string()))?
+        .flow;
     let mut pos: BTreeMap<u32, Vec2> = BTreeMap::new();
     let mut energy: BTreeMap<u32, f64> = BTreeMap::new();
     let mut setpoints: BTreeMap<u32, Vec2> = BTreeMap::new();
@@ -348,7 +376,10 @@ pub fn score(
         });
         e_prev = e_next;
         let t = fr.model_time(ms as f64 * 1e-3);
-        let v = cfg.flow.velocity(x, t);
+        let v = match flow.cover(t, t) {
+            Ok(()) => flow.velocity(x, t),
+            Err(_) => [f64::NAN; 2],
+        };
         records.push(StepRecord {
             t,
             x: x[0],
@@ -383,6 +414,7 @@ struct Gcs {
     rx: mpsc::Receiver<Frame>,
     id: Identity,
     reached: Vec<(u16, f64)>,
+    current: Option<MissionProgress>,
     statustext: Vec<String>,
     tau_s: f64,
 }
@@ -401,7 +433,17 @@ impl Gcs {
                 tracing::info!(text = %t, "statustext");
                 self.statustext.push(t);
             }
-            MavMessage::MISSION_ITEM_REACHED(r) => self.reached.push((r.seq, self.tau_s)),
+            // The mission the runner flies is the guidance's (the vehicle's own stays empty).
+            MavMessage::MISSION_ITEM_REACHED(r) if f.comp() == GUIDANCE_COMP => {
+                self.reached.push((r.seq, self.tau_s))
+            }
+            MavMessage::MISSION_CURRENT(c) if f.comp() == GUIDANCE_COMP => {
+                self.current = Some(MissionProgress {
+                    seq: c.seq,
+                    total: c.total,
+                    state: c.mission_state as u8,
+                })
+            }
             MavMessage::LOCAL_POSITION_NED(p) if f.comp() == node::COMP => {
                 self.tau_s = p.time_boot_ms as f64 * 1e-3;
             }
@@ -535,6 +577,11 @@ pub async fn run(
                 .into(),
         ));
     }
+    let flow = cfg
+        .clone()
+        .load_flow()
+        .map_err(|e| RunError::Other(e.to_string()))?
+        .flow;
     let out = &opts.out_dir;
     std::fs::create_dir_all(out).map_err(io(format!("cannot create {}", out.display())))?;
     let state_dir = out.join("state");
@@ -564,6 +611,7 @@ pub async fn run(
     // Vehicle and guidance each get a thread and a runtime of their own, as separate
     // processes would, so neither's work delays the other's clock.
     let vcfg = cfg.clone();
+    let vflow = flow.clone();
     let vfaults = opts.faults.clone();
     let vstop = stopped(stop_rx.clone());
     let (gcs_eps, comp_port) = (gcs_eps, companion_port);
@@ -571,27 +619,30 @@ pub async fn run(
         own_runtime().block_on(async move {
             let mut gcs_links = Vec::new();
             for e in gcs_eps {
-                gcs_links.push(UdpLink::bind(e).await?);
+                gcs_links.push(UdpLink::bind(e).await.map_err(io("vehicle link"))?);
             }
-            let companion = UdpLink::bind(local(&format!("udpin:127.0.0.1:{comp_port}"))).await?;
+            let companion = UdpLink::bind(local(&format!("udpin:127.0.0.1:{comp_port}")))
+                .await
+                .map_err(io("vehicle link"))?;
             let links = Links {
                 gcs: gcs_links,
                 companion: Some(companion),
             };
+            // No state directory: every run starts without a stored mission.
             let options = RunOptions {
                 late_after_s: vcfg.mpc.dt * vcfg.frames.time_scale_s,
                 faults: vfaults,
-                sys: node::SYS,
+                ..Default::default()
             };
             let vehicle = vcfg.vehicle_config();
-            Ok::<_, std::io::Error>(
-                node::run(&vcfg.flow, &vehicle, links, Some(vt), options, vstop).await,
-            )
+            flowguide_vehicle::run(&vflow, &vehicle, links, Some(vt), options, vstop)
+                .await
+                .map_err(|e| RunError::Other(e.to_string()))
         })
     });
 
     let store = Store::open(&state_dir).map_err(|e| RunError::Other(e.to_string()))?;
-    let g = Guidance::new(cfg.flow.clone(), &cfg.guidance_config(), Some(store))
+    let g = Guidance::new(flow.clone(), &cfg.guidance_config(), Some(store))
         .map_err(|e| RunError::Other(e.to_string()))?;
     let gstop = stopped(stop_rx.clone());
     let guidance = std::thread::spawn(move || {
@@ -626,13 +677,14 @@ pub async fn run(
         rx,
         id: Identity::new(GCS_SYS, GCS_COMP),
         reached: Vec::new(),
+        current: None,
         statustext: Vec::new(),
         tau_s: 0.0,
     };
     let flown = fly(&mut gcs, cfg, mission, opts.progress).await;
     let _ = stop_tx.send(true);
     reader.abort();
-    let vreport = join(vehicle, "vehicle")?.map_err(io("vehicle link"))?;
+    let vreport = join(vehicle, "vehicle")??;
     let greport = join(guidance, "guidance")??;
     flown?;
 
@@ -649,7 +701,7 @@ pub async fn run(
         rc.scenario.goal = targets[0];
         rc.scenario.duration = mission.duration;
         simulate(
-            &cfg.flow,
+            &flow,
             &rc.mpc,
             &rc.scenario,
             &NoClock,
@@ -661,7 +713,7 @@ pub async fn run(
     let j_total_ratio = reference
         .as_ref()
         .map(|r| score.summary.j_total / r.j_total);
-    let png = trajectory_png(&cfg.flow, &cfg.mpc, &cfg.scenario, &records)
+    let png = trajectory_png(&flow, &cfg.mpc, &cfg.scenario, &records)
         .map_err(|e| RunError::Other(e.to_string()))?;
     write(&out.join("track.png"), &png)?;
     let summary = MissionSummary {
@@ -671,6 +723,7 @@ pub async fn run(
         guidance: greport.guidance,
         vehicle: vreport,
         reached: gcs.reached.clone(),
+        mission_current: gcs.current,
         statustext: gcs.statustext.clone(),
     };
     let json = serde_json::to_vec_pretty(&summary).expect("summary serializes");
