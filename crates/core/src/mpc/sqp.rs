@@ -173,6 +173,7 @@ impl Sqp {
                 settings.thrust,
                 settings.umax,
                 settings.hessian == Hessian::GaussNewton,
+                &settings.qp,
             ),
             lin: vec![
                 Linearization {
