@@ -2,10 +2,10 @@
 """Driver of scripts/bench-series: times `flowguide ftle --frames K` directly and with each
 composition scheme (whole processes, one after the other on the same machine, best of
 --repeat: the host is shared and noisy), then compares
-every composed frame with the direct one: the distribution of |sigma_composed - sigma_direct|,
-the same away from the ridges (more than 3 nodes from where the direct sigma exceeds half its
-maximum), and how well the ridge regions (sigma > half the maximum) overlap (intersection over
-union)."""
+every composed frame with the direct one: |sigma_composed - sigma_direct| over all nodes of all
+frames (largest, 99th percentile, fraction above 1e-2), the 99th percentile away from the
+ridges (more than 3 nodes from where the direct sigma exceeds half its maximum), and how well
+the ridge regions (sigma > half the maximum) overlap (intersection over union, worst frame)."""
 import argparse
 import os
 import subprocess
@@ -37,16 +37,20 @@ def near_ridges(direct):
     return ridge, near
 
 
+BIG = 1e-2  # an error above this is "off" (a few percent of the field's maximum, 0.44)
+
+
 def compare(comp, direct):
     e = np.abs(comp - direct)
-    rows = []
+    off, iou = [], []
     for k in range(direct.shape[0]):
         ridge, near = near_ridges(direct[k])
         cr = comp[k] > 0.5 * direct[k].max()
-        rows.append((np.median(e[k]), np.percentile(e[k], 95), np.percentile(e[k], 99), e[k].max(),
-                     np.percentile(e[k][~near], 99), e[k][~near].max(),
-                     (cr & ridge).sum() / max((cr | ridge).sum(), 1), np.isfinite(comp[k]).all()))
-    return np.array(rows, dtype=float)
+        off.append(e[k][~near])
+        iou.append((cr & ridge).sum() / max((cr | ridge).sum(), 1))
+    off = np.concatenate(off)
+    return (e.max(), np.percentile(e, 99), (e > BIG).mean(), np.percentile(off, 99), min(iou),
+            bool(np.isfinite(comp).all()))
 
 
 def main():
@@ -59,9 +63,10 @@ def main():
           f"{NX} x {NY}; {os.cpu_count()} cores\n")
     with tempfile.TemporaryDirectory() as d:
         runs = [("direct (`--frames`)", []),
-                ("`--compose` (slide, anchors every 50)", ["--compose"]),
-                ("`--compose --anchor-every 100`", ["--compose", "--anchor-every", "100"]),
+                ("`--compose` (the default: slide, anchors every 50, `--slide-tol 1e-4`)", ["--compose"]),
+                ("`--compose --slide-tol 3e-4`", ["--compose", "--slide-tol", "3e-4"]),
                 ("`--compose --slide-tol 1e-3`", ["--compose", "--slide-tol", "1e-3"]),
+                ("`--compose --slide-tol off`", ["--compose", "--slide-tol", "off"]),
                 ("`--compose doubling`", ["--compose", "doubling"])]
         times, fields = [], []
         for i, (_, extra) in enumerate(runs):
@@ -72,15 +77,12 @@ def main():
         print("|---|---|---|")
         for (name, _), t in zip(runs, times):
             print(f"| {name} | {t:.2f} | {times[0] / t:.1f}x |")
-        print("\n|sigma - direct| over all frames (per-frame statistics: median over frames / worst frame)\n")
-        print("| scheme | median | 95th pct | 99th pct | max | off-ridge 99th pct | off-ridge max | ridge IoU | all finite |")
-        print("|---|---|---|---|---|---|---|---|---|")
-        for (name, _), f in zip(runs[1:], fields[1:]):
-            s = compare(f, fields[0])
-            med, worst = np.median(s, axis=0), s.max(axis=0)
-            iou_worst = s[:, 6].min()
-            cells = [f"{med[c]:.1e} / {worst[c]:.1e}" for c in range(6)]
-            print(f"| {name} | " + " | ".join(cells) + f" | {med[6]:.3f} / {iou_worst:.3f} | {bool(s[:, 7].all())} |")
+        print(f"\n|sigma - direct| over all nodes of all {a.frames} frames\n")
+        print(f"| scheme | direct / this | max | 99th pct | nodes above {BIG:g} | off-ridge 99th pct | ridge IoU (worst frame) | all finite |")
+        print("|---|---|---|---|---|---|---|---|")
+        for (name, _), f, t in zip(runs[1:], fields[1:], times[1:]):
+            mx, p99, big, off99, iou, fin = compare(f, fields[0])
+            print(f"| {name} | {times[0] / t:.1f}x | {mx:.2e} | {p99:.1e} | {100 * big:.2f}% | {off99:.1e} | {iou:.3f} | {fin} |")
 
 
 if __name__ == "__main__":

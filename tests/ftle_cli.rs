@@ -147,7 +147,8 @@ fn composed_frames_land_in_order_with_both_directions() {
     let scheme =
         flowguide_core::lcs::compose::Scheme::Slide(flowguide_core::lcs::compose::SlideSettings {
             anchor_every: 3,
-            tol: None,
+            // The command's default error control is the library's.
+            ..Default::default()
         });
     let fwd = flowguide_core::lcs::compose::collect(&g, &grid, &spec(2.0), scheme);
     let bwd = flowguide_core::lcs::compose::collect(&g, &grid, &spec(-2.0), scheme);

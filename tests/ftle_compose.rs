@@ -120,3 +120,20 @@ fn error_control_falls_back_to_direct_integration() {
         assert!(lp95 <= fp95 && lmax <= fmax, "frame {k}");
     }
 }
+
+/// The default slide (error control on): largest |composed - direct| allowed at any node.
+const DEFAULT_MAX_TOL: f64 = 1e-2;
+
+#[test]
+fn the_default_slide_is_accurate_at_every_node() {
+    let (flow, grid) = setup();
+    let scheme = Scheme::Slide(SlideSettings::default());
+    for duration in [5.0, -5.0] {
+        let s = collect(&flow, &grid, &spec(12, duration), scheme);
+        for (k, f) in s.iter().enumerate() {
+            let direct = ftle(&flow, &grid, k as f64 * 0.1, duration, DEFAULT_STEP);
+            let (_, _, max) = errors(f, &direct);
+            assert!(max < DEFAULT_MAX_TOL, "T {duration} frame {k}: max {max}");
+        }
+    }
+}

@@ -59,9 +59,8 @@ pub struct FtleArgs {
     #[arg(long = "frame-step", default_value_t = 0.1)]
     pub frame_step: f64,
     /// Build the frames by flow-map composition: `slide` (the default when the flag is given
-    /// bare; about 10x faster than direct fields) or `doubling` (closer to direct fields, needs
-    /// |T| a whole number of frame steps). Both need the whole domain; docs/ftle.md gives
-    /// their errors.
+    /// bare) or `doubling` (needs |T| a whole number of frame steps). Both need the whole
+    /// domain; docs/ftle.md gives their speed and errors against direct fields.
     #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "slide")]
     pub compose: Option<ComposeScheme>,
     /// `--compose slide`: integrate every this many frames directly (the rest are slid from
@@ -69,9 +68,10 @@ pub struct FtleArgs {
     #[arg(long = "anchor-every")]
     pub anchor_every: Option<usize>,
     /// `--compose slide` error control: integrate a node directly, not slid, where the
-    /// interpolation error estimate exceeds this (model length; e.g. 1e-3). Default: off.
-    #[arg(long = "slide-tol")]
-    pub slide_tol: Option<f64>,
+    /// interpolation error estimate exceeds this (model length), or `off` (faster, errors of
+    /// several percent on the ridges). Default 1e-4.
+    #[arg(long = "slide-tol", value_parser = parse_tol)]
+    pub slide_tol: Option<Tol>,
     /// Write the first frame's ridges (repelling from the forward field, attracting from the
     /// backward one) to this JSON file.
     #[arg(long)]
@@ -82,6 +82,19 @@ pub struct FtleArgs {
     /// The `.npy` output.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// A `--slide-tol` value: a tolerance, or `off` (`None`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tol(pub Option<f64>);
+
+fn parse_tol(s: &str) -> Result<Tol, String> {
+    if s == "off" {
+        return Ok(Tol(None));
+    }
+    s.parse::<f64>()
+        .map(|v| Tol(Some(v)))
+        .map_err(|e| format!("expected a tolerance or `off`, got `{s}`: {e}"))
 }
 
 /// The composition schemes of `--compose`.
@@ -170,7 +183,11 @@ pub fn run(a: &FtleArgs) -> Result<(), CliError> {
                     anchor_every: a
                         .anchor_every
                         .unwrap_or(flowguide_core::lcs::compose::DEFAULT_ANCHOR_EVERY),
-                    tol: a.slide_tol,
+                    tol: a
+                        .slide_tol
+                        .map_or(Some(flowguide_core::lcs::compose::DEFAULT_SLIDE_TOL), |t| {
+                            t.0
+                        }),
                 },
             ),
             ComposeScheme::Doubling => flowguide_core::lcs::compose::Scheme::Doubling,

@@ -15,8 +15,9 @@
 //! two RK4 steps and one interpolation a node instead of `|T| / step` RK4 steps. Interpolating
 //! the long, stretched map loses accuracy where it folds between nodes (on the ridges) and the
 //! loss is carried from frame to frame, so a frame every `anchor_every` is integrated directly
-//! and the others are slid from the nearest one, forward or backward. Optional error control:
-//! a node whose interpolation error estimate exceeds a tolerance is integrated directly.
+//! and the others are slid from the nearest one, forward or backward. Error control (on by
+//! default, [`DEFAULT_SLIDE_TOL`]): a node whose interpolation error estimate exceeds a
+//! tolerance is integrated directly.
 //!
 //! **Doubling** ([`series`]): with `T = N h`, the `K + N - 1` short maps `S_i` of one frame
 //! step are integrated once and
@@ -62,9 +63,14 @@ pub struct SlideSettings {
     pub anchor_every: usize,
     /// Error control: a node whose interpolation error estimate
     /// ([`Sampler::at_spread`], model length) exceeds this is integrated directly over its
-    /// whole window instead of slid. `None` (the default): every node is slid.
+    /// whole window instead of slid. Default [`DEFAULT_SLIDE_TOL`]; `None`: every node is
+    /// slid (fastest, with errors of several percent on the ridges).
     pub tol: Option<f64>,
 }
+
+/// Default [`SlideSettings::tol`] (model length). `docs/ftle.md` gives the speed and the error
+/// against direct fields at each tolerance (`scripts/bench-series`).
+pub const DEFAULT_SLIDE_TOL: f64 = 1e-4;
 
 /// Default [`SlideSettings::anchor_every`]: at most 25 slides from a directly integrated
 /// frame, 11x faster than direct fields in `docs/ftle.md`. The error depends on the spacing,
@@ -75,7 +81,7 @@ impl Default for SlideSettings {
     fn default() -> Self {
         SlideSettings {
             anchor_every: DEFAULT_ANCHOR_EVERY,
-            tol: None,
+            tol: Some(DEFAULT_SLIDE_TOL),
         }
     }
 }
