@@ -3,7 +3,7 @@
 
 use flowguide_config::Config;
 use flowguide_core::mpc::{Mode, NoClock, Thrust};
-use flowguide_core::sim::{simulate, Run};
+use flowguide_core::sim::{simulate, Feedback, Run};
 
 /// Distance to the goal accepted at the end of an 80-unit run (model lengths).
 const FINAL_ERROR_TOL: f64 = 0.05;
@@ -97,4 +97,61 @@ fn real_time_iteration_runs_without_fallbacks() {
         .skip(1)
         .all(|p| p.status == "real_time" && p.iterations == 1));
     assert!(r.summary.final_error < FINAL_ERROR_TOL);
+}
+
+#[test]
+fn free_thrust_r_zero_runs_and_costs_only_state_error() {
+    // R/Q = 0, the first point of the seed's Fig. 3 grid: thrust costs nothing.
+    let mut cfg = Config::default();
+    cfg.mpc.r_over_q = 0.0;
+    cfg.scenario.duration = 30.0;
+    let r = run(&cfg);
+    assert_eq!(r.summary.fallbacks, 0);
+    assert_eq!(r.summary.j_control, 0.0);
+    assert_eq!(r.summary.j_total, r.summary.j_state);
+    assert!(r.summary.energy > 0.0);
+    for p in &r.records {
+        assert!(p.ux.abs() <= cfg.mpc.umax && p.uy.abs() <= cfg.mpc.umax);
+    }
+}
+
+#[test]
+fn prediction_feedback_plans_from_the_models_own_next_state() {
+    let mut cfg = Config::default();
+    cfg.scenario.duration = 10.0;
+    cfg.validate().unwrap();
+    let told = |feedback| {
+        let mut c = cfg.clone();
+        c.scenario.feedback = feedback;
+        simulate(&c.flow, &c.mpc, &c.scenario, &NoClock, true, &mut |_, _| {})
+    };
+    let own = told(Feedback::Prediction);
+    let closed = told(Feedback::Plant);
+    for w in own.records.windows(2) {
+        let (prev, now) = (&w[0], &w[1]);
+        let (p, q) = (
+            prev.predicted.as_ref().unwrap(),
+            now.predicted.as_ref().unwrap(),
+        );
+        assert_eq!(
+            q[0], p[1],
+            "t = {}: planned from the last prediction",
+            now.t
+        );
+    }
+    for r in &closed.records {
+        assert_eq!(r.predicted.as_ref().unwrap()[0], [r.x, r.y], "t = {}", r.t);
+    }
+    // Either way the records are the plant's: its steps under the applied controls.
+    for w in own.records.windows(2) {
+        let x = flowguide_core::dynamics::step(
+            &cfg.flow,
+            [w[0].x, w[0].y],
+            [w[0].ux, w[0].uy],
+            w[0].t,
+            cfg.mpc.dt,
+            cfg.scenario.plant_substeps,
+        );
+        assert_eq!(x, [w[1].x, w[1].y]);
+    }
 }

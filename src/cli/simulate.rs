@@ -10,7 +10,7 @@ use super::CliError;
 use flowguide_config::Config;
 use flowguide_core::flow::Vec2;
 use flowguide_core::mpc::{Clock, Hessian, Mode, NoClock, Thrust};
-use flowguide_core::sim::simulate;
+use flowguide_core::sim::{simulate, Feedback};
 use flowguide_plot::draw as plot;
 
 /// Arguments of `flowguide simulate`. Every flag overrides the config file's value.
@@ -55,6 +55,10 @@ pub struct SimulateArgs {
     /// RK4 substeps per step in the simulated plant.
     #[arg(long = "plant-substeps")]
     pub plant_substeps: Option<usize>,
+    /// What the MPC plans from: plant (the vehicle's state) or prediction (its own previous
+    /// plan's next state, as the seed's sweep scripts do).
+    #[arg(long)]
+    pub feedback: Option<Feedback>,
     /// sqp (converged every step) or rti (one QP per step).
     #[arg(long)]
     pub mode: Option<Mode>,
@@ -64,6 +68,9 @@ pub struct SimulateArgs {
     /// Solve every QP with Clarabel (skip the active-set shortcut).
     #[arg(long = "no-qp-shortcut")]
     pub no_qp_shortcut: bool,
+    /// Start every solve cold from the drift trajectory (no warm start from the last plan).
+    #[arg(long = "no-warm-start")]
+    pub no_warm_start: bool,
     /// Keep each step's predicted horizon in the JSON.
     #[arg(long)]
     pub predictions: bool,
@@ -120,11 +127,15 @@ pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
     if args.no_qp_shortcut {
         m.qp_shortcut = false;
     }
+    if args.no_warm_start {
+        m.warm_start = false;
+    }
     args.flow.apply(&mut cfg.flow)?;
     set!(cfg.scenario.duration, args.duration);
     set!(cfg.scenario.start, args.start);
     set!(cfg.scenario.goal, args.goal);
     set!(cfg.scenario.plant_substeps, args.plant_substeps);
+    set!(cfg.scenario.feedback, args.feedback);
     cfg.validate()?;
     Ok(cfg)
 }

@@ -4,6 +4,12 @@
 //! true state `x_m`, apply the plan's first control `u_m` for one `dt` (zero-order hold), and
 //! advance the plant by `plant_substeps` RK4 steps of `dx/dt = v(x, t) + u_m`.
 //!
+//! With `feedback = "prediction"` (the seed's sweep scripts: `fixvar("x", 0, var["x", 1])`)
+//! the controller is not told the plant's state: from the second step on it plans from its
+//! own previous plan's predicted next state (its model's RK4 step), and the plant only
+//! records where the controls take the vehicle (falling back to the plant state if the
+//! prediction is not finite).
+//!
 //! Metrics over the `M` steps (model units; `x_m` is the state where `u_m` is applied):
 //!
 //! ```text
@@ -17,6 +23,27 @@ use crate::dynamics::step;
 use crate::flow::{FlowField, Vec2};
 use crate::mpc::{Clock, Controller, MpcSettings, Plan, PlanStatus};
 use crate::validate::{check_min, invalid, InvalidField};
+
+/// The state the controller plans from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Feedback {
+    /// The plant's state (closed loop).
+    Plant,
+    /// The controller's own prediction of it (the seed's sweep scripts).
+    Prediction,
+}
+
+impl std::str::FromStr for Feedback {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "plant" => Ok(Feedback::Plant),
+            "prediction" => Ok(Feedback::Prediction),
+            _ => Err(format!("expected `plant` or `prediction`, got `{s}`")),
+        }
+    }
+}
 
 /// The closed-loop scenario: where the vehicle starts, where it goes, for how long.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -32,6 +59,8 @@ pub struct Scenario {
     pub duration: f64,
     /// RK4 substeps per control step in the simulated plant. Default 10 (1 = the seed's scheme).
     pub plant_substeps: usize,
+    /// What the controller plans from: `plant` (default) or `prediction`.
+    pub feedback: Feedback,
 }
 
 impl Default for Scenario {
@@ -42,6 +71,7 @@ impl Default for Scenario {
             t0: 0.0,
             duration: 80.0,
             plant_substeps: 10,
+            feedback: Feedback::Plant,
         }
     }
 }
@@ -218,6 +248,8 @@ pub fn simulate<F: FlowField + ?Sized>(
     let m_total = sc.steps(s.dt);
     let mut ctl = Controller::new(s, sc.goal);
     let mut x = sc.start;
+    // The state the controller is told.
+    let mut told = sc.start;
     let mut records = Vec::with_capacity(m_total);
     let (mut state_error, mut energy) = (0.0, 0.0);
     let mut solve_ms = Vec::with_capacity(m_total);
@@ -226,7 +258,7 @@ pub fn simulate<F: FlowField + ?Sized>(
     let (mut shortcuts, mut qps) = (0u64, 0u64);
     for m in 0..m_total {
         let t = sc.t0 + m as f64 * s.dt;
-        let plan: Plan = ctl.plan(flow, x, t, clock);
+        let plan: Plan = ctl.plan(flow, told, t, clock);
         let u = plan.first_control();
         let v = flow.velocity(x, t);
         state_error += s.dt * ((x[0] - sc.goal[0]).powi(2) + (x[1] - sc.goal[1]).powi(2));
@@ -256,6 +288,10 @@ pub fn simulate<F: FlowField + ?Sized>(
             predicted_controls: keep_predictions.then(|| plan.u.clone()),
         });
         x = step(flow, x, u, t, s.dt, sc.plant_substeps);
+        told = match (sc.feedback, plan.x.get(1)) {
+            (Feedback::Prediction, Some(p)) if p[0].is_finite() && p[1].is_finite() => *p,
+            _ => x,
+        };
         progress(m + 1, m_total);
     }
     let j_state = s.q * state_error;

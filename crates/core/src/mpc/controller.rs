@@ -1,8 +1,10 @@
 //! The receding-horizon controller: one [`Plan`] per control step.
 //!
 //! Warm start: the previous step's primal-dual solution shifted by one interval
-//! ([`Iterate::shifted`]). With no previous plan (the first step, or after a reset) the solve
-//! starts cold from the drift trajectory and is iterated to convergence in either mode.
+//! ([`Iterate::shifted`]). With no previous plan (the first step, or after a reset) or with
+//! `MpcSettings::warm_start` off, the solve starts cold from the drift trajectory and is
+//! iterated to convergence in either mode. The shifted plan is kept either way: it is the
+//! fallback when a solve fails.
 //!
 //! NaN quarantine: a non-finite measured state or time, a non-finite model evaluation or a
 //! failed QP never panics and never reaches the vehicle: the controller returns the previous
@@ -99,8 +101,9 @@ impl Controller {
             let reason = "measured state or time is not finite";
             return self.fallback(shifted, t, reason, started, clock);
         }
-        let real_time = s.mode == Mode::Rti && shifted.is_some();
-        let mut it = match &shifted {
+        let warm = shifted.as_ref().filter(|_| s.warm_start);
+        let real_time = s.mode == Mode::Rti && warm.is_some();
+        let mut it = match warm {
             Some(w) => {
                 let mut w = w.clone();
                 w.x[0] = x0;

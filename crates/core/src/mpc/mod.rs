@@ -135,6 +135,10 @@ pub struct MpcSettings {
     pub max_iterations: u32,
     /// KKT-residual tolerance of a converged solve (infinity norm). Default 1e-6.
     pub kkt_tol: f64,
+    /// Start each solve from the previous plan shifted by one step (the seed's `saveguess`).
+    /// `false`: every solve starts cold from the drift trajectory, as the first one does (the
+    /// seed's appendix compares both at T_H = 12). Default true.
+    pub warm_start: bool,
 }
 
 impl Default for MpcSettings {
@@ -153,6 +157,7 @@ impl Default for MpcSettings {
             qp_shortcut: true,
             max_iterations: 100,
             kkt_tol: 1e-6,
+            warm_start: true,
         }
     }
 }
@@ -194,7 +199,8 @@ impl MpcSettings {
             ));
         }
         check_min("mpc.q", self.q, 0.0, true)?;
-        check_min("mpc.r_over_q", self.r_over_q, 0.0, true)?;
+        // R = 0 (free thrust) is the first point of the seed's Fig. 3 grid.
+        check_min("mpc.r_over_q", self.r_over_q, 0.0, false)?;
         check_min("mpc.q_terminal", self.q_terminal, 0.0, false)?;
         check_min("mpc.umax", self.umax, 0.0, true)?;
         if self.model_substeps == 0 || self.model_substeps > 1000 {
@@ -305,6 +311,7 @@ mod tests {
         assert_eq!(bad(|s| s.horizon = 0.05), "mpc.horizon");
         assert_eq!(bad(|s| s.umax = 0.0), "mpc.umax");
         assert_eq!(bad(|s| s.r_over_q = f64::NAN), "mpc.r_over_q");
+        assert_eq!(bad(|s| s.r_over_q = -1.0), "mpc.r_over_q");
         assert_eq!(bad(|s| s.model_substeps = 0), "mpc.model_substeps");
     }
 }
