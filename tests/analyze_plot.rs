@@ -63,6 +63,50 @@ fn a_run_is_analysed_into_approach_orbit_histograms_and_lcs() {
     assert_eq!(lcs["ftle_forward"].as_array().unwrap().len(), 400);
     let p = lcs["repelling_alignment"]["p_value"].as_f64().unwrap();
     assert!(p > 0.0 && p <= 1.0);
+    assert_eq!(lcs["measure"], "stretch");
+    // The settled half of the run against the ridges' intersections.
+    let st = &a["station"];
+    assert_eq!(st["steps"], 200);
+    assert!(st["median_distance"].as_f64().unwrap() >= 0.0);
+    assert!(a.get("split").is_none());
+
+    // Against the R/Q = 2 run, which loops around the right gyre: the two part.
+    let other = dir.path().join("other.json");
+    ok(&flowguide(&[
+        "simulate",
+        "--horizon",
+        "4",
+        "--r-over-q",
+        "2",
+        "--duration",
+        "40",
+        "--no-timing",
+        "--out",
+        s(&other),
+    ]));
+    ok(&flowguide(&[
+        "analyze",
+        s(&run),
+        "--lcs",
+        "--ftle-nx",
+        "81",
+        "--ftle-ny",
+        "41",
+        "--frame-step",
+        "1",
+        "--against",
+        s(&other),
+        "--out",
+        s(&out),
+    ]));
+    let a: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let sp = &a["split"];
+    assert!(sp["t_split"].as_f64().unwrap() > 0.0, "{sp}");
+    for kind in ["repelling", "attracting"] {
+        let f = sp[kind]["fraction"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&f), "{sp}");
+    }
 }
 
 #[test]

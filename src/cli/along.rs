@@ -83,6 +83,7 @@ pub fn run(a: &AlongArgs) -> Result<(), CliError> {
         nx: a.nx,
         ny: a.ny,
         frame_step: a.frame_step,
+        measure: flowguide_core::lcs::ftle::Measure::Exponent,
     };
     let span = (traj[0].0, traj[traj.len() - 1].0);
     let series = super::analyze::series_over(&flow, span, &lcs, a.step)?;

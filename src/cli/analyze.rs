@@ -4,9 +4,12 @@
 //! (`flowguide sweep --out`, JSON lines, by the `.jsonl` extension).
 //!
 //! For a run: the approach ([`flowguide_core::analysis::trajectory`]), the settled orbit and energy
-//! spectrum ([`flowguide_core::analysis::orbit`]), the histograms ([`flowguide_core::analysis::histogram`]) and,
-//! with `--lcs`, forward / backward FTLE along the run, its ridge crossings and the alignment of
-//! energy spikes with repelling crossings ([`flowguide_core::analysis::lcs`]).
+//! spectrum ([`flowguide_core::analysis::orbit`]), the histograms and thrust use
+//! ([`flowguide_core::analysis::histogram`]) and, with `--lcs`, forward / backward FTLE along
+//! the run, its ridge crossings, the alignment of energy spikes with repelling crossings
+//! ([`flowguide_core::analysis::lcs`]), the settled orbit against the ridges' intersections
+//! ([`flowguide_core::analysis::station`]) and, with `--against OTHER.json`, what lies between
+//! the two runs where they part ([`flowguide_core::analysis::split`]).
 //! For a sweep: the study ([`flowguide_core::analysis::study`]).
 
 use std::path::{Path, PathBuf};
@@ -20,21 +23,28 @@ use flowguide_config::{check_min, Config};
 use flowguide_core::analysis::histogram::{histograms, Histograms};
 use flowguide_core::analysis::lcs::{alignment, AlignSettings, Alignment};
 use flowguide_core::analysis::orbit::{orbit, Orbit, OrbitSettings};
-use flowguide_core::analysis::study::{study, Study};
+use flowguide_core::analysis::split::{split, Split, SplitSettings};
+use flowguide_core::analysis::station::{station, Station, StationSettings};
+use flowguide_core::analysis::study::{study, Convention, Study};
 use flowguide_core::analysis::trajectory::{approach, Approach, ApproachSettings};
 use flowguide_core::flow::FlowField;
 use flowguide_core::lcs::along::{self, crossings, Crossing};
-use flowguide_core::lcs::ftle::{validate_times, Grid, DEFAULT_STEP};
+use flowguide_core::lcs::ftle::{validate_times, Grid, Measure, DEFAULT_STEP};
 use flowguide_core::lcs::ridges::RidgeSettings;
 use flowguide_core::sim::{StepRecord, Summary};
 
 /// The FTLE series computed along a run (for `--lcs` and the figures).
 #[derive(Debug, Clone, Args)]
 pub struct LcsArgs {
-    /// FTLE integration time |T| (both directions). The default, half a gyre period, gives
-    /// few clean ridges; |T| = 15 gives a finely filamented field with many more crossings.
-    #[arg(long = "ftle-duration", default_value_t = 5.0)]
+    /// FTLE integration time |T| (both directions). Default 15, the seed's code's
+    /// (`ftle_calc.py`); |T| = 5, half a gyre period, gives fewer, cleaner ridges.
+    #[arg(long = "ftle-duration", default_value_t = 15.0)]
     pub ftle_duration: f64,
+    /// The field whose ridges count: `stretch` (the seed's code: lambda_max / |T| min-max
+    /// normalised, so the half-maximum ridge threshold keeps only the strongest ridges) or
+    /// `exponent` (the seed's equation, sigma = ln sqrt(lambda_max) / |T|).
+    #[arg(long = "ftle-measure", default_value = "stretch")]
+    pub measure: Measure,
     /// FTLE grid nodes in x.
     #[arg(long = "ftle-nx", default_value_t = 201)]
     pub nx: usize,
@@ -56,6 +66,14 @@ pub struct AnalyzeArgs {
     pub lcs: bool,
     #[command(flatten)]
     pub ftle: LcsArgs,
+    /// With `--lcs`: a second run document (same steps) to compare with: where the two part,
+    /// which ridges lie between them.
+    #[arg(long, requires = "lcs")]
+    pub against: Option<PathBuf>,
+    /// The sums a sweep's study reads: `squared` (sum |x - g|^2 dt, sum |u|^2 dt, j_total)
+    /// or `authors` (the seed's code: sum |x - g| dt, sum |u| dt and their weighted total).
+    #[arg(long, default_value = "squared")]
+    pub metric: Convention,
     /// Histogram bins.
     #[arg(long, default_value_t = 30)]
     pub bins: usize,
@@ -164,6 +182,7 @@ pub fn series_over<F: FlowField + ?Sized>(
             frames,
             dur,
             step,
+            a.measure,
             &rs,
             &mut || bar.inc(1),
         )
@@ -182,6 +201,7 @@ pub struct LcsReport {
     /// Forward / backward FTLE at each step's position and time.
     pub ftle_forward: Vec<f64>,
     pub ftle_backward: Vec<f64>,
+    pub measure: Measure,
     pub crossings: Vec<Crossing>,
     /// Energy spikes against repelling-ridge crossings.
     pub repelling_alignment: Alignment,
@@ -196,6 +216,17 @@ pub struct RunAnalysis {
     pub histograms: Histograms,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lcs: Option<LcsReport>,
+    /// With `--lcs`: the settled orbit against the intersections of repelling and attracting
+    /// ridges.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub station: Option<Station>,
+    /// With `--lcs --against`: where the two runs part and which ridges lie between them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub split: Option<Split>,
+}
+
+fn track(records: &[StepRecord]) -> Vec<(f64, f64, f64)> {
+    records.iter().map(|r| (r.t, r.x, r.y)).collect()
 }
 
 /// The LCS report of a run.
@@ -204,7 +235,7 @@ pub fn lcs_report(
     series: &[along::FieldSeries; 2],
     a: &LcsArgs,
 ) -> LcsReport {
-    let traj: Vec<(f64, f64, f64)> = records.iter().map(|r| (r.t, r.x, r.y)).collect();
+    let traj = track(records);
     let mut all = crossings(&traj, &series[0], "repelling");
     let rep: Vec<f64> = all.iter().map(|c| c.t).collect();
     all.extend(crossings(&traj, &series[1], "attracting"));
@@ -223,25 +254,54 @@ pub fn lcs_report(
             .iter()
             .map(|&(t, x, y)| series[1].sample(x, y, t))
             .collect(),
+        measure: a.measure,
         crossings: all,
         repelling_alignment: alignment(&t, &e, &rep, &AlignSettings::default()),
     }
 }
 
-/// The whole analysis of a run document.
+/// The whole analysis of a run document (with `other`, the split of the two under `--lcs`).
 pub fn analyze_run(
     doc: &RunDoc,
+    other: Option<&RunDoc>,
     lcs: Option<&LcsArgs>,
     bins: usize,
 ) -> Result<RunAnalysis, CliError> {
     let cfg = &doc.config;
-    let lcs = match lcs {
-        Some(a) => {
-            let s = run_series(cfg, &doc.records, a)?;
-            Some(lcs_report(&doc.records, &s, a))
+    let orbit = orbit(
+        &doc.records,
+        cfg.scenario.goal,
+        cfg.flow.forcing_omega(),
+        &OrbitSettings::default(),
+    );
+    let (mut report, mut near, mut parted) = (None, None, None);
+    if let Some(a) = lcs {
+        let mut span = (doc.records[0].t, doc.records[doc.records.len() - 1].t);
+        if let Some(o) = other {
+            span.0 = span.0.min(o.records[0].t);
+            span.1 = span.1.max(o.records[o.records.len() - 1].t);
         }
-        None => None,
-    };
+        let s = series_over(&cfg.flow, span, a, DEFAULT_STEP)?;
+        let traj = track(&doc.records);
+        near = Some(station(
+            &traj,
+            orbit.window_start,
+            cfg.scenario.goal,
+            &s[0],
+            &s[1],
+            &StationSettings::default(),
+        ));
+        parted = other.map(|o| {
+            split(
+                &traj,
+                &track(&o.records),
+                &s[0],
+                &s[1],
+                &SplitSettings::default(),
+            )
+        });
+        report = Some(lcs_report(&doc.records, &s, a));
+    }
     Ok(RunAnalysis {
         summary: doc.summary.clone(),
         approach: approach(
@@ -252,14 +312,11 @@ pub fn analyze_run(
                 ..Default::default()
             },
         ),
-        orbit: orbit(
-            &doc.records,
-            cfg.scenario.goal,
-            cfg.flow.forcing_omega(),
-            &OrbitSettings::default(),
-        ),
+        orbit,
         histograms: histograms(&doc.records, bins, cfg.mpc.umax),
-        lcs,
+        lcs: report,
+        station: near,
+        split: parted,
     })
 }
 
@@ -278,7 +335,7 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
     }
     let bytes = if a.input.extension().is_some_and(|e| e == "jsonl") {
         let rows = read_sweep_rows(&a.input)?;
-        let s: Study = study(&rows);
+        let s: Study = study(&rows, a.metric);
         println!(
             "{} rows ({} failed): {} fronts, {} knees, {} bifurcations along R/Q, {} along T_H",
             s.rows,
@@ -297,7 +354,8 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
         serde_json::to_vec_pretty(&s)
     } else {
         let doc = read_run(&a.input)?;
-        let r = analyze_run(&doc, a.lcs.then_some(&a.ftle), a.bins)?;
+        let other = a.against.as_deref().map(read_run).transpose()?;
+        let r = analyze_run(&doc, other.as_ref(), a.lcs.then_some(&a.ftle), a.bins)?;
         println!(
             "approach {} (turns {:.2}), orbit period {} ({}), radius {:.3}{}",
             r.approach.class,
@@ -319,6 +377,28 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
                 ))
                 .unwrap_or_default()
         );
+        if let Some(st) = &r.station {
+            println!(
+                "settled orbit: median {:.3} from a ridge intersection ({:.0}% within {}), the goal {:.3}, shifted baseline {:.3} (p = {:.3})",
+                st.median_distance,
+                100.0 * st.within_fraction,
+                StationSettings::default().radius,
+                st.goal_median_distance,
+                st.baseline_median_distance,
+                st.p_value
+            );
+        }
+        if let Some(sp) = &r.split {
+            println!(
+                "split at t = {}: a repelling ridge between the runs {:.0}% of the next {} (chance {:.0}%), an attracting one {:.0}% (chance {:.0}%)",
+                sp.t_split.map(|t| format!("{t:.1}")).unwrap_or_else(|| "never".into()),
+                100.0 * sp.repelling.fraction,
+                SplitSettings::default().follow,
+                100.0 * sp.repelling.chance,
+                100.0 * sp.attracting.fraction,
+                100.0 * sp.attracting.chance
+            );
+        }
         serde_json::to_vec_pretty(&r)
     }
     .map_err(|e| CliError::Other(format!("cannot encode JSON: {e}")))?;

@@ -4,16 +4,17 @@
 //!
 //! | figure | seed | what it shows |
 //! |---|---|---|
-//! | `rq` | Fig. 3, appendix | trajectories for several R/Q at one horizon, coloured by `|u|^2`; cost against R/Q |
+//! | `rq` | Fig. 3, appendix | trajectories for several R/Q at one horizon, coloured by `|u|^2`; cost against R/Q (linear axis on a linear grid) |
 //! | `horizon` | Fig. 4 | trajectories for several horizons at one R/Q; cost against T_H |
 //! | `ridge` | Fig. 5 | the energy spike at a repelling-ridge crossing, with the prediction bundle |
 //! | `orbit` | Fig. 6 | the settled orbit and the amplitude spectrum of `|u|^2` |
 //! | `frequency` | Fig. 7 | settled orbits at several gyre frequencies |
-//! | `pareto` | Fig. 8 | energy against state error per horizon (and per frequency), fronts, break points |
+//! | `pareto` | Fig. 8 | energy against state error per horizon (a panel per other swept value), fronts, break points, ringed runs |
 //! | `histograms` | Fig. 9, appendix | `|u|` vs `|v|`, headings, `u_x` vs `v_x`, `u_y` vs `v_y` |
 //! | `animation` | Fig. 1 | GIF: the run over the moving FTLE field with the predicted horizon |
 //!
-//! Axes are model units (x east, y north); energy is `|u|^2`; costs are the run's `J`.
+//! Axes are model units (x east, y north); trajectories are coloured by `|u|^2`; costs and
+//! fronts are in the `--metric` convention (`squared`, or the seed's code's `authors` sums).
 
 use std::path::PathBuf;
 
@@ -27,9 +28,9 @@ use super::CliError;
 use flowguide_config::Config;
 use flowguide_core::analysis::histogram::{histograms, Pair};
 use flowguide_core::analysis::orbit::{amplitude_spectrum, orbit, OrbitSettings};
-use flowguide_core::analysis::pareto::{front, knee};
+use flowguide_core::analysis::pareto::{front, knee, KneeAxes};
 use flowguide_core::analysis::row::{ParamValue, Row};
-use flowguide_core::analysis::study::points_of;
+use flowguide_core::analysis::study::{points_of, Convention};
 use flowguide_core::analysis::study::{HORIZON, R_OVER_Q};
 use flowguide_core::flow::FlowField;
 use flowguide_core::mpc::NoClock;
@@ -72,9 +73,23 @@ pub struct Common {
     /// TOML config (defaults: the paper's).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Start every MPC solve cold (no warm start from the last plan).
+    #[arg(long = "no-warm-start")]
+    pub no_warm_start: bool,
     /// Output image.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+impl Common {
+    /// The base config of the figure's runs.
+    fn base(&self) -> Result<Config, CliError> {
+        let mut c = super::load_config(self.config.as_deref())?;
+        if self.no_warm_start {
+            c.mpc.warm_start = false;
+        }
+        Ok(c)
+    }
 }
 
 #[derive(Debug, Clone, Args)]
@@ -91,6 +106,9 @@ pub struct RqArgs {
     /// Sweep rows for the cost panel (else the panels' own runs are used).
     #[arg(long)]
     pub sweep: Option<PathBuf>,
+    /// The costs drawn: `squared` or `authors` (the seed's code's sums of magnitudes).
+    #[arg(long, default_value = "squared")]
+    pub metric: Convention,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -107,6 +125,9 @@ pub struct HorizonArgs {
     /// Sweep rows for the cost panel (else the panels' own runs are used).
     #[arg(long)]
     pub sweep: Option<PathBuf>,
+    /// The costs drawn: `squared` or `authors` (the seed's code's sums of magnitudes).
+    #[arg(long, default_value = "squared")]
+    pub metric: Convention,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -154,9 +175,34 @@ pub struct FrequencyArgs {
 pub struct ParetoArgs {
     /// Sweep rows (JSON lines).
     pub sweep: PathBuf,
+    /// Only these horizons (default: every horizon of the sweep).
+    #[arg(long, value_delimiter = ',')]
+    pub horizons: Vec<f64>,
+    /// Runs to ring, as T_H:R/Q (the row of that horizon with the nearest R/Q), e.g.
+    /// `2:1.905,2:14.45,2:75.86` (the seed's Fig. 8).
+    #[arg(long, value_delimiter = ',', value_parser = parse_pair)]
+    pub highlight: Vec<(f64, f64)>,
+    /// The sums on the axes: `squared` (log energy) or `authors` (linear, as the seed's Fig. 8).
+    #[arg(long, default_value = "squared")]
+    pub metric: Convention,
     /// Output image.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// `A:B` as two finite numbers.
+fn parse_pair(s: &str) -> Result<(f64, f64), String> {
+    let (x, y) = s
+        .split_once(':')
+        .ok_or_else(|| format!("expected T_H:R/Q, got `{s}`"))?;
+    let num = |v: &str| {
+        v.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|f| f.is_finite())
+            .ok_or_else(|| format!("`{v}` is not a finite number"))
+    };
+    Ok((num(x)?, num(y)?))
 }
 
 #[derive(Debug, Clone, Args)]
@@ -166,8 +212,8 @@ pub struct HistogramArgs {
     pub common: Common,
     #[arg(long, default_value_t = 4.0)]
     pub horizon: f64,
-    /// R/Q of each column.
-    #[arg(long = "r-over-q", value_delimiter = ',', default_values_t = [0.1, 2.0, 15.0, 100.0])]
+    /// R/Q of each column (the seed's most aggressive case is R/Q = 1).
+    #[arg(long = "r-over-q", value_delimiter = ',', default_values_t = [1.0, 2.0, 15.0, 100.0])]
     pub r_over_q: Vec<f64>,
     #[arg(long, default_value_t = 30)]
     pub bins: usize,
@@ -420,21 +466,22 @@ const J_COLOURS: [RGBColor; 3] = [
     RGBColor(214, 39, 40),
 ];
 
-/// `J`, `J_e`, `J_u` against `x(row)` for rows passing `keep`, sorted by x.
-fn cost_series(rows: &[Row], x: &str, keep: impl Fn(&Row) -> bool) -> Vec<Series> {
+/// `J`, `J_e`, `J_u` in `c` against `x(row)` for rows passing `keep`, sorted by x.
+fn cost_series(rows: &[Row], x: &str, c: Convention, keep: impl Fn(&Row) -> bool) -> Vec<Series> {
     let mut pts: Vec<(f64, [f64; 3])> = rows
         .iter()
         .filter(|r| keep(r))
         .filter_map(|r| {
-            let s = r.summary.as_ref()?;
-            Some((r.param(x)?, [s.j_total, s.j_state, s.j_control]))
+            let k = c.costs(r.summary.as_ref()?);
+            Some((r.param(x)?, [k.total, k.j_state, k.j_control]))
         })
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (state, energy) = c.axis_labels();
     [
-        "total cost",
-        "state cost Q sum |x - g|^2 dt",
-        "control cost R sum |u|^2 dt",
+        "total cost".to_string(),
+        format!("Q x {state}"),
+        format!("R x {energy}"),
     ]
     .iter()
     .enumerate()
@@ -448,6 +495,23 @@ fn cost_series(rows: &[Row], x: &str, keep: impl Fn(&Row) -> bool) -> Vec<Series
     .collect()
 }
 
+/// Whether values (of one axis) are better drawn on a log axis: all positive and not evenly
+/// spaced (the seed's Fig. 3 grid R/Q = 0, 1, ..., 99 is linear, its Fig. 8 grid logarithmic).
+fn log_axis(values: &[f64]) -> bool {
+    let mut v: Vec<f64> = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|x, y| near(*x, *y));
+    if v.iter().any(|&x| x <= 0.0) {
+        return false;
+    }
+    if v.len() < 3 {
+        return true;
+    }
+    let d: Vec<f64> = v.windows(2).map(|w| w[1] - w[0]).collect();
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    d.iter().any(|x| (x - mean).abs() > 1e-6 * mean)
+}
+
 fn near(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
 }
@@ -458,7 +522,12 @@ fn same_flow(r: &Row, cfg: &Config) -> bool {
         .is_none_or(|w| cfg.flow.forcing_omega().is_some_and(|o| near(w, o)))
 }
 
-fn runs_series_of(cfgs: &[Config], runs: &[Run], x: impl Fn(&Config) -> f64) -> Vec<Series> {
+fn runs_series_of(
+    cfgs: &[Config],
+    runs: &[Run],
+    c: Convention,
+    x: impl Fn(&Config) -> f64,
+) -> Vec<Series> {
     let rows: Vec<Row> = cfgs
         .iter()
         .zip(runs)
@@ -471,7 +540,7 @@ fn runs_series_of(cfgs: &[Config], runs: &[Run], x: impl Fn(&Config) -> f64) -> 
             error: None,
         })
         .collect();
-    cost_series(&rows, "x", |_| true)
+    cost_series(&rows, "x", c, |_| true)
 }
 
 /// Panels of trajectories (3 a row) above one cost panel.
@@ -507,9 +576,10 @@ type Panels = (Vec<Config>, Vec<Run>, Vec<String>);
 fn panel_runs(
     common: &Common,
     points: &[(f64, f64)],
+    metric: Convention,
     label: impl Fn(&Config) -> String,
 ) -> Result<Panels, CliError> {
-    let base = super::load_config(common.config.as_deref())?;
+    let base = common.base()?;
     let cfgs: Vec<Config> = points
         .iter()
         .map(|&(h, q)| config_for(&base, h, q, None))
@@ -519,11 +589,16 @@ fn panel_runs(
         .iter()
         .zip(&rs)
         .map(|(c, r)| {
-            let f = flowguide_core::analysis::features(&r.records, c.scenario.goal, &c.flow);
+            let f = flowguide_core::analysis::features(
+                &r.records,
+                c.scenario.goal,
+                &c.flow,
+                c.mpc.umax,
+            );
             format!(
                 "{}: J = {:.2}, {}",
                 label(c),
-                r.summary.j_total,
+                metric.costs(&r.summary).total,
                 f.approach.class
             )
         })
@@ -533,11 +608,13 @@ fn panel_runs(
 
 fn fig_rq(a: &RqArgs) -> Result<Vec<u8>, CliError> {
     let points: Vec<(f64, f64)> = a.r_over_q.iter().map(|&q| (a.horizon, q)).collect();
-    let (cfgs, rs, caps) = panel_runs(&a.common, &points, |c| format!("R/Q = {}", c.mpc.r_over_q))?;
+    let (cfgs, rs, caps) = panel_runs(&a.common, &points, a.metric, |c| {
+        format!("R/Q = {}", c.mpc.r_over_q)
+    })?;
     let (series, points) = match &a.sweep {
         Some(p) => {
             let rows = read_sweep_rows(p)?;
-            let s = cost_series(&rows, R_OVER_Q, |r| {
+            let s = cost_series(&rows, R_OVER_Q, a.metric, |r| {
                 r.param(HORIZON).is_some_and(|h| near(h, a.horizon)) && same_flow(r, &cfgs[0])
             });
             if s[0].2.is_empty() {
@@ -549,20 +626,33 @@ fn fig_rq(a: &RqArgs) -> Result<Vec<u8>, CliError> {
             }
             (s, false)
         }
-        None => (runs_series_of(&cfgs, &rs, |c| c.mpc.r_over_q), true),
+        None => (
+            runs_series_of(&cfgs, &rs, a.metric, |c| c.mpc.r_over_q),
+            true,
+        ),
     };
+    let xs: Vec<f64> = series[0].2.iter().map(|p| p.0).collect();
     let title = format!("T_H = {}: cost against R/Q (Q = 1)", a.horizon);
     panels_and_cost(
         &cfgs,
         &rs,
         &caps,
-        (&title, "R/Q", true, series, a.r_over_q.clone(), points),
+        (
+            &title,
+            "R/Q",
+            log_axis(&xs),
+            series,
+            a.r_over_q.clone(),
+            points,
+        ),
     )
 }
 
 fn fig_horizon(a: &HorizonArgs) -> Result<Vec<u8>, CliError> {
     let points: Vec<(f64, f64)> = a.horizons.iter().map(|&h| (h, a.r_over_q)).collect();
-    let (cfgs, rs, caps) = panel_runs(&a.common, &points, |c| format!("T_H = {}", c.mpc.horizon))?;
+    let (cfgs, rs, caps) = panel_runs(&a.common, &points, a.metric, |c| {
+        format!("T_H = {}", c.mpc.horizon)
+    })?;
     let (series, points) = match &a.sweep {
         Some(p) => {
             let rows = read_sweep_rows(p)?;
@@ -572,12 +662,15 @@ fn fig_horizon(a: &HorizonArgs) -> Result<Vec<u8>, CliError> {
                 .filter_map(|r| r.param(R_OVER_Q))
                 .min_by(|x, y| (x - a.r_over_q).abs().total_cmp(&(y - a.r_over_q).abs()))
                 .ok_or_else(|| bad(format!("{}: no mpc.r_over_q in the rows", p.display())))?;
-            let s = cost_series(&rows, HORIZON, |r| {
+            let s = cost_series(&rows, HORIZON, a.metric, |r| {
                 r.param(R_OVER_Q).is_some_and(|q| near(q, nearest)) && same_flow(r, &cfgs[0])
             });
             (s, false)
         }
-        None => (runs_series_of(&cfgs, &rs, |c| c.mpc.horizon), true),
+        None => (
+            runs_series_of(&cfgs, &rs, a.metric, |c| c.mpc.horizon),
+            true,
+        ),
     };
     let title = format!("R/Q = {}: cost against the horizon", a.r_over_q);
     panels_and_cost(
@@ -616,7 +709,7 @@ fn spike_time(records: &[StepRecord], spikes: &[f64], repelling: &[f64], window:
 }
 
 fn fig_ridge(a: &RidgeArgs) -> Result<Vec<u8>, CliError> {
-    let base = super::load_config(a.common.config.as_deref())?;
+    let base = a.common.base()?;
     let cfg = config_for(&base, a.horizon, a.r_over_q, None)?;
     let run = runs(std::slice::from_ref(&cfg), true).remove(0);
     let series = run_series(&cfg, &run.records, &a.ftle)?;
@@ -757,7 +850,7 @@ fn fig_ridge(a: &RidgeArgs) -> Result<Vec<u8>, CliError> {
 }
 
 fn fig_orbit(a: &OrbitArgs) -> Result<Vec<u8>, CliError> {
-    let base = super::load_config(a.common.config.as_deref())?;
+    let base = a.common.base()?;
     let cfg = config_for(&base, a.horizon, a.r_over_q, None)?;
     let run = runs(std::slice::from_ref(&cfg), false).remove(0);
     let s = OrbitSettings::default();
@@ -844,7 +937,7 @@ fn fig_orbit(a: &OrbitArgs) -> Result<Vec<u8>, CliError> {
 }
 
 fn fig_frequency(a: &FrequencyArgs) -> Result<Vec<u8>, CliError> {
-    let base = super::load_config(a.common.config.as_deref())?;
+    let base = a.common.base()?;
     if a.periods.iter().any(|p| !(p.is_finite() && *p > 0.0)) {
         return Err(bad("invalid `--periods`: every period must be > 0"));
     }
@@ -909,16 +1002,48 @@ fn fig_frequency(a: &FrequencyArgs) -> Result<Vec<u8>, CliError> {
     })
 }
 
+/// A row's swept values other than T_H and R/Q, as a panel caption (`flow.omega` as the
+/// gyre period).
+fn panel_caption(r: &Row) -> String {
+    let parts: Vec<String> = r
+        .params
+        .iter()
+        .filter(|(k, _)| k.as_str() != HORIZON && k.as_str() != R_OVER_Q)
+        .map(|(k, v)| match (k.as_str(), v.as_f64()) {
+            ("flow.omega", Some(w)) => format!("gyre period {:.1}", 2.0 * std::f64::consts::PI / w),
+            _ => format!("{k} = {v}"),
+        })
+        .collect();
+    parts.join(", ")
+}
+
 fn fig_pareto(a: &ParetoArgs) -> Result<Vec<u8>, CliError> {
     let rows = read_sweep_rows(&a.sweep)?;
-    let ok: Vec<&Row> = rows.iter().filter(|r| r.summary.is_some()).collect();
+    let keep_h = |h: Option<f64>| {
+        a.horizons.is_empty() || h.is_some_and(|h| a.horizons.iter().any(|&k| near(h, k)))
+    };
+    let ok: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.summary.is_some() && keep_h(r.param(HORIZON)))
+        .collect();
     if ok.is_empty() {
-        return Err(bad(format!("{}: no successful rows", a.sweep.display())));
+        return Err(bad(format!(
+            "{}: no successful rows (at the asked horizons)",
+            a.sweep.display()
+        )));
     }
-    // One panel per gyre frequency (one panel if the sweep does not vary it).
-    let mut omegas: Vec<Option<f64>> = ok.iter().map(|r| r.param("flow.omega")).collect();
-    omegas.sort_by(|x, y| x.unwrap_or(0.0).total_cmp(&y.unwrap_or(0.0)));
-    omegas.dedup_by(|x, y| x.zip(*y).is_none_or(|(p, q)| near(p, q)));
+    let c = a.metric;
+    let log_y = c.knee_axes() == KneeAxes::LogEnergy;
+    let y_of = |e: f64| if log_y { e.max(1e-12).log10() } else { e };
+    // One panel per combination of the other swept values (one panel if there are none).
+    let mut panels: Vec<(String, Vec<&Row>)> = Vec::new();
+    for r in &ok {
+        let cap = panel_caption(r);
+        match panels.iter_mut().find(|(k, _)| *k == cap) {
+            Some((_, v)) => v.push(r),
+            None => panels.push((cap, vec![r])),
+        }
+    }
     let mut horizons: Vec<f64> = ok.iter().filter_map(|r| r.param(HORIZON)).collect();
     horizons.sort_by(f64::total_cmp);
     horizons.dedup_by(|x, y| near(*x, *y));
@@ -933,27 +1058,20 @@ fn fig_pareto(a: &ParetoArgs) -> Result<Vec<u8>, CliError> {
             0.5
         })
     };
-    let cols = omegas.len().min(3);
-    let nrows = omegas.len().div_ceil(cols);
+    let (x_desc, y_desc) = c.axis_labels();
+    let cols = panels.len().min(3);
+    let nrows = panels.len().div_ceil(cols);
     let (pw, ph) = (620u32, 480u32);
     png(pw * cols as u32 + 90, ph * nrows as u32, |root| {
         let (grid, bar) = root.split_horizontally(pw * cols as u32);
-        for (cell, om) in grid.split_evenly((nrows, cols)).iter().zip(&omegas) {
-            let members: Vec<&&Row> = ok
-                .iter()
-                .filter(|r| match (om, r.param("flow.omega")) {
-                    (Some(w), Some(v)) => near(*w, v),
-                    (None, _) => true,
-                    _ => false,
-                })
-                .collect();
+        for (cell, (cap, members)) in grid.split_evenly((nrows, cols)).iter().zip(&panels) {
             let pts: Vec<(f64, f64, f64)> = members
                 .iter()
                 .map(|r| {
-                    let s = r.summary.as_ref().expect("filtered");
+                    let k = c.costs(r.summary.as_ref().expect("filtered"));
                     (
-                        s.state_error,
-                        s.energy.max(1e-12).log10(),
+                        k.state_error,
+                        y_of(k.energy),
                         r.param(HORIZON).unwrap_or(hmin),
                     )
                 })
@@ -965,34 +1083,46 @@ fn fig_pareto(a: &ParetoArgs) -> Result<Vec<u8>, CliError> {
                 y0 = y0.min(y);
                 y1 = y1.max(y);
             }
-            let cap = match om {
-                Some(w) => format!(
-                    "gyre period {:.1}: energy against state error",
-                    2.0 * std::f64::consts::PI / w
-                ),
-                None => "energy against state error (colour: T_H)".into(),
+            let pad = if log_y {
+                0.1
+            } else {
+                0.03 * (y1 - y0).max(1e-9)
+            };
+            let (x0, y0) = if log_y {
+                (x0 * 0.95, y0 - pad)
+            } else {
+                (0.0, 0.0)
+            };
+            let cap = if cap.is_empty() {
+                "energy against state error (colour: T_H)".to_string()
+            } else {
+                format!("{cap}: energy against state error")
             };
             let mut chart = ChartBuilder::on(cell)
                 .caption(cap, ("sans-serif", 16))
                 .margin(8)
                 .x_label_area_size(35)
                 .y_label_area_size(55)
-                .build_cartesian_2d((x0 * 0.95)..(x1 * 1.03), (y0 - 0.1)..(y1 + 0.1))
+                .build_cartesian_2d(x0..(x1 * 1.03), y0..(y1 + pad))
                 .map_err(draw_err)?;
+            let fmt = |v: &f64| {
+                if !log_y {
+                    return format!("{v:.2}");
+                }
+                let e = 10f64.powf(*v);
+                if e >= 0.01 {
+                    format!("{e:.2}")
+                } else {
+                    format!("{e:.0e}")
+                }
+            };
             chart
                 .configure_mesh()
                 .light_line_style(RGBColor(235, 235, 235))
                 .label_style(("sans-serif", 12))
-                .x_desc("state error  sum |x - g|^2 dt")
-                .y_desc("energy  sum |u|^2 dt")
-                .y_label_formatter(&|v| {
-                    let e = 10f64.powf(*v);
-                    if e >= 0.01 {
-                        format!("{e:.2}")
-                    } else {
-                        format!("{e:.0e}")
-                    }
-                })
+                .x_desc(x_desc)
+                .y_desc(y_desc)
+                .y_label_formatter(&fmt)
                 .draw()
                 .map_err(draw_err)?;
             chart
@@ -1004,24 +1134,41 @@ fn fig_pareto(a: &ParetoArgs) -> Result<Vec<u8>, CliError> {
             for &h in &horizons {
                 let group: Vec<&Row> = members
                     .iter()
-                    .map(|r| **r)
+                    .copied()
                     .filter(|r| r.param(HORIZON).is_some_and(|v| near(v, h)))
                     .collect();
-                let f = front(&points_of(&group));
-                let line: Vec<(f64, f64)> = f
-                    .iter()
-                    .map(|p| (p.state_error, p.energy.max(1e-12).log10()))
-                    .collect();
+                let f = front(&points_of(&group, c));
+                let line: Vec<(f64, f64)> =
+                    f.iter().map(|p| (p.state_error, y_of(p.energy))).collect();
                 chart
                     .draw_series(LineSeries::new(line, colour(h).stroke_width(2)))
                     .map_err(draw_err)?;
-                if let Some(k) = knee(&f) {
+                if let Some((k, _)) = knee(&f, c.knee_axes()) {
                     chart
                         .draw_series([Circle::new(
-                            (f[k].state_error, f[k].energy.max(1e-12).log10()),
+                            (f[k].state_error, y_of(f[k].energy)),
                             5,
                             BLACK.stroke_width(2),
                         )])
+                        .map_err(draw_err)?;
+                }
+            }
+            // The asked runs, ringed: the row of that horizon with the nearest R/Q.
+            for &(h, q) in &a.highlight {
+                let hit = members
+                    .iter()
+                    .filter(|r| r.param(HORIZON).is_some_and(|v| near(v, h)))
+                    .min_by(|x, y| {
+                        let d = |r: &Row| (r.param(R_OVER_Q).unwrap_or(f64::NAN) - q).abs();
+                        d(x).total_cmp(&d(y))
+                    });
+                if let Some(r) = hit {
+                    let k = c.costs(r.summary.as_ref().expect("filtered"));
+                    chart
+                        .draw_series([
+                            Circle::new((k.state_error, y_of(k.energy)), 9, BLACK.stroke_width(2)),
+                            Circle::new((k.state_error, y_of(k.energy)), 4, colour(h).filled()),
+                        ])
                         .map_err(draw_err)?;
                 }
             }
@@ -1107,7 +1254,7 @@ fn fig_histograms(a: &HistogramArgs) -> Result<Vec<u8>, CliError> {
     if a.bins == 0 || a.bins > 1000 {
         return Err(bad("invalid `--bins`: must be in 1..=1000"));
     }
-    let base = super::load_config(a.common.config.as_deref())?;
+    let base = a.common.base()?;
     let cfgs: Vec<Config> = a
         .r_over_q
         .iter()
@@ -1138,7 +1285,7 @@ fn fig_histograms(a: &HistogramArgs) -> Result<Vec<u8>, CliError> {
                 &cells[2 * cols + k],
                 &format!(
                     "u_x against v_x ({:.0}% saturated)",
-                    100.0 * h.saturated_fraction
+                    100.0 * h.thrust.saturated_fraction
                 ),
                 &h.east,
                 ("u_x", "v_x"),
@@ -1159,7 +1306,7 @@ fn fig_animation(a: &AnimationArgs) -> Result<Vec<u8>, CliError> {
     if a.every == 0 {
         return Err(bad("invalid `--every`: must be >= 1"));
     }
-    let base = super::load_config(a.common.config.as_deref())?;
+    let base = a.common.base()?;
     let cfg = config_for(&base, a.horizon, a.r_over_q, None)?;
     let run = runs(std::slice::from_ref(&cfg), true).remove(0);
     let series = run_series(&cfg, &run.records, &a.ftle)?;

@@ -232,7 +232,7 @@ impl Sweep {
                     false,
                     &mut |_, _| {},
                 );
-                let f = features(&run.records, cfg.scenario.goal, &cfg.flow);
+                let f = features(&run.records, cfg.scenario.goal, &cfg.flow, cfg.mpc.umax);
                 (run.summary, f)
             }))
             .map_err(|e| {

@@ -5,6 +5,12 @@
 //! Each pair shares its bin edges so the two histograms can be overlaid. Headings are
 //! `atan2(north, east)` in degrees in `(-180, 180]`. Counts are step counts (each step lasts
 //! `dt`).
+//!
+//! [`thrust_use`] condenses the seed's reading of these histograms into numbers: the fraction
+//! of steps with a thrust component at its bound ("rarely uses the maximum control velocity"),
+//! and the angle between the thrust `u` and the flow `v`,
+//! `acos(u . v / (|u| |v|))` in degrees (0: with the flow, 90: across it, 180: against it),
+//! over the steps with thrust (`|u| > THRUST_FLOOR umax`) and flow.
 
 use serde::{Deserialize, Serialize};
 
@@ -62,8 +68,56 @@ pub struct Histograms {
     pub east: Pair,
     /// `u_y` against `v_y`.
     pub north: Pair,
+    pub thrust: ThrustUse,
+}
+
+/// Thrust below this fraction of the bound counts as none (its direction is noise).
+pub const THRUST_FLOOR: f64 = 1e-3;
+
+/// How a run uses its thrust.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ThrustUse {
     /// Fraction of steps with a thrust component at its bound (within 1%): bang-bang use.
     pub saturated_fraction: f64,
+    /// Fraction of steps with thrust (`|u| > THRUST_FLOOR umax`) and flow.
+    pub thrusting_fraction: f64,
+    /// Mean angle between `u` and `v` over those steps (degrees).
+    pub mean_angle_to_flow: f64,
+    /// Fractions of those steps with the angle in `[0, 60)`, `[60, 120]` and `(120, 180]`.
+    pub along_fraction: f64,
+    pub across_fraction: f64,
+    pub against_fraction: f64,
+}
+
+/// The thrust use of `records` for thrust bound `umax`.
+pub fn thrust_use(records: &[StepRecord], umax: f64) -> ThrustUse {
+    let n = records.len().max(1) as f64;
+    let saturated = records
+        .iter()
+        .filter(|r| r.ux.abs().max(r.uy.abs()) >= 0.99 * umax)
+        .count();
+    let angles: Vec<f64> = records
+        .iter()
+        .filter(|r| r.ux.hypot(r.uy) > THRUST_FLOOR * umax && r.vx.hypot(r.vy) > 0.0)
+        .map(|r| {
+            let c = (r.ux * r.vx + r.uy * r.vy) / (r.ux.hypot(r.uy) * r.vx.hypot(r.vy));
+            c.clamp(-1.0, 1.0).acos().to_degrees()
+        })
+        .collect();
+    let k = angles.len().max(1) as f64;
+    let frac = |f: &dyn Fn(f64) -> bool| angles.iter().filter(|&&a| f(a)).count() as f64 / k;
+    ThrustUse {
+        saturated_fraction: saturated as f64 / n,
+        thrusting_fraction: angles.len() as f64 / n,
+        mean_angle_to_flow: if angles.is_empty() {
+            f64::NAN
+        } else {
+            angles.iter().sum::<f64>() / k
+        },
+        along_fraction: frac(&|a| a < 60.0),
+        across_fraction: frac(&|a| (60.0..=120.0).contains(&a)),
+        against_fraction: frac(&|a| a > 120.0),
+    }
 }
 
 /// The histograms of `records` with `bins` bins, for thrust bound `umax`.
@@ -83,10 +137,6 @@ pub fn histograms(records: &[StepRecord], bins: usize, umax: f64) -> Histograms 
         flow: Histogram::of(records.iter().map(g), lo, hi, bins),
     };
     let heading = |n: f64, e: f64| n.atan2(e).to_degrees();
-    let saturated = records
-        .iter()
-        .filter(|r| r.ux.abs().max(r.uy.abs()) >= 0.99 * umax)
-        .count();
     Histograms {
         speed: pair(&|r| r.ux.hypot(r.uy), &|r| r.vx.hypot(r.vy), 0.0, vmax),
         heading: pair(
@@ -97,7 +147,7 @@ pub fn histograms(records: &[StepRecord], bins: usize, umax: f64) -> Histograms 
         ),
         east: pair(&|r| r.ux, &|r| r.vx, -cmax, cmax),
         north: pair(&|r| r.uy, &|r| r.vy, -cmax, cmax),
-        saturated_fraction: saturated as f64 / records.len().max(1) as f64,
+        thrust: thrust_use(records, umax),
     }
 }
 
@@ -128,12 +178,36 @@ mod tests {
             .map(|m| record(m as f64 * 0.1, [0.5, 0.5], [-0.1, 0.0], [0.1, 0.0]))
             .collect();
         let h = histograms(&recs, 20, 0.1);
-        assert_eq!(h.saturated_fraction, 1.0);
+        assert_eq!(h.thrust.saturated_fraction, 1.0);
+        // Thrust straight against the flow.
+        assert_eq!(h.thrust.against_fraction, 1.0);
+        assert!((h.thrust.mean_angle_to_flow - 180.0).abs() < 1e-9);
         // u_x all in the first bin, v_x all in the last.
         assert_eq!(h.east.vehicle.counts[0], 50);
         assert_eq!(h.east.flow.counts[19], 50);
         // Flow heading 0 degrees: the bin holding 0 in (-180, 180) with 20 bins is bin 10.
         assert_eq!(h.heading.flow.counts[10], 50);
         assert_eq!(h.speed.vehicle.counts, h.speed.flow.counts);
+    }
+
+    #[test]
+    fn thrust_across_the_flow_and_idle_steps_are_told_apart() {
+        // 30 steps thrusting north across an eastward flow, 10 with it, 10 idle.
+        let mut recs: Vec<StepRecord> = (0..30)
+            .map(|m| record(m as f64 * 0.1, [0.5, 0.5], [0.0, 0.05], [0.2, 0.0]))
+            .collect();
+        recs.extend(
+            (0..10).map(|m| record(3.0 + m as f64 * 0.1, [0.5, 0.5], [0.1, 0.0], [0.2, 0.0])),
+        );
+        recs.extend(
+            (0..10).map(|m| record(4.0 + m as f64 * 0.1, [0.5, 0.5], [0.0, 0.0], [0.2, 0.0])),
+        );
+        let u = thrust_use(&recs, 0.1);
+        assert_eq!(u.thrusting_fraction, 0.8);
+        assert_eq!(u.across_fraction, 0.75);
+        assert_eq!(u.along_fraction, 0.25);
+        assert_eq!(u.against_fraction, 0.0);
+        assert!((u.mean_angle_to_flow - 67.5).abs() < 1e-9, "{u:?}");
+        assert_eq!(u.saturated_fraction, 0.2);
     }
 }

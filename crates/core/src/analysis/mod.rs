@@ -12,6 +12,8 @@
 //! | [`trajectory`] | how a run reaches the goal: turns around the right gyre, time to reach |
 //! | [`orbit`] | the settled orbit around the goal: period, radius, locking, energy spectrum |
 //! | [`lcs`] | energy spikes against repelling-ridge crossings, with a shifted-time baseline |
+//! | [`station`] | the settled orbit against the points where repelling and attracting ridges cross |
+//! | [`split`] | two diverging runs: the ridges that lie between them after they part |
 //! | [`histogram`] | distributions of thrust against flow (magnitude, heading, components) |
 //! | [`row`] | one sweep row: swept values, summary and features, or the point's error |
 //! | [`study`] | a sweep's rows as fronts, bifurcations along R/Q and T_H, horizon scores |
@@ -22,6 +24,8 @@ pub mod lcs;
 pub mod orbit;
 pub mod pareto;
 pub mod row;
+pub mod split;
+pub mod station;
 pub mod study;
 pub mod trajectory;
 
@@ -30,20 +34,31 @@ use serde::{Deserialize, Serialize};
 use crate::flow::FlowField;
 use crate::sim::StepRecord;
 
+/// The median of `v` (NaN if empty).
+pub(crate) fn median(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        crate::sim::Spread::of(v).median
+    }
+}
+
 /// Per-run features written into every sweep row: enough to classify and compare runs
 /// without keeping their trajectories.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunFeatures {
     pub approach: trajectory::Approach,
     pub orbit: orbit::Orbit,
+    pub thrust: histogram::ThrustUse,
 }
 
 /// The features of one run towards `goal` in `flow` (its forcing frequency and eddy centre,
-/// where it has them).
+/// where it has them) with thrust bound `umax`.
 pub fn features<F: FlowField + ?Sized>(
     records: &[StepRecord],
     goal: [f64; 2],
     flow: &F,
+    umax: f64,
 ) -> RunFeatures {
     let approach = trajectory::ApproachSettings {
         centre: flow.eddy_centre(),
@@ -57,5 +72,6 @@ pub fn features<F: FlowField + ?Sized>(
             flow.forcing_omega(),
             &orbit::OrbitSettings::default(),
         ),
+        thrust: histogram::thrust_use(records, umax),
     }
 }

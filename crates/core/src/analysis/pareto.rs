@@ -5,9 +5,16 @@
 //! state error (so decreasing energy).
 //!
 //! The break point is the knee of the front: with both coordinates scaled to `[0, 1]` over the
-//! front and energy on a log10 axis (the seed's fronts span decades of energy), the point
-//! farthest below the chord from the front's first to its last point. Past it, state error
-//! grows fast for little energy saved.
+//! front (energy on a log10 axis, as our squared sums span decades, or linear, as the seed's
+//! Fig. 8 draws its sums of magnitudes), the point farthest below the chord from the front's
+//! first to its last point. Past it, state error grows fast for little energy saved. Its
+//! depth, the scaled distance `1 - x - y` below the chord (0 for a straight front, towards 1
+//! for a sharp corner), says how evident it is.
+//!
+//! Nearness to a front: a point `p` is `delta` from the front `F` when
+//! `delta = max over f in F of min(p.state_error / f.state_error, p.energy / f.energy) - 1`,
+//! the factor by which some front point beats it in both coordinates at once (0 on the front;
+//! the multiplicative epsilon indicator).
 
 use serde::{Deserialize, Serialize};
 
@@ -43,13 +50,30 @@ pub fn front(points: &[Point]) -> Vec<Point> {
     out
 }
 
-/// Index into `front` of its break point (see the module header); `None` below 3 points.
-pub fn knee(front: &[Point]) -> Option<usize> {
+/// Axes a knee is found on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum KneeAxes {
+    /// Energy on a log10 axis.
+    LogEnergy,
+    /// Both axes linear.
+    Linear,
+}
+
+/// Index into `front` of its break point and its depth (see the module header); `None` below
+/// 3 points or for a front with no point below its chord.
+pub fn knee(front: &[Point], axes: KneeAxes) -> Option<(usize, f64)> {
     if front.len() < 3 {
         return None;
     }
     let floor = 1e-300;
-    let ly: Vec<f64> = front.iter().map(|p| p.energy.max(floor).log10()).collect();
+    let ly: Vec<f64> = front
+        .iter()
+        .map(|p| match axes {
+            KneeAxes::LogEnergy => p.energy.max(floor).log10(),
+            KneeAxes::Linear => p.energy,
+        })
+        .collect();
     let (x0, x1) = (front[0].state_error, front[front.len() - 1].state_error);
     let (y0, y1) = (ly[0], ly[ly.len() - 1]);
     let (sx, sy) = ((x1 - x0).abs().max(floor), (y1 - y0).abs().max(floor));
@@ -63,7 +87,16 @@ pub fn knee(front: &[Point]) -> Option<usize> {
         })
         .filter(|&(_, d)| d > 1e-9)
         .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(i, _)| i)
+}
+
+/// How far `p` is from `front` (see the module header): 0 on it, `0.05` when a front point
+/// is 5% better in both coordinates.
+pub fn distance_to_front(p: &Point, front: &[Point]) -> f64 {
+    front
+        .iter()
+        .map(|f| (p.state_error / f.state_error).min(p.energy / f.energy))
+        .fold(f64::NEG_INFINITY, f64::max)
+        - 1.0
 }
 
 #[cfg(test)]
@@ -109,11 +142,33 @@ mod tests {
         ];
         let f = front(&pts);
         assert_eq!(f.len(), 7);
-        assert_eq!(f[knee(&f).unwrap()].id, 3);
+        let (k, depth) = knee(&f, KneeAxes::LogEnergy).unwrap();
+        assert_eq!(f[k].id, 3);
+        // Scaled over the front (error 1..10, log energy 3..log10 0.5): x = 0.3 / 9,
+        // y = (0 - log10 0.5) / (3 - log10 0.5).
+        let l = 0.5f64.log10();
+        assert!((depth - (1.0 - 0.3 / 9.0 - (-l) / (3.0 - l))).abs() < 1e-12, "{depth}");
         // A straight line (in the scaled axes) has no knee.
         let line: Vec<Point> = (0..5)
             .map(|k| pt(k as f64, 10f64.powi(4 - k), k as usize))
             .collect();
-        assert_eq!(knee(&front(&line)), None);
+        assert_eq!(knee(&front(&line), KneeAxes::LogEnergy), None);
+        // On linear axes the last decades of energy hardly show: the corner moves to id 2
+        // (x = 0.2 / 9, y = 9.5 / 999.5) ahead of id 3 (x = 0.3 / 9, y = 0.5 / 999.5).
+        let lin: Vec<Point> = (0..5)
+            .map(|k| pt(k as f64, 4.0 - k as f64, k as usize))
+            .collect();
+        assert_eq!(knee(&front(&lin), KneeAxes::Linear), None);
+        assert_eq!(f[knee(&f, KneeAxes::Linear).unwrap().0].id, 2);
+    }
+
+    #[test]
+    fn distance_to_a_front_is_the_factor_it_is_beaten_by_in_both() {
+        let f = front(&[pt(1.0, 4.0, 0), pt(2.0, 2.0, 1), pt(4.0, 1.0, 2)]);
+        assert_eq!(distance_to_front(&f[1], &f), 0.0);
+        // (2.2, 2.1) is beaten by (2, 2) by 5% in energy and 10% in error: 5%.
+        assert!((distance_to_front(&pt(2.2, 2.1, 3), &f) - 0.05).abs() < 1e-12);
+        // (3, 3): (2, 2) beats it by 50% in both.
+        assert!((distance_to_front(&pt(3.0, 3.0, 4), &f) - 0.5).abs() < 1e-12);
     }
 }

@@ -1,18 +1,27 @@
 //! A sweep's rows read as the seed's study: Pareto fronts with their break points, bifurcations
-//! along R/Q and along T_H, and how close each horizon comes to the best one.
+//! along R/Q and along T_H, how close each horizon comes to the best one, and to the front of
+//! all horizons.
 //!
 //! Rows are grouped by every swept value except the one varied: fronts and R/Q bifurcations
 //! group by all but `mpc.r_over_q`, T_H bifurcations by all but `mpc.horizon`. The horizon
-//! comparison groups by all but both, and compares horizons at equal R/Q. Rows with an error
-//! are left out (and counted).
+//! comparisons group by all but both: the cost ratio compares horizons at equal R/Q, the
+//! nearness ([`super::pareto::distance_to_front`]) puts each run against the front pooled over
+//! the group's horizons (the seed's "short horizons are often nearly optimal", read on its
+//! Fig. 8), and the knee trend ranks the knees' depths against T_H (Spearman). Rows with an
+//! error are left out (and counted).
+//!
+//! Which sums are the axes (and the cost that jumps) is the [`Convention`]'s, and so are the
+//! axes the knee is found on.
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
 use super::bifurcation::{bifurcations, Bifurcation, JumpSettings, SeqPoint};
-use super::pareto::{front, knee, Point};
+use super::median;
+use super::pareto::{distance_to_front, front, knee, KneeAxes, Point};
 use super::row::{ParamValue, Row};
+use crate::sim::Summary;
 
 pub const R_OVER_Q: &str = "mpc.r_over_q";
 pub const HORIZON: &str = "mpc.horizon";
@@ -32,6 +41,65 @@ fn group_text(k: &BTreeMap<String, ParamValue>) -> String {
     format!("{{{}}}", fields.join(","))
 }
 
+/// A run's scores: the two axes of the fronts, their weighted terms and the cost whose jumps
+/// are bifurcations (`total = j_state + j_control`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Costs {
+    pub state_error: f64,
+    pub energy: f64,
+    pub j_state: f64,
+    pub j_control: f64,
+    pub total: f64,
+}
+
+/// The sums a study reads from each run's summary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Convention {
+    /// The seed's captions and our default: `sum |x - g|^2 dt`, `sum |u|^2 dt`, `j_total`;
+    /// knees on log energy.
+    Squared,
+}
+
+impl Convention {
+    /// A run's costs in this convention.
+    pub fn costs(self, s: &Summary) -> Costs {
+        match self {
+            Convention::Squared => Costs {
+                state_error: s.state_error,
+                energy: s.energy,
+                j_state: s.j_state,
+                j_control: s.j_control,
+                total: s.j_total,
+            },
+        }
+    }
+
+    /// The axes its knees are found on (those its figures draw).
+    pub fn knee_axes(self) -> KneeAxes {
+        match self {
+            Convention::Squared => KneeAxes::LogEnergy,
+        }
+    }
+
+    /// The state-error and energy axes' labels.
+    pub fn axis_labels(self) -> (&'static str, &'static str) {
+        match self {
+            Convention::Squared => ("state error  sum |x - g|^2 dt", "energy  sum |u|^2 dt"),
+        }
+    }
+}
+
+impl std::str::FromStr for Convention {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "squared" => Ok(Convention::Squared),
+            _ => Err(format!("expected `squared`, got `{s}`")),
+        }
+    }
+}
+
 /// The Pareto front of one group.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Front {
@@ -42,6 +110,8 @@ pub struct Front {
     pub front: Vec<FrontPoint>,
     /// The break point, if the front has one.
     pub knee: Option<FrontPoint>,
+    /// Its depth below the front's chord (see [`super::pareto`]).
+    pub knee_depth: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -71,15 +141,44 @@ pub struct HorizonScore {
     pub within_5_percent: f64,
 }
 
+/// How near one horizon's runs come to the front pooled over the group's horizons.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NearFront {
+    pub group: BTreeMap<String, ParamValue>,
+    pub horizon: f64,
+    pub runs: usize,
+    /// Median over the runs of their distance to the pooled front.
+    pub median_distance: f64,
+    /// Fractions of the runs within 5% and 10% of it.
+    pub within_5_percent: f64,
+    pub within_10_percent: f64,
+    /// Median distance over the runs with R/Q < 1 and with R/Q > 10 (NaN if none).
+    pub median_distance_below_1: f64,
+    pub median_distance_above_10: f64,
+}
+
+/// The knees' depths against the horizon within one group.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct KneeTrend {
+    pub group: BTreeMap<String, ParamValue>,
+    /// `(T_H, depth)` of each front with a knee, by horizon (a front without one: depth 0).
+    pub depths: Vec<(f64, f64)>,
+    /// Spearman rank correlation of depth against T_H (negative: deeper for short horizons).
+    pub spearman: f64,
+}
+
 /// Everything `flowguide analyze` says about a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Study {
+    pub convention: Convention,
     pub rows: usize,
     pub failed: usize,
     pub fronts: Vec<Front>,
     pub along_r_over_q: Vec<Along>,
     pub along_horizon: Vec<Along>,
     pub horizons: Vec<HorizonScore>,
+    pub near_front: Vec<NearFront>,
+    pub knee_trend: Vec<KneeTrend>,
 }
 
 type Group<'a> = BTreeMap<String, Vec<&'a Row>>;
@@ -102,7 +201,7 @@ fn groups<'a>(
         .collect()
 }
 
-fn along(rows: &[&Row], varied: &str, s: &JumpSettings) -> Vec<Along> {
+fn along(rows: &[&Row], varied: &str, c: Convention, s: &JumpSettings) -> Vec<Along> {
     groups(rows, &[varied])
         .into_iter()
         .map(|(group, members)| {
@@ -111,7 +210,7 @@ fn along(rows: &[&Row], varied: &str, s: &JumpSettings) -> Vec<Along> {
                 .filter_map(|r| {
                     Some(SeqPoint {
                         param: r.param(varied)?,
-                        j_total: r.summary.as_ref()?.j_total,
+                        j_total: c.costs(r.summary.as_ref()?).total,
                         class: r.features.as_ref()?.approach.class.clone(),
                     })
                 })
@@ -126,27 +225,125 @@ fn along(rows: &[&Row], varied: &str, s: &JumpSettings) -> Vec<Along> {
 }
 
 /// `(state error, energy)` of each row with a summary, `id` = its position in `rows`.
-pub fn points_of(rows: &[&Row]) -> Vec<Point> {
+pub fn points_of(rows: &[&Row], convention: Convention) -> Vec<Point> {
     rows.iter()
         .enumerate()
         .filter_map(|(i, r)| {
-            let s = r.summary.as_ref()?;
+            let c = convention.costs(r.summary.as_ref()?);
             Some(Point {
-                state_error: s.state_error,
-                energy: s.energy,
+                state_error: c.state_error,
+                energy: c.energy,
                 id: i,
             })
         })
         .collect()
 }
 
-/// The study of `rows`.
-pub fn study(rows: &[Row]) -> Study {
+/// Spearman rank correlation (ties get their mean rank); NaN below 3 pairs or with no spread.
+pub fn spearman(pairs: &[(f64, f64)]) -> f64 {
+    fn ranks(v: &[f64]) -> Vec<f64> {
+        let mut idx: Vec<usize> = (0..v.len()).collect();
+        idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+        let mut r = vec![0.0; v.len()];
+        let mut i = 0;
+        while i < idx.len() {
+            let mut j = i;
+            while j + 1 < idx.len() && v[idx[j + 1]] == v[idx[i]] {
+                j += 1;
+            }
+            for &k in &idx[i..=j] {
+                r[k] = 0.5 * (i + j) as f64;
+            }
+            i = j + 1;
+        }
+        r
+    }
+    if pairs.len() < 3 {
+        return f64::NAN;
+    }
+    let rx = ranks(&pairs.iter().map(|p| p.0).collect::<Vec<_>>());
+    let ry = ranks(&pairs.iter().map(|p| p.1).collect::<Vec<_>>());
+    let n = rx.len() as f64;
+    let (mx, my) = (rx.iter().sum::<f64>() / n, ry.iter().sum::<f64>() / n);
+    let cov: f64 = rx.iter().zip(&ry).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let vx: f64 = rx.iter().map(|a| (a - mx).powi(2)).sum();
+    let vy: f64 = ry.iter().map(|b| (b - my).powi(2)).sum();
+    cov / (vx * vy).sqrt()
+}
+
+/// Each horizon's runs against the front pooled over the group's horizons.
+fn near_front(ok: &[&Row], c: Convention) -> Vec<NearFront> {
+    let mut out = Vec::new();
+    for (group, members) in groups(ok, &[HORIZON, R_OVER_Q]) {
+        let pts = points_of(&members, c);
+        let pooled = front(&pts);
+        let mut by_h: BTreeMap<u64, Vec<(f64, f64)>> = BTreeMap::new();
+        for p in &pts {
+            let r = members[p.id];
+            let (Some(h), q) = (r.param(HORIZON), r.param(R_OVER_Q).unwrap_or(f64::NAN)) else {
+                continue;
+            };
+            by_h.entry(h.to_bits())
+                .or_default()
+                .push((q, distance_to_front(p, &pooled)));
+        }
+        for (h, d) in by_h {
+            let all: Vec<f64> = d.iter().map(|x| x.1).collect();
+            let within = |e: f64| all.iter().filter(|&&x| x <= e).count() as f64 / all.len() as f64;
+            let sel = |f: &dyn Fn(f64) -> bool| {
+                median(&d.iter().filter(|x| f(x.0)).map(|x| x.1).collect::<Vec<_>>())
+            };
+            out.push(NearFront {
+                group: group.clone(),
+                horizon: f64::from_bits(h),
+                runs: all.len(),
+                median_distance: median(&all),
+                within_5_percent: within(0.05),
+                within_10_percent: within(0.10),
+                median_distance_below_1: sel(&|q| q < 1.0),
+                median_distance_above_10: sel(&|q| q > 10.0),
+            });
+        }
+    }
+    out
+}
+
+/// The knees' depths against T_H, per group of the fronts' other values.
+fn knee_trend(fronts: &[Front]) -> Vec<KneeTrend> {
+    type Trend = (BTreeMap<String, ParamValue>, Vec<(f64, f64)>);
+    let mut by: BTreeMap<String, Trend> = BTreeMap::new();
+    for f in fronts {
+        let Some(h) = f.group.get(HORIZON).and_then(ParamValue::as_f64) else {
+            continue;
+        };
+        let mut g = f.group.clone();
+        g.remove(HORIZON);
+        by.entry(group_text(&g))
+            .or_insert_with(|| (g, Vec::new()))
+            .1
+            .push((h, f.knee_depth.unwrap_or(0.0)));
+    }
+    by.into_values()
+        .map(|(group, mut depths)| {
+            depths.sort_by(|a, b| a.0.total_cmp(&b.0));
+            KneeTrend {
+                group,
+                spearman: spearman(&depths),
+                depths,
+            }
+        })
+        .collect()
+}
+
+/// The study of `rows` in `convention`.
+pub fn study(rows: &[Row], convention: Convention) -> Study {
+    let c = convention;
     let ok: Vec<&Row> = rows.iter().filter(|r| r.summary.is_some()).collect();
-    let fronts = groups(&ok, &[R_OVER_Q])
+    let fronts: Vec<Front> = groups(&ok, &[R_OVER_Q])
         .into_iter()
         .map(|(group, members)| {
-            let f = front(&points_of(&members));
+            let f = front(&points_of(&members, c));
+            let k = knee(&f, c.knee_axes());
             let fp = |p: &Point| FrontPoint {
                 r_over_q: members[p.id].param(R_OVER_Q).unwrap_or(f64::NAN),
                 state_error: p.state_error,
@@ -156,7 +353,8 @@ pub fn study(rows: &[Row]) -> Study {
             Front {
                 group,
                 points: members.len(),
-                knee: knee(&f).map(|k| fp(&f[k])),
+                knee: k.map(|(i, _)| fp(&f[i])),
+                knee_depth: k.map(|(_, d)| d),
                 front: f.iter().map(fp).collect(),
             }
         })
@@ -168,13 +366,13 @@ pub fn study(rows: &[Row]) -> Study {
         let rq = |r: &Row| r.param(R_OVER_Q).map(f64::to_bits).unwrap_or(0);
         let mut best: BTreeMap<u64, f64> = BTreeMap::new();
         for r in &members {
-            let j = r.summary.as_ref().expect("filtered").j_total;
+            let j = c.costs(r.summary.as_ref().expect("filtered")).total;
             let b = best.entry(rq(r)).or_insert(f64::INFINITY);
             *b = b.min(j);
         }
         let mut by_h: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
         for r in &members {
-            let j = r.summary.as_ref().expect("filtered").j_total;
+            let j = c.costs(r.summary.as_ref().expect("filtered")).total;
             let h = r.param(HORIZON).expect("grouped on it");
             by_h.entry(h.to_bits()).or_default().push(j / best[&rq(r)]);
         }
@@ -192,11 +390,37 @@ pub fn study(rows: &[Row]) -> Study {
         horizons.extend(scores);
     }
     Study {
+        convention,
         rows: rows.len(),
         failed: rows.len() - ok.len(),
+        knee_trend: knee_trend(&fronts),
         fronts,
-        along_r_over_q: along(&ok, R_OVER_Q, &js),
-        along_horizon: along(&ok, HORIZON, &js),
+        along_r_over_q: along(&ok, R_OVER_Q, c, &js),
+        along_horizon: along(&ok, HORIZON, c, &js),
         horizons,
+        near_front: near_front(&ok, c),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spearman_ranks_monotone_reversed_and_tied_data() {
+        let up: Vec<(f64, f64)> = (0..6).map(|k| (k as f64, (k as f64).exp())).collect();
+        assert!((spearman(&up) - 1.0).abs() < 1e-12);
+        let down: Vec<(f64, f64)> = up.iter().map(|&(x, y)| (x, -y)).collect();
+        assert!((spearman(&down) + 1.0).abs() < 1e-12);
+        // Ranks of y: [1.5, 1.5, 0, 3] (ties share 1.5) against x ranks [0, 1, 2, 3].
+        let tied = [(0.0, 2.0), (1.0, 2.0), (2.0, 1.0), (3.0, 5.0)];
+        let r = spearman(&tied);
+        let (rx, ry) = ([0.0, 1.0, 2.0, 3.0], [1.5, 1.5, 0.0, 3.0]);
+        let (mx, my) = (1.5, 1.5);
+        let cov: f64 = (0..4).map(|i| (rx[i] - mx) * (ry[i] - my)).sum();
+        let vx: f64 = rx.iter().map(|a| (a - mx) * (a - mx)).sum();
+        let vy: f64 = ry.iter().map(|b| (b - my) * (b - my)).sum();
+        assert!((r - cov / (vx * vy).sqrt()).abs() < 1e-12, "{r}");
+        assert!(spearman(&tied[..2]).is_nan());
     }
 }

@@ -9,8 +9,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::flow::FlowField;
-use crate::lcs::ftle::{ftle, FtleField, Grid};
-use crate::lcs::ridges::{extract, Ridge, RidgeSettings};
+use crate::lcs::ftle::{ftle, FtleField, Grid, Measure};
+use crate::lcs::ridges::{extract, segment_intersection, Ridge, RidgeSettings};
 
 /// FTLE fields of one direction at evenly spaced start times, with their ridges.
 pub struct FieldSeries {
@@ -24,7 +24,8 @@ pub struct FieldSeries {
 }
 
 /// FTLE fields of `flow` over `duration` (signed: > 0 forward, < 0 backward) at start times
-/// `t0 + k frame_step`, `k = 0..frames`, with their ridges; `progress()` after each field.
+/// `t0 + k frame_step`, `k = 0..frames`, in `measure`, with their ridges; `progress()` after
+/// each field.
 #[allow(clippy::too_many_arguments)]
 pub fn series<F: FlowField + Sync + ?Sized>(
     flow: &F,
@@ -34,13 +35,14 @@ pub fn series<F: FlowField + Sync + ?Sized>(
     frames: usize,
     duration: f64,
     step: f64,
+    measure: Measure,
     ridge_settings: &RidgeSettings,
     progress: &mut dyn FnMut(),
 ) -> FieldSeries {
     let mut fields = Vec::with_capacity(frames);
     let mut ridges = Vec::with_capacity(frames);
     for k in 0..frames {
-        let f = ftle(flow, grid, t0 + k as f64 * frame_step, duration, step);
+        let f = ftle(flow, grid, t0 + k as f64 * frame_step, duration, step).in_measure(measure);
         ridges.push(extract(&f, ridge_settings));
         fields.push(f);
         progress();
@@ -102,21 +104,6 @@ pub struct Crossing {
     pub sigma: f64,
 }
 
-/// Intersection parameters `(s, r)` of segments `p + s (q - p)` and `a + r (b - a)`.
-fn intersect(p: [f64; 2], q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> Option<(f64, f64)> {
-    let d1 = [q[0] - p[0], q[1] - p[1]];
-    let d2 = [b[0] - a[0], b[1] - a[1]];
-    let den = d1[0] * d2[1] - d1[1] * d2[0];
-    if den.abs() < 1e-300 {
-        return None;
-    }
-    let e = [a[0] - p[0], a[1] - p[1]];
-    let s = (e[0] * d2[1] - e[1] * d2[0]) / den;
-    let r = (e[0] * d1[1] - e[1] * d1[0]) / den;
-    // Half-open in both, so a crossing through a shared vertex counts once.
-    ((0.0..1.0).contains(&s) && (0.0..1.0).contains(&r)).then_some((s, r))
-}
-
 /// The crossings of the trajectory `(t, x, y)` with the ridges of `series` (of `kind`).
 pub fn crossings(traj: &[(f64, f64, f64)], series: &FieldSeries, kind: &str) -> Vec<Crossing> {
     let mut out = Vec::new();
@@ -126,7 +113,7 @@ pub fn crossings(traj: &[(f64, f64, f64)], series: &FieldSeries, kind: &str) -> 
         let k = series.nearest(t0);
         for ridge in &series.ridges[k] {
             for (seg, sig) in ridge.points.windows(2).zip(ridge.sigma.windows(2)) {
-                if let Some((s, r)) = intersect([x0, y0], [x1, y1], seg[0], seg[1]) {
+                if let Some((s, r)) = segment_intersection([x0, y0], [x1, y1], seg[0], seg[1]) {
                     out.push(Crossing {
                         t: t0 + s * (t1 - t0),
                         x: x0 + s * (x1 - x0),

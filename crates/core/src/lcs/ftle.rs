@@ -15,6 +15,11 @@
 //! marks repelling structures, backward (`T < 0`) attracting ones. Units: model units; sigma in
 //! 1 / model time.
 //!
+//! The seed's code (`ftle_calc.py`) plots another measure of the same tensor,
+//! [`Measure::Stretch`]: `lambda_max(C) / |T|`, min-max normalised to `[0, 1]` over each field
+//! (dimensionless). It is a monotone function of sigma, so its ridge lines are sigma's; a
+//! threshold at a fraction of its maximum keeps only the strongest of them.
+//!
 //! Speed: drifters are advected in rows (rayon, one task per block of rows). The double gyre
 //! overrides [`FlowField::advect`] with a kernel that evaluates the time terms once per stage
 //! for a whole row and uses a branch-free polynomial `sin(pi z)` / `cos(pi z)`, so the inner
@@ -185,6 +190,52 @@ impl FtleField {
             .copied()
             .filter(|v| v.is_finite())
             .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// What a field's nodes hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Measure {
+    /// `sigma = ln(sqrt(lambda_max)) / |T|`, the seed paper's equation (1 / model time).
+    Exponent,
+    /// `lambda_max / |T|` min-max normalised over the field, the seed's code (`ftle_calc.py`).
+    Stretch,
+}
+
+impl std::str::FromStr for Measure {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "exponent" => Ok(Measure::Exponent),
+            "stretch" => Ok(Measure::Stretch),
+            _ => Err(format!("expected `exponent` or `stretch`, got `{s}`")),
+        }
+    }
+}
+
+impl FtleField {
+    /// The field in `measure` (from sigma, which it holds): [`Measure::Stretch`] maps each
+    /// node to `exp(2 |T| sigma) / |T|` and then `(v - min) / (max - min)` over the finite
+    /// nodes (all 0 on a constant field). Eigenvectors are kept.
+    pub fn in_measure(self, measure: Measure) -> FtleField {
+        match measure {
+            Measure::Exponent => self,
+            Measure::Stretch => {
+                let t = self.duration.abs();
+                let lam: Vec<f64> = self.sigma.iter().map(|s| (2.0 * t * s).exp() / t).collect();
+                let finite = lam.iter().copied().filter(|v| v.is_finite());
+                let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(v), b.max(v))
+                });
+                let span = hi - lo;
+                let sigma = lam
+                    .iter()
+                    .map(|v| if span > 0.0 { (v - lo) / span } else { 0.0 })
+                    .collect();
+                FtleField { sigma, ..self }
+            }
+        }
     }
 }
 
@@ -368,6 +419,26 @@ mod tests {
         let (l, v) = dominant_eigen(2.0, 1.0, 2.0);
         assert!((l - 3.0).abs() < 1e-15);
         assert!((v[0] - v[1]).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_stretch_measure_is_the_normalised_eigenvalue_over_t() {
+        let grid = Grid::over(crate::flow::DoubleGyre::default().domain(), 3, 3);
+        // lambda_max = exp(2 |T| sigma): with |T| = 2 and sigma = ln(lambda) / 4.
+        let lambdas = [1.0, 2.0, 5.0, 3.0, 1.0, 1.0, 9.0, 4.0, 1.0];
+        let f = FtleField {
+            grid,
+            duration: -2.0,
+            sigma: lambdas.iter().map(|l: &f64| l.ln() / 4.0).collect(),
+            xi: vec![[1.0, 0.0]; 9],
+        };
+        let g = f.clone().in_measure(Measure::Stretch);
+        for (v, l) in g.sigma.iter().zip(lambdas) {
+            // (l / 2 - 1 / 2) / (9 / 2 - 1 / 2)
+            assert!((v - (l - 1.0) / 8.0).abs() < 1e-12, "{v} for lambda {l}");
+        }
+        assert_eq!(g.xi, f.xi);
+        assert_eq!(f.clone().in_measure(Measure::Exponent), f);
     }
 
     #[test]

@@ -14,6 +14,10 @@
 //! (marching squares); polylines shorter than `min_points` are dropped; the border rows and
 //! columns, with no second derivatives, carry none. Forward-time fields
 //! give repelling structures, backward-time fields attracting ones.
+//!
+//! Geometry on ridges: whether a segment crosses one ([`segment_crosses`]), and the points where
+//! a repelling and an attracting ridge cross ([`intersections`]), by segment intersection with
+//! bounding boxes of runs of [`CHUNK`] segments.
 
 use std::collections::HashMap;
 
@@ -210,6 +214,101 @@ pub fn extract(field: &FtleField, s: &RidgeSettings) -> Vec<Ridge> {
     ridges
 }
 
+/// Intersection parameters `(s, r)` of the segments `p + s (q - p)` and `a + r (b - a)`,
+/// half-open in both (`0 <= s, r < 1`), so a crossing through a shared vertex counts once.
+pub fn segment_intersection(
+    p: [f64; 2],
+    q: [f64; 2],
+    a: [f64; 2],
+    b: [f64; 2],
+) -> Option<(f64, f64)> {
+    let d1 = [q[0] - p[0], q[1] - p[1]];
+    let d2 = [b[0] - a[0], b[1] - a[1]];
+    let den = d1[0] * d2[1] - d1[1] * d2[0];
+    if den.abs() < 1e-300 {
+        return None;
+    }
+    let e = [a[0] - p[0], a[1] - p[1]];
+    let s = (e[0] * d2[1] - e[1] * d2[0]) / den;
+    let r = (e[0] * d1[1] - e[1] * d1[0]) / den;
+    ((0.0..1.0).contains(&s) && (0.0..1.0).contains(&r)).then_some((s, r))
+}
+
+/// Segments per bounding box in the ridge geometry.
+pub const CHUNK: usize = 16;
+
+/// `[x_min, y_min, x_max, y_max]` of points.
+fn bbox(points: &[[f64; 2]]) -> [f64; 4] {
+    points.iter().fold(
+        [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ],
+        |b, p| {
+            [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ]
+        },
+    )
+}
+
+fn overlap(a: &[f64; 4], b: &[f64; 4]) -> bool {
+    a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]
+}
+
+/// Runs of at most [`CHUNK`] segments of each ridge (neighbouring runs share a point), with
+/// their bounding boxes.
+fn chunks(ridges: &[Ridge]) -> Vec<([f64; 4], &[[f64; 2]])> {
+    let mut out = Vec::new();
+    for r in ridges {
+        let n = r.points.len();
+        let mut i = 0;
+        while i + 1 < n {
+            let run = &r.points[i..(i + CHUNK + 1).min(n)];
+            out.push((bbox(run), run));
+            i += CHUNK;
+        }
+    }
+    out
+}
+
+/// Whether the segment `p`-`q` crosses any of `ridges`.
+pub fn segment_crosses(p: [f64; 2], q: [f64; 2], ridges: &[Ridge]) -> bool {
+    let b = bbox(&[p, q]);
+    chunks(ridges).iter().any(|(bb, run)| {
+        overlap(&b, bb)
+            && run
+                .windows(2)
+                .any(|w| segment_intersection(p, q, w[0], w[1]).is_some())
+    })
+}
+
+/// The points where a ridge of `a` crosses a ridge of `b`.
+pub fn intersections(a: &[Ridge], b: &[Ridge]) -> Vec<[f64; 2]> {
+    let (ca, cb) = (chunks(a), chunks(b));
+    let mut out = Vec::new();
+    for (ba, ra) in &ca {
+        for (_, rb) in cb.iter().filter(|(bb, _)| overlap(ba, bb)) {
+            for s in ra.windows(2) {
+                for t in rb.windows(2) {
+                    if let Some((u, _)) = segment_intersection(s[0], s[1], t[0], t[1]) {
+                        out.push([
+                            s[0][0] + u * (s[1][0] - s[0][0]),
+                            s[0][1] + u * (s[1][1] - s[0][1]),
+                        ]);
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -242,5 +341,37 @@ mod tests {
         for p in &r[0].points {
             assert!((p[0] + 0.0123 - 1.0).abs() < 2e-3, "{p:?}");
         }
+    }
+
+    fn line(from: [f64; 2], to: [f64; 2], n: usize) -> Ridge {
+        let points: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let w = k as f64 / (n - 1) as f64;
+                [
+                    from[0] + w * (to[0] - from[0]),
+                    from[1] + w * (to[1] - from[1]),
+                ]
+            })
+            .collect();
+        Ridge {
+            sigma: vec![1.0; n],
+            points,
+        }
+    }
+
+    #[test]
+    fn crossing_ridges_meet_once_where_the_lines_cross() {
+        // x = 0.5 + 0.01 against y = 0.3, long enough to span several chunks.
+        let a = [line([0.51, 0.0], [0.51, 1.0], 101)];
+        let b = [
+            line([0.0, 0.3], [2.0, 0.3], 77),
+            line([0.0, 0.9], [0.4, 0.95], 9),
+        ];
+        let p = intersections(&a, &b);
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert!((p[0][0] - 0.51).abs() < 1e-12 && (p[0][1] - 0.3).abs() < 1e-12);
+        assert!(segment_crosses([0.4, 0.5], [0.6, 0.52], &a));
+        assert!(!segment_crosses([0.52, 0.5], [0.6, 0.52], &a));
+        assert!(intersections(&a, &[]).is_empty());
     }
 }
