@@ -11,13 +11,14 @@
 //! prediction is not finite).
 //!
 //! The run's metrics are [`crate::metrics`]'s, with the scenario's goal in force throughout and
-//! each step's energy `dt |u_m|^2`.
+//! each step's energy `dt |u_m|^2`; [`Summary::authors`] holds its sums over magnitudes (the
+//! seed's code's).
 
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::step;
 use crate::flow::{FlowField, Vec2};
-use crate::metrics::{metrics, Metrics, Sample};
+use crate::metrics::{metrics, Magnitudes, Metrics, Sample};
 use crate::mpc::{Clock, Controller, MpcSettings, Plan, PlanStatus};
 use crate::validate::{check_min, invalid, InvalidField};
 
@@ -214,6 +215,8 @@ pub struct Summary {
     /// QPs solved by the active-set shortcut, and all QPs, over the run.
     pub qp_shortcuts_total: u64,
     pub qps_total: u64,
+    /// The seed's code's sums over magnitudes ([`crate::metrics`]).
+    pub authors: Magnitudes,
 }
 
 impl Summary {
@@ -236,6 +239,7 @@ impl Summary {
             qp_iterations_total: 0,
             qp_shortcuts_total: 0,
             qps_total: 0,
+            authors: m.authors,
         }
     }
 }

@@ -59,6 +59,9 @@ pub enum Convention {
     /// The seed's captions and our default: `sum |x - g|^2 dt`, `sum |u|^2 dt`, `j_total`;
     /// knees on log energy.
     Squared,
+    /// The seed's code (its sweep scripts and Fig. 8 axes): `sum |x - g| dt`, `sum |u| dt`
+    /// and `Q sum |x - g| dt + R sum |u| dt` ([`Summary::authors`]); knees on linear axes.
+    Authors,
 }
 
 impl Convention {
@@ -72,6 +75,13 @@ impl Convention {
                 j_control: s.j_control,
                 total: s.j_total,
             },
+            Convention::Authors => Costs {
+                state_error: s.authors.state_error,
+                energy: s.authors.energy,
+                j_state: s.authors.j_state,
+                j_control: s.authors.j_control,
+                total: s.authors.j_total,
+            },
         }
     }
 
@@ -79,6 +89,7 @@ impl Convention {
     pub fn knee_axes(self) -> KneeAxes {
         match self {
             Convention::Squared => KneeAxes::LogEnergy,
+            Convention::Authors => KneeAxes::Linear,
         }
     }
 
@@ -86,6 +97,7 @@ impl Convention {
     pub fn axis_labels(self) -> (&'static str, &'static str) {
         match self {
             Convention::Squared => ("state error  sum |x - g|^2 dt", "energy  sum |u|^2 dt"),
+            Convention::Authors => ("state error  sum |x - g| dt", "energy  sum |u| dt"),
         }
     }
 }
@@ -95,7 +107,8 @@ impl std::str::FromStr for Convention {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "squared" => Ok(Convention::Squared),
-            _ => Err(format!("expected `squared`, got `{s}`")),
+            "authors" => Ok(Convention::Authors),
+            _ => Err(format!("expected `squared` or `authors`, got `{s}`")),
         }
     }
 }
