@@ -15,7 +15,7 @@ const SUM_TOL: f64 = 1e-12;
 fn run(cfg: &Config) -> Run {
     cfg.validate().unwrap();
     simulate(
-        &cfg.flow,
+        cfg.flow.model().unwrap(),
         &cfg.mpc,
         &cfg.scenario,
         &NoClock,
@@ -123,7 +123,7 @@ fn prediction_feedback_plans_from_the_models_own_next_state() {
     let told = |feedback| {
         let mut c = cfg.clone();
         c.scenario.feedback = feedback;
-        simulate(&c.flow, &c.mpc, &c.scenario, &NoClock, true, &mut |_, _| {})
+        simulate(c.flow.model().unwrap(), &c.mpc, &c.scenario, &NoClock, true, &mut |_, _| {})
     };
     let own = told(Feedback::Prediction);
     let closed = told(Feedback::Plant);
@@ -145,7 +145,7 @@ fn prediction_feedback_plans_from_the_models_own_next_state() {
     // Either way the records are the plant's: its steps under the applied controls.
     for w in own.records.windows(2) {
         let x = flowguide_core::dynamics::step(
-            &cfg.flow,
+            cfg.flow.model().unwrap(),
             [w[0].x, w[0].y],
             [w[0].ux, w[0].uy],
             w[0].t,

@@ -47,7 +47,7 @@ def free_port():
 class Sitl:
     """A running vehicle + guidance pair."""
 
-    def __init__(self, tmp, speedup=100, extra_config=""):
+    def __init__(self, tmp, speedup=100, extra_config="", guidance=True):
         if not SITL.exists() or not GUIDE.exists():
             pytest.fail(f"build first: cargo build --profile {PROFILE} --workspace ({SITL} missing)")
         self.tmp = tmp
@@ -60,12 +60,14 @@ class Sitl:
         self.vehicle = None
         self.start_vehicle()
         self.guidance = None
-        self.start_guidance()
+        if guidance:
+            self.start_guidance()
 
     def start_vehicle(self):
         self.vehicle = subprocess.Popen(
             [str(SITL), "--config", str(self.config), "--gcs", f"udpout:127.0.0.1:{self.gcs_port}",
-             "--companion", f"udpin:127.0.0.1:{self.companion_port}", "--tlog", str(self.vehicle_tlog)],
+             "--companion", f"udpin:127.0.0.1:{self.companion_port}", "--tlog", str(self.vehicle_tlog),
+             "--state-dir", str(self.tmp / "vehicle-state")],
             stderr=open(self.tmp / "vehicle.log", "a"))
 
     def start_guidance(self):

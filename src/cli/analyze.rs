@@ -143,7 +143,8 @@ pub fn run_series(
     a: &LcsArgs,
 ) -> Result<[along::FieldSeries; 2], CliError> {
     let span = (records[0].t, records[records.len() - 1].t);
-    series_over(&cfg.flow, span, a, DEFAULT_STEP)
+    let flow = super::load_flow(&mut cfg.clone())?.flow;
+    series_over(&flow, span, a, DEFAULT_STEP)
 }
 
 /// Forward and backward FTLE series (|T| = `a.ftle_duration`, drifter RK4 step `step`) with
@@ -268,10 +269,11 @@ pub fn analyze_run(
     bins: usize,
 ) -> Result<RunAnalysis, CliError> {
     let cfg = &doc.config;
+    let flow = super::load_flow(&mut cfg.clone())?.flow;
     let orbit = orbit(
         &doc.records,
         cfg.scenario.goal,
-        cfg.flow.forcing_omega(),
+        flow.forcing_omega(),
         &OrbitSettings::default(),
     );
     let (mut report, mut near, mut parted) = (None, None, None);
@@ -281,7 +283,7 @@ pub fn analyze_run(
             span.0 = span.0.min(o.records[0].t);
             span.1 = span.1.max(o.records[o.records.len() - 1].t);
         }
-        let s = series_over(&cfg.flow, span, a, DEFAULT_STEP)?;
+        let s = series_over(&flow, span, a, DEFAULT_STEP)?;
         let traj = track(&doc.records);
         near = Some(station(
             &traj,
@@ -308,7 +310,7 @@ pub fn analyze_run(
             &doc.records,
             cfg.scenario.goal,
             &ApproachSettings {
-                centre: cfg.flow.eddy_centre(),
+                centre: flow.eddy_centre(),
                 ..Default::default()
             },
         ),

@@ -84,7 +84,7 @@ pub struct Common {
 impl Common {
     /// The base config of the figure's runs.
     fn base(&self) -> Result<Config, CliError> {
-        let mut c = super::load_config(self.config.as_deref())?;
+        let mut c = super::load_model_config(self.config.as_deref())?;
         if self.no_warm_start {
             c.mpc.warm_start = false;
         }
@@ -238,6 +238,13 @@ pub struct AnimationArgs {
     pub ftle: LcsArgs,
 }
 
+/// The config's analytic flow (`load_model_config` refused any other).
+fn model(c: &Config) -> &flowguide_core::flow::Flow {
+    c.flow
+        .model()
+        .expect("load_model_config refuses a gridded flow")
+}
+
 fn bad(msg: impl Into<String>) -> CliError {
     CliError::Input(msg.into())
 }
@@ -255,7 +262,8 @@ fn config_for(
     if let Some(w) = omega {
         let kind = c.flow.kind();
         c.flow
-            .as_double_gyre_mut()
+            .model_mut()
+            .and_then(|f| f.as_double_gyre_mut())
             .ok_or_else(|| {
                 CliError::Input(format!(
                     "a gyre frequency needs a double-gyre flow, not `{kind}`"
@@ -272,7 +280,7 @@ fn runs(cfgs: &[Config], predictions: bool) -> Vec<Run> {
     cfgs.par_iter()
         .map(|c| {
             simulate(
-                &c.flow,
+                model(c),
                 &c.mpc,
                 &c.scenario,
                 &NoClock,
@@ -327,10 +335,10 @@ fn trajectory_panel<DB: DrawingBackend>(
     emax: f64,
     caption: &str,
 ) -> Result<(), CliError> {
-    let d = cfg.flow.domain();
+    let d = model(cfg).domain();
     let mut chart = domain_chart(area, caption, (d.x_min, d.x_max), (d.y_min, d.y_max))?;
     let t_end = run.records.last().map(|r| r.t + cfg.mpc.dt).unwrap_or(0.0);
-    quiver(&mut chart, &cfg.flow, t_end, 24)?;
+    quiver(&mut chart, model(cfg), t_end, 24)?;
     energy_path(&mut chart, &run.records, emax, 2)?;
     let (s, g) = (cfg.scenario.start, cfg.scenario.goal);
     chart
@@ -519,7 +527,7 @@ fn near(a: f64, b: f64) -> bool {
 /// Rows of a sweep at the config's frequency (if the sweep varies it).
 fn same_flow(r: &Row, cfg: &Config) -> bool {
     r.param("flow.omega")
-        .is_none_or(|w| cfg.flow.forcing_omega().is_some_and(|o| near(w, o)))
+        .is_none_or(|w| model(cfg).forcing_omega().is_some_and(|o| near(w, o)))
 }
 
 fn runs_series_of(
@@ -592,7 +600,7 @@ fn panel_runs(
             let f = flowguide_core::analysis::features(
                 &r.records,
                 c.scenario.goal,
-                &c.flow,
+                model(c),
                 c.mpc.umax,
             );
             format!(
@@ -743,7 +751,7 @@ fn fig_ridge(a: &RidgeArgs) -> Result<Vec<u8>, CliError> {
     let dt = cfg.mpc.dt;
     png(w, h, |root| {
         let (left, right) = root.split_horizontally(900);
-        let d = cfg.flow.domain();
+        let d = model(&cfg).domain();
         let mut chart = domain_chart(
             &left,
             &format!(
@@ -857,7 +865,7 @@ fn fig_orbit(a: &OrbitArgs) -> Result<Vec<u8>, CliError> {
     let o = orbit(
         &run.records,
         cfg.scenario.goal,
-        cfg.flow.forcing_omega(),
+        model(&cfg).forcing_omega(),
         &s,
     );
     let start = run
@@ -869,7 +877,7 @@ fn fig_orbit(a: &OrbitArgs) -> Result<Vec<u8>, CliError> {
     let e: Vec<f64> = settled.iter().map(energy).collect();
     let amp = amplitude_spectrum(&e);
     let n = e.len();
-    let f_g = cfg.flow.forcing_omega().unwrap_or(0.0) / (2.0 * std::f64::consts::PI);
+    let f_g = model(&cfg).forcing_omega().unwrap_or(0.0) / (2.0 * std::f64::consts::PI);
     let spec: Vec<(f64, f64)> = amp
         .iter()
         .enumerate()
@@ -962,7 +970,7 @@ fn fig_frequency(a: &FrequencyArgs) -> Result<Vec<u8>, CliError> {
     png(pw * cols as u32 + 90, ph * rows as u32, |root| {
         let (grid, bar) = root.split_horizontally(pw * cols as u32);
         for ((cell, c), r) in grid.split_evenly((rows, cols)).iter().zip(&cfgs).zip(&rs) {
-            let omega = c.flow.forcing_omega().unwrap_or(0.0);
+            let omega = model(c).forcing_omega().unwrap_or(0.0);
             let o = orbit(&r.records, c.scenario.goal, Some(omega), &s);
             let period = 2.0 * std::f64::consts::PI / omega;
             let cap = format!(
@@ -971,7 +979,7 @@ fn fig_frequency(a: &FrequencyArgs) -> Result<Vec<u8>, CliError> {
                     .map(|p| format!("{p:.2} ({})", o.locked.as_deref().unwrap_or("unlocked")))
                     .unwrap_or_else(|| "none".into())
             );
-            let d = c.flow.domain();
+            let d = model(c).domain();
             let mut chart = domain_chart(cell, &cap, (d.x_min, d.x_max), (d.y_min, d.y_max))?;
             let all: Vec<(f64, f64)> = r.records.iter().map(|q| (q.x, q.y)).collect();
             chart
@@ -1328,7 +1336,7 @@ fn fig_animation(a: &AnimationArgs) -> Result<Vec<u8>, CliError> {
         {
             let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
             root.fill(&WHITE).map_err(draw_err)?;
-            let d = cfg.flow.domain();
+            let d = model(&cfg).domain();
             let mut chart = domain_chart(
                 &root,
                 &format!(

@@ -3,6 +3,8 @@
 // Each test binary uses a different part of this.
 #![allow(dead_code)]
 
+pub mod bench;
+
 use std::net::UdpSocket;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -13,7 +15,7 @@ use flowguide_mavlink::out::Identity;
 use flowguide_mavlink::tlog::TlogWriter;
 use flowguide_mavlink::udp::UdpLink;
 use flowguide_mavlink::MavMessage;
-use flowguide_vehicle::autopilot::{run, Links, RunOptions, VehicleReport};
+use flowguide_vehicle::{run, Links, RunOptions, VehicleReport};
 use tokio::sync::watch;
 
 /// A blocking MAVLink endpoint with an identity.
@@ -103,6 +105,20 @@ pub struct Vehicle {
 impl Vehicle {
     /// Starts a vehicle with `cfg`, GCS links to `gcs_ports`, and an optional tlog.
     pub fn start(cfg: Config, gcs_ports: &[u16], tlog: Option<PathBuf>) -> Self {
+        let options = RunOptions {
+            late_after_s: 8.0,
+            ..Default::default()
+        };
+        Self::start_with(cfg, gcs_ports, tlog, options)
+    }
+
+    /// [`Vehicle::start`] with `options` (a state directory, faults, ...).
+    pub fn start_with(
+        cfg: Config,
+        gcs_ports: &[u16],
+        tlog: Option<PathBuf>,
+        options: RunOptions,
+    ) -> Self {
         let (stop, rx) = watch::channel(false);
         let (port_tx, port_rx) = std::sync::mpsc::channel();
         let ports = gcs_ports.to_vec();
@@ -131,14 +147,9 @@ impl Vehicle {
                     companion: Some(companion),
                 };
                 let tlog = tlog.map(|p| TlogWriter::create(&p).unwrap());
-                let options = RunOptions {
-                    late_after_s: 8.0,
-                    faults: Default::default(),
-                    sys: flowguide_vehicle::autopilot::SYS,
-                };
                 let mut rx = rx;
                 run(
-                    &cfg.flow,
+                    cfg.flow.model().unwrap(),
                     &cfg.vehicle_config(),
                     links,
                     tlog,
@@ -148,6 +159,7 @@ impl Vehicle {
                     },
                 )
                 .await
+                .expect("the vehicle runs")
             })
         });
         let companion_port = port_rx.recv_timeout(Duration::from_secs(10)).unwrap();
