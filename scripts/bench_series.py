@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BIN = os.path.join(ROOT, "target", "release", "flowguide")
+BIN = os.path.join(os.environ.get("CARGO_TARGET_DIR") or os.path.join(ROOT, "target"), "release", "flowguide")
 NX, NY = 501, 251
 NEAR = 3  # nodes: "on a ridge" is within this many nodes of sigma > max / 2
 
