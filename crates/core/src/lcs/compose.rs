@@ -73,7 +73,7 @@ pub struct SlideSettings {
 pub const DEFAULT_SLIDE_TOL: f64 = 1e-4;
 
 /// Default [`SlideSettings::anchor_every`]: at most 25 slides from a directly integrated
-/// frame, 11x faster than direct fields in `docs/ftle.md`. The error depends on the spacing,
+/// frame (`docs/ftle.md` gives the speed and error). The error depends on the spacing,
 /// not on the length of the series.
 pub const DEFAULT_ANCHOR_EVERY: usize = 50;
 
