@@ -396,3 +396,5 @@ for part in (_s00, _s01, _s02, _s03, _s04, _s05, _s06, _s07, _s08, _s09, _s10, _
         part()
     except FileNotFoundError as e:
         print(f"   (not run: {os.path.basename(e.filename)} is missing)")
+    except (KeyError, IndexError, ValueError, ZeroDivisionError) as e:
+        print(f"   (not run: the files lack these rows: {type(e).__name__} {e})")

@@ -123,7 +123,14 @@ fn prediction_feedback_plans_from_the_models_own_next_state() {
     let told = |feedback| {
         let mut c = cfg.clone();
         c.scenario.feedback = feedback;
-        simulate(c.flow.model().unwrap(), &c.mpc, &c.scenario, &NoClock, true, &mut |_, _| {})
+        simulate(
+            c.flow.model().unwrap(),
+            &c.mpc,
+            &c.scenario,
+            &NoClock,
+            true,
+            &mut |_, _| {},
+        )
     };
     let own = told(Feedback::Prediction);
     let closed = told(Feedback::Plant);

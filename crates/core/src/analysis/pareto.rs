@@ -147,7 +147,10 @@ mod tests {
         // Scaled over the front (error 1..10, log energy 3..log10 0.5): x = 0.3 / 9,
         // y = (0 - log10 0.5) / (3 - log10 0.5).
         let l = 0.5f64.log10();
-        assert!((depth - (1.0 - 0.3 / 9.0 - (-l) / (3.0 - l))).abs() < 1e-12, "{depth}");
+        assert!(
+            (depth - (1.0 - 0.3 / 9.0 - (-l) / (3.0 - l))).abs() < 1e-12,
+            "{depth}"
+        );
         // A straight line (in the scaled axes) has no knee.
         let line: Vec<Point> = (0..5)
             .map(|k| pt(k as f64, 10f64.powi(4 - k), k as usize))

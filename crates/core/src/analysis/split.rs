@@ -60,7 +60,11 @@ fn between(segments: &[([f64; 2], [f64; 2], usize)], series: &FieldSeries) -> Be
     let crosses = |p, q, k: usize| segment_crosses(p, q, &series.ridges[k]);
     let n = segments.len().max(1) as f64;
     let frames = series.ridges.len();
-    let fraction = segments.iter().filter(|(p, q, k)| crosses(*p, *q, *k)).count() as f64 / n;
+    let fraction = segments
+        .iter()
+        .filter(|(p, q, k)| crosses(*p, *q, *k))
+        .count() as f64
+        / n;
     let hits: usize = segments
         .iter()
         .map(|&(p, q, _)| (0..frames).filter(|&k| crosses(p, q, k)).count())
