@@ -146,7 +146,8 @@ def _s04():
         for field in ("stretch15", "exponent15", "exponent5"):
             if not have(f"th4-rq{rq}-lcs-{field}.json"):
                 continue
-            st = load(f"th4-rq{rq}-lcs-{field}.json")["station"]
+            # A median over no intersections is infinite (null in JSON).
+            st = {k: float("inf") if v is None else v for k, v in load(f"th4-rq{rq}-lcs-{field}.json")["station"].items()}
             print(f"  R/Q {rq:3} {field:10s}: {st['mean_intersections']:6.1f} intersections a frame; median distance "
                   f"{st['median_distance']:.3f}, {100 * st['within_fraction']:3.0f}% within 0.05; goal {st['goal_median_distance']:.3f} "
                   f"({100 * st['goal_within_fraction']:3.0f}%); shifted baseline {st['baseline_median_distance']:.3f}, p {st['p_value']:.3f}")
@@ -291,6 +292,7 @@ def _s14():
         st = load(f"seed-{m}.json")
         print(f"  {m}: T_H: median distance, within 5% / 10%, median distance at R/Q < 1 / > 10")
         for n in st["near_front"]:
+            n = {k: float("nan") if v is None else v for k, v in n.items()}
             print(f"    T_H {n['horizon']:4}: {n['median_distance']:.3f}, {100 * n['within_5_percent']:3.0f}% / "
                   f"{100 * n['within_10_percent']:3.0f}%, {n['median_distance_below_1']:.3f} / {n['median_distance_above_10']:.3f}")
         q5 = min({q for _, q in S}, key=lambda q: abs(q - 5.0))
@@ -396,5 +398,5 @@ for part in (_s00, _s01, _s02, _s03, _s04, _s05, _s06, _s07, _s08, _s09, _s10, _
         part()
     except FileNotFoundError as e:
         print(f"   (not run: {os.path.basename(e.filename)} is missing)")
-    except (KeyError, IndexError, ValueError, ZeroDivisionError) as e:
+    except (KeyError, IndexError, ValueError, TypeError, ZeroDivisionError) as e:
         print(f"   (not run: the files lack these rows: {type(e).__name__} {e})")
