@@ -4,8 +4,15 @@
 //! true state `x_m`, apply the plan's first control `u_m` for one `dt` (zero-order hold), and
 //! advance the plant by `plant_substeps` RK4 steps of `dx/dt = v(x, t) + u_m`.
 //!
+//! With `feedback = "prediction"` (the seed's sweep scripts: `fixvar("x", 0, var["x", 1])`)
+//! the controller is not told the plant's state: from the second step on it plans from its
+//! own previous plan's predicted next state (its model's RK4 step), and the plant only
+//! records where the controls take the vehicle (falling back to the plant state if the
+//! prediction is not finite).
+//!
 //! The run's metrics are [`crate::metrics`]'s, with the scenario's goal in force throughout and
-//! each step's energy `dt |u_m|^2`.
+//! each step's energy `dt |u_m|^2`; [`Summary::authors`] holds its sums over magnitudes (the
+//! seed's code's).
 //!
 //! A flow with bounded data (a gridded file) is covered for `[t_m, t_m + N dt]` before each
 //! step; a run stops early, with its [`RunEnd`], when the data cannot cover the next horizon
@@ -17,9 +24,30 @@ use serde::{Deserialize, Serialize};
 
 use crate::dynamics::step;
 use crate::flow::{FlowField, Place, Vec2};
-use crate::metrics::{metrics, Metrics, Sample};
+use crate::metrics::{metrics, Magnitudes, Metrics, Sample};
 use crate::mpc::{Clock, Controller, MpcSettings, Plan, PlanStatus};
 use crate::validate::{check_min, invalid, InvalidField};
+
+/// The state the controller plans from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Feedback {
+    /// The plant's state (closed loop).
+    Plant,
+    /// The controller's own prediction of it (the seed's sweep scripts).
+    Prediction,
+}
+
+impl std::str::FromStr for Feedback {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "plant" => Ok(Feedback::Plant),
+            "prediction" => Ok(Feedback::Prediction),
+            _ => Err(format!("expected `plant` or `prediction`, got `{s}`")),
+        }
+    }
+}
 
 /// The closed-loop scenario: where the vehicle starts, where it goes, for how long.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -35,6 +63,8 @@ pub struct Scenario {
     pub duration: f64,
     /// RK4 substeps per control step in the simulated plant. Default 10 (1 = the seed's scheme).
     pub plant_substeps: usize,
+    /// What the controller plans from: `plant` (default) or `prediction`.
+    pub feedback: Feedback,
 }
 
 impl Default for Scenario {
@@ -45,6 +75,7 @@ impl Default for Scenario {
             t0: 0.0,
             duration: 80.0,
             plant_substeps: 10,
+            feedback: Feedback::Plant,
         }
     }
 }
@@ -237,6 +268,8 @@ pub struct Summary {
     /// QPs solved by the active-set shortcut, and all QPs, over the run.
     pub qp_shortcuts_total: u64,
     pub qps_total: u64,
+    /// The seed's code's sums over magnitudes ([`crate::metrics`]).
+    pub authors: Magnitudes,
 }
 
 impl Summary {
@@ -259,6 +292,7 @@ impl Summary {
             qp_iterations_total: 0,
             qp_shortcuts_total: 0,
             qps_total: 0,
+            authors: m.authors,
         }
     }
 }
@@ -311,6 +345,8 @@ pub fn simulate<F: FlowField + Clone>(
     let reach = s.intervals() as f64 * s.dt;
     let mut ctl = Controller::new(s, sc.goal);
     let mut x = sc.start;
+    // The state the controller is told.
+    let mut told = sc.start;
     let mut records = Vec::with_capacity(m_total);
     let mut samples = Vec::with_capacity(m_total);
     let mut solve_ms = Vec::with_capacity(m_total);
@@ -324,7 +360,7 @@ pub fn simulate<F: FlowField + Clone>(
             break;
         }
         let flow = &*flow;
-        let plan: Plan = ctl.plan(flow, x, t, clock);
+        let plan: Plan = ctl.plan(flow, told, t, clock);
         let u = plan.first_control();
         let v = flow.velocity(x, t);
         samples.push(Sample::held(x, sc.goal, u, s.dt));
@@ -353,6 +389,10 @@ pub fn simulate<F: FlowField + Clone>(
             predicted_controls: keep_predictions.then(|| plan.u.clone()),
         });
         x = step(flow, x, u, t, s.dt, sc.plant_substeps);
+        told = match (sc.feedback, plan.x.get(1)) {
+            (Feedback::Prediction, Some(p)) if p[0].is_finite() && p[1].is_finite() => *p,
+            _ => x,
+        };
         progress(m + 1, m_total);
     }
     if end.is_completed() {
