@@ -1,7 +1,9 @@
-//! The guidance obeys writes (commands, mission uploads and edits, parameter sets) only from
-//! the ground stations in `guidance.trusted_gcs`; a stranger's writes are refused with the
-//! protocol's answer and counted, and its reads are answered. With signing on, unsigned writes
-//! are refused too.
+//! Without signing, the guidance obeys writes (commands, mission uploads and edits, parameter
+//! sets) only from the ground stations in `guidance.trusted_gcs` (by default 255 and 245: QGC,
+//! MAVProxy, DroneKit, MAVSDK); a stranger's writes are refused with the protocol's answer and
+//! counted, and its reads are answered. With signing on, the key decides: signed writes are
+//! obeyed from any system id, unsigned ones refused. Parameter requests broadcast to component
+//! 0 are the autopilot's: the guidance does not answer them.
 
 mod common;
 
@@ -41,7 +43,7 @@ fn start() -> MavMessage {
 #[test]
 fn a_strangers_writes_are_refused_and_counted_and_its_reads_answered() {
     let cfg = Config::default();
-    assert_eq!(cfg.guidance.trusted_gcs, vec![255]);
+    assert_eq!(cfg.guidance.trusted_gcs, vec![255, 245]);
     let mut g = Guidance::new(
         cfg.flow.model().unwrap().clone(),
         &cfg.guidance_config(),
@@ -117,7 +119,7 @@ fn the_trusted_list_comes_from_the_config() {
 }
 
 #[test]
-fn with_signing_only_signed_writes_from_trusted_stations_are_obeyed() {
+fn with_signing_the_key_decides() {
     use flowguide_mavlink::codec::Auth;
     let mut cfg = Config::default();
     cfg.guidance.signing = Some(flowguide_guidance::SigningSettings {
@@ -139,13 +141,12 @@ fn with_signing_only_signed_writes_from_trusted_stations_are_obeyed() {
     with(Auth::Unsigned, 255, param_set(7.0), &mut g);
     assert_eq!(g.config().mpc.horizon, 4.0);
     assert_eq!(g.stats().unsigned_refused, 1);
-    // Signed from a stranger: refused, counted as untrusted.
+    // Signed, from a system id in no list: obeyed, the key is what counts.
     with(Auth::Signed, 42, param_set(7.0), &mut g);
-    assert_eq!(g.config().mpc.horizon, 4.0);
-    assert_eq!(g.stats().untrusted_refused, 1);
-    // Signed from the trusted station: obeyed.
-    with(Auth::Signed, 255, param_set(7.0), &mut g);
     assert_eq!(g.config().mpc.horizon, 7.0);
+    assert_eq!(g.stats().untrusted_refused, 0);
+    with(Auth::Signed, 255, param_set(6.0), &mut g);
+    assert_eq!(g.config().mpc.horizon, 6.0);
     // Reads need no signature.
     let out = with(
         Auth::Unsigned,
@@ -158,4 +159,48 @@ fn with_signing_only_signed_writes_from_trusted_stations_are_obeyed() {
     );
     assert!(out.iter().any(|m| matches!(m, MavMessage::PARAM_VALUE(_))));
     assert_eq!(g.stats().unsigned_refused, 1);
+}
+
+#[test]
+fn mavsdk_is_obeyed_by_default_and_broadcast_parameter_requests_are_not_answered() {
+    let cfg = Config::default();
+    let mut g = Guidance::new(
+        cfg.flow.model().unwrap().clone(),
+        &cfg.guidance_config(),
+        None,
+    )
+    .unwrap();
+    send(&mut g, 245, param_set(7.0));
+    assert_eq!(g.config().mpc.horizon, 7.0);
+    // DroneKit asks every component at once (target component 0): only the autopilot answers.
+    for target_component in [0, 1] {
+        let list = MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+            target_system: 1,
+            target_component,
+        });
+        assert!(send(&mut g, 255, list).is_empty());
+        let read = MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+            param_index: 0,
+            target_system: 1,
+            target_component,
+            param_id: "".into(),
+        });
+        assert!(send(&mut g, 255, read).is_empty());
+    }
+    let mut broadcast_set = param_set(5.0);
+    if let MavMessage::PARAM_SET(s) = &mut broadcast_set {
+        s.target_component = 0;
+    }
+    assert!(send(&mut g, 255, broadcast_set).is_empty());
+    assert_eq!(g.config().mpc.horizon, 7.0);
+    // Addressed to 191, they are.
+    let out = send(
+        &mut g,
+        255,
+        MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+            target_system: 1,
+            target_component: 191,
+        }),
+    );
+    assert!(out.iter().any(|m| matches!(m, MavMessage::PARAM_VALUE(_))));
 }

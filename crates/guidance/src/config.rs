@@ -42,10 +42,16 @@ pub struct GuidanceSettings {
     /// Where the mission and the parameters are persisted. Default `flowguide-state`.
     pub state_dir: String,
     /// System ids of the ground stations whose writes (commands, mission uploads and edits,
-    /// parameter sets) the guidance obeys; others are refused and counted, reads are answered
-    /// to anyone. Default `[255]` (pymavlink, MAVProxy and QGroundControl's default, and
-    /// ArduPilot's SYSID_MYGCS).
+    /// parameter sets) the guidance obeys without signing; others are refused and counted,
+    /// reads are answered to anyone. Default [`DEFAULT_TRUSTED_GCS`]: 255 (QGroundControl,
+    /// MAVProxy, Mission Planner, pymavlink and DroneKit's default, and ArduPilot's
+    /// SYSID_MYGCS) and 245 (MAVSDK's). A system id proves nothing (anyone can claim 255): a
+    /// narrower list only keeps out honest strangers. With `[guidance.signing]` the key
+    /// decides: a signed write is obeyed from any system id, an unsigned one from none.
     pub trusted_gcs: Vec<u8>,
+    /// LOCAL_POSITION_NED rate the guidance asks the vehicle for on its own link (Hz, vehicle
+    /// time; also POSITION_TARGET_GLOBAL_INT's). Default 5.
+    pub report_rate_hz: f64,
     /// MAVLink 2 signing on the guidance's link. Default: off (no table).
     pub signing: Option<SigningSettings>,
 }
@@ -66,12 +72,17 @@ pub struct SigningSettings {
     pub link_id: u8,
 }
 
+/// The ground stations obeyed by default without signing: 255 (QGroundControl, MAVProxy,
+/// Mission Planner, pymavlink, DroneKit) and 245 (MAVSDK).
+pub const DEFAULT_TRUSTED_GCS: [u8; 2] = [255, 245];
+
 impl Default for GuidanceSettings {
     fn default() -> Self {
         Self {
             waypoint_radius_m: 5.0,
             state_dir: "flowguide-state".into(),
-            trusted_gcs: vec![255],
+            trusted_gcs: DEFAULT_TRUSTED_GCS.to_vec(),
+            report_rate_hz: 5.0,
             signing: None,
         }
     }
@@ -86,6 +97,9 @@ impl GuidanceSettings {
             0.0,
             true,
         )?;
+        if !(self.report_rate_hz > 0.0 && self.report_rate_hz <= 50.0) {
+            return Err(invalid("guidance.report_rate_hz", "must be in (0, 50] Hz"));
+        }
         if self.state_dir.is_empty() {
             return Err(invalid("guidance.state_dir", "must not be empty"));
         }

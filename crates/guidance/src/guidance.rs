@@ -29,10 +29,14 @@ use flowguide_mavlink::out::{command_ack, named_value, statustext, text_of};
 use flowguide_mavlink::route::is_for;
 use flowguide_mavlink::setpoint::VELOCITY_ONLY;
 
+use crate::boot::Boot;
 use crate::config::GuidanceConfig;
+use crate::mirror::Mirror;
 use crate::mission::{MissionItem, MissionState};
 use crate::params::{self, PARAMS};
+use crate::rates::Rates;
 use crate::store::Store;
+use crate::targets::Targets;
 
 /// The vehicle this guidance serves.
 pub const VEHICLE_SYS: u8 = 1;
@@ -42,6 +46,8 @@ pub const VEHICLE_COMP: u8 = 1;
 pub const GUIDANCE_COMP: u8 = 191;
 /// ArduPilot Rover's GUIDED mode number.
 pub const MODE_GUIDED: u32 = 15;
+/// ArduPilot Rover's AUTO mode number.
+pub const MODE_AUTO: u32 = 10;
 /// Seconds (wall) before an unanswered MISSION_REQUEST_INT is sent again.
 pub const MISSION_RESEND_S: f64 = 1.0;
 /// Resends before an upload is given up.
@@ -150,6 +156,14 @@ pub struct Guidance<F: FlowField> {
     stats: GuidanceStats,
     /// The vehicle's system id, which is also this component's.
     sys: u8,
+    /// The vehicle's mission, mirrored ([`crate::mirror`]).
+    mirror: Mirror,
+    /// Goals from the vehicle's position targets ([`crate::targets`]).
+    targets: Targets,
+    /// The telemetry asked for on this link ([`crate::rates`]).
+    rates: Rates,
+    /// The vehicle's boot ([`crate::boot`]).
+    boot: Boot,
 }
 
 impl<F: FlowField + Clone> Guidance<F> {
@@ -164,6 +178,7 @@ impl<F: FlowField + Clone> Guidance<F> {
             Some(s) => (s.load_params(cfg)?, s.load_mission()?),
             None => (cfg.clone(), MissionState::default()),
         };
+        let rates = Rates::new(VEHICLE_SYS, cfg.guidance.report_rate_hz);
         Ok(Self {
             flow,
             ctl: Some(Controller::new(&cfg.mpc, cfg.goal)),
@@ -185,6 +200,10 @@ impl<F: FlowField + Clone> Guidance<F> {
             vehicle_lost: false,
             stats: GuidanceStats::default(),
             sys: VEHICLE_SYS,
+            mirror: Mirror::new(VEHICLE_SYS),
+            targets: Targets::default(),
+            rates,
+            boot: Boot::default(),
         })
     }
 
@@ -193,7 +212,14 @@ impl<F: FlowField + Clone> Guidance<F> {
     /// as that system.
     pub fn for_vehicle(mut self, sys: u8) -> Self {
         self.sys = sys;
+        self.mirror = Mirror::new(sys);
+        self.rates = Rates::new(sys, self.cfg.guidance.report_rate_hz);
         self
+    }
+
+    /// The vehicle's mission as mirrored.
+    pub fn mirror(&self) -> &Mirror {
+        &self.mirror
     }
 
     /// The vehicle's system id.
@@ -250,12 +276,20 @@ impl<F: FlowField + Clone> Guidance<F> {
                         MavSeverity::MAV_SEVERITY_INFO,
                         &format!("vehicle link restored after {gap:.1} s"),
                     ));
+                    // It may have rebooted meanwhile, however far its clock has run since.
+                    self.resync(now, &mut out);
+                } else if self.last_heartbeat.is_none() {
+                    self.mirror.refresh(now, &mut out);
                 }
                 self.last_heartbeat = Some(now);
                 self.armed = h
                     .base_mode
                     .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+                if h.custom_mode != MODE_GUIDED {
+                    self.targets.clear_goto();
+                }
                 self.mode = Some(h.custom_mode);
+                self.rates.on_heartbeat(now, &mut out);
             }
             MavMessage::LOCAL_POSITION_NED(p) if from_vehicle => {
                 let n = Ned {
@@ -263,8 +297,9 @@ impl<F: FlowField + Clone> Guidance<F> {
                     east: p.y as f64,
                 };
                 let pos = self.cfg.frames.ned_to_model(n);
-                job = self.on_position(pos, p.time_boot_ms, &mut out);
+                job = self.on_position(pos, p.time_boot_ms, now, &mut out);
             }
+            msg if from_vehicle && self.on_vehicle_report(msg, now, &mut out) => {}
             msg if is_for(msg, self.sys, GUIDANCE_COMP) => {
                 self.on_request(f, now, &mut out);
             }
@@ -285,6 +320,8 @@ impl<F: FlowField + Clone> Guidance<F> {
     /// Protocol timeouts and the heartbeat watch: call a few times a second with the wall time.
     pub fn on_timer(&mut self, now: f64) -> Vec<MavMessage> {
         let mut out = Vec::new();
+        self.mirror.on_timer(now, &mut out);
+        self.rates.on_timer(now, &mut out);
         if let Some(t) = self.last_heartbeat {
             if !self.vehicle_lost && now - t > VEHICLE_LOST_S {
                 self.vehicle_lost = true;
@@ -322,8 +359,124 @@ impl<F: FlowField + Clone> Guidance<F> {
         out
     }
 
-    fn goal(&self) -> Option<Vec2> {
-        self.reposition.or_else(|| self.mission.goal())
+    /// The vehicle's reports the mirror, the targets, the rates and the boot watch follow
+    /// (mission protocol replies to this guidance, MISSION_CURRENT, position targets,
+    /// COMMAND_ACK, SYSTEM_TIME): true if `msg` was one.
+    fn on_vehicle_report(&mut self, msg: &MavMessage, now: f64, out: &mut Vec<MavMessage>) -> bool {
+        let (sys, frames, flow) = (self.sys, &self.cfg.frames, &self.flow);
+        let to_me = |ts: u8, tc: u8| ts == sys && tc == GUIDANCE_COMP;
+        let domain = flow.domain();
+        let geo = flowguide_mission::Geo { frames, domain };
+        let water = |p: Vec2| flow.place(p) == Place::Water;
+        let usable = |p: Vec2| {
+            if !(p[0].is_finite() && p[1].is_finite() && domain.contains(p)) {
+                Err("outside the flow domain")
+            } else if flow.place(p) != Place::Water {
+                Err("on land")
+            } else {
+                Ok(())
+            }
+        };
+        match msg {
+            MavMessage::MISSION_COUNT(c) if to_me(c.target_system, c.target_component) => {
+                self.mirror.on_count(c, now, out)
+            }
+            MavMessage::MISSION_ITEM_INT(i) if to_me(i.target_system, i.target_component) => {
+                self.mirror.on_item(i, now, &geo, &water, out)
+            }
+            MavMessage::MISSION_ACK(a) if to_me(a.target_system, a.target_component) => {
+                self.mirror.on_ack(a, now, out)
+            }
+            MavMessage::MISSION_CURRENT(c) => self.mirror.on_current(c, now, out),
+            MavMessage::POSITION_TARGET_GLOBAL_INT(t) => {
+                if self.mode == Some(MODE_GUIDED) {
+                    self.targets.on_reported(t, frames, &usable, out);
+                    if self.targets.goto.is_some() {
+                        self.reposition = None;
+                    }
+                }
+            }
+            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(t)
+                if to_me(t.target_system, t.target_component) =>
+            {
+                if let Some(seq) = self.mirror.vehicle_seq() {
+                    self.targets.on_handover(t, seq, frames, &usable);
+                }
+            }
+            MavMessage::COMMAND_ACK(a) if to_me(a.target_system, a.target_component) => {
+                self.rates.on_ack(a, now, out)
+            }
+            MavMessage::SYSTEM_TIME(t) => {
+                if self.boot.on_system_time(t) {
+                    self.rebooted("the vehicle's boot time moved".into(), now, out);
+                }
+            }
+            _ => return false,
+        }
+        true
+    }
+
+    /// A reboot detected: counted, said, and everything of the old boot dropped.
+    fn rebooted(&mut self, why: String, now: f64, out: &mut Vec<MavMessage>) {
+        self.stats.clock_resets += 1;
+        tracing::warn!(%why, "vehicle rebooted");
+        out.push(statustext(
+            MavSeverity::MAV_SEVERITY_WARNING,
+            &format!("{why} (reboot?): re-synchronised"),
+        ));
+        self.resync(now, out);
+    }
+
+    /// Drops every vehicle-time mark (step schedule, setpoint, loiter arrival, warm start,
+    /// position targets), asks for the telemetry again and reads the mission again.
+    fn resync(&mut self, now: f64, out: &mut Vec<MavMessage>) {
+        self.next_due_s = None;
+        self.setpoint = None;
+        self.last_current_report_s = f64::NEG_INFINITY;
+        self.mission.arrived_at = None;
+        match self.ctl.as_mut() {
+            Some(c) => c.reset(),
+            None => self.ctl_stale = true,
+        }
+        self.targets = Targets::default();
+        self.rates.reset();
+        self.mirror.resync(now, out);
+    }
+
+    /// The goal of the moment, or why there is none. In GUIDED: a goto the vehicle reported,
+    /// else a station or mission given to the guidance itself (component 191), else the
+    /// vehicle's mission, mirrored. In AUTO: the point of a NAV_GUIDED_ENABLE item.
+    fn goal(&self) -> Result<Vec2, String> {
+        match self.mode {
+            Some(MODE_GUIDED) => match self
+                .targets
+                .goto
+                .or(self.reposition)
+                .or_else(|| self.mission.goal())
+            {
+                Some(g) => Ok(g),
+                None => self.mirror.guided_goal(),
+            },
+            Some(MODE_AUTO) => self
+                .mirror
+                .handover_goal()
+                .or_else(|| {
+                    self.mirror
+                        .vehicle_seq()
+                        .and_then(|s| self.targets.handover(s))
+                })
+                .ok_or_else(|| "vehicle in AUTO: the autopilot flies".into()),
+            _ => Err("vehicle not in GUIDED".into()),
+        }
+    }
+
+    /// Whether the guidance flies the vehicle's own (mirrored) mission now.
+    fn flies_mirror(&self) -> bool {
+        self.armed
+            && self.mode == Some(MODE_GUIDED)
+            && self.targets.goto.is_none()
+            && self.reposition.is_none()
+            && self.mission.goal().is_none()
     }
 
     fn persist_mission(&self, out: &mut Vec<MavMessage>) {
@@ -354,31 +507,25 @@ impl<F: FlowField + Clone> Guidance<F> {
         &mut self,
         pos: Vec2,
         time_boot_ms: u32,
+        now: f64,
         out: &mut Vec<MavMessage>,
     ) -> Option<SolveJob<F>> {
         let tau = time_boot_ms as f64 / 1000.0;
         if tau + CLOCK_BACK_S < self.tau_s {
             // The vehicle rebooted: every vehicle-time mark is from its previous life.
-            self.stats.clock_resets += 1;
-            tracing::warn!(from = self.tau_s, to = tau, "vehicle clock went back");
-            out.push(statustext(
-                MavSeverity::MAV_SEVERITY_WARNING,
-                &format!(
-                    "vehicle clock went back from {:.1} s to {tau:.1} s (reboot?): re-synchronised",
-                    self.tau_s
-                ),
-            ));
-            self.next_due_s = None;
-            self.setpoint = None;
-            self.last_current_report_s = f64::NEG_INFINITY;
-            self.mission.arrived_at = None;
-            match self.ctl.as_mut() {
-                Some(c) => c.reset(),
-                None => self.ctl_stale = true,
-            }
+            let why = format!(
+                "vehicle clock went back from {:.1} s to {tau:.1} s",
+                self.tau_s
+            );
+            self.rebooted(why, now, out);
         }
         self.tau_s = tau;
+        self.rates.on_report(tau);
         let frames = self.cfg.frames.clone();
+        if self.flies_mirror() {
+            let radius = self.cfg.guidance.waypoint_radius_m;
+            self.mirror.progress(pos, tau, now, &frames, radius, out);
+        }
         let pr = self.mission.progress(pos, tau, &frames);
         for &seq in &pr.reached {
             out.push(MavMessage::MISSION_ITEM_REACHED(
@@ -405,12 +552,12 @@ impl<F: FlowField + Clone> Guidance<F> {
         }
 
         let goal = self.goal();
-        let phase = match (self.armed, self.mode, goal) {
-            (false, _, _) => Phase::Idle("vehicle disarmed".into()),
-            (true, m, _) if m != Some(MODE_GUIDED) => Phase::Idle("vehicle not in GUIDED".into()),
-            (true, _, None) => Phase::Idle("no mission or goal".into()),
-            _ => Phase::Streaming,
+        let phase = match (self.armed, &goal) {
+            (false, _) => Phase::Idle("vehicle disarmed".into()),
+            (true, Err(why)) => Phase::Idle(why.clone()),
+            (true, Ok(_)) => Phase::Streaming,
         };
+        let goal = goal.ok();
         if phase != self.phase {
             let text = match &phase {
                 Phase::Idle(why) => format!("guidance idle: {why}"),
@@ -570,8 +717,10 @@ impl<F: FlowField + Clone> Guidance<F> {
     #[allow(deprecated)]
     fn refuse_untrusted(&mut self, f: &Frame, out: &mut Vec<MavMessage>) -> bool {
         let from = (f.sys(), f.comp());
-        let trusted = self.cfg.guidance.trusted_gcs.contains(&from.0);
-        let authentic = self.cfg.guidance.signing.is_none() || f.auth == Auth::Signed;
+        // With signing the key decides; without it, the system id (which proves nothing).
+        let signing = self.cfg.guidance.signing.is_some();
+        let authentic = !signing || f.auth == Auth::Signed;
+        let trusted = signing || self.cfg.guidance.trusted_gcs.contains(&from.0);
         if trusted && authentic {
             return false;
         }
@@ -616,6 +765,11 @@ impl<F: FlowField + Clone> Guidance<F> {
     #[allow(deprecated)]
     fn on_request(&mut self, f: &Frame, now: f64, out: &mut Vec<MavMessage>) {
         let from = (f.sys(), f.comp());
+        if broadcast_param(&f.msg) {
+            // The autopilot's to answer: a second component answering a broadcast parameter
+            // request with its own param_count restarts DroneKit's download.
+            return;
+        }
         if self.refuse_untrusted(f, out) {
             return;
         }
@@ -902,6 +1056,7 @@ impl<F: FlowField + Clone> Guidance<F> {
                     MavResult::MAV_RESULT_DENIED
                 } else {
                     self.reposition = Some(g);
+                    self.targets.goto = None;
                     if self.mission.active {
                         self.mission.active = false;
                         self.persist_mission(out);
@@ -936,6 +1091,17 @@ fn report_store_error(
             &format!("cannot save {what}"),
         ));
     }
+}
+
+/// A parameter message not addressed to this component by its id (target_component 0).
+fn broadcast_param(msg: &MavMessage) -> bool {
+    let target = match msg {
+        MavMessage::PARAM_REQUEST_LIST(r) => r.target_component,
+        MavMessage::PARAM_REQUEST_READ(r) => r.target_component,
+        MavMessage::PARAM_SET(s) => s.target_component,
+        _ => return false,
+    };
+    target != GUIDANCE_COMP
 }
 
 fn mission_ack(to: (u8, u8), result: MavMissionResult) -> MavMessage {

@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 pub mod bench;
+pub mod duo;
 
 use std::net::UdpSocket;
 use std::path::PathBuf;
