@@ -49,6 +49,8 @@ use flowguide_mission::plan::plan_id;
 use flowguide_mission::server::result_name;
 use flowguide_mission::{Cmd, Geo, MissionItem, WireItem};
 
+use crate::phase::IdleReason;
+
 /// Seconds (wall) before an unanswered request of the download, or an unconfirmed
 /// MISSION_SET_CURRENT, is sent again.
 pub const RESEND_S: f64 = 1.0;
@@ -412,12 +414,13 @@ impl Mirror {
     }
 
     /// The point to fly to in GUIDED, or why there is none.
-    pub fn guided_goal(&self) -> Result<Vec2, String> {
+    pub fn guided_goal(&self) -> Result<Vec2, IdleReason> {
+        let seq = self.flying;
         if self.stale() {
-            return Err("reading the vehicle's mission".into());
+            return Err(IdleReason::ReadingMission);
         }
         if self.entries.is_empty() {
-            return Err("no mission or goal".into());
+            return Err(IdleReason::NoGoal);
         }
         if self.complete {
             // After the last item: keep station at the last point flown to.
@@ -429,19 +432,12 @@ impl Mirror {
                     Entry::Fly(i) => self.point(i),
                     _ => None,
                 })
-                .ok_or_else(|| "mission complete".into());
+                .ok_or(IdleReason::NoGoal);
         }
-        match self.entry(self.flying) {
-            Some(Entry::Fly(item)) => self
-                .point(item)
-                .ok_or_else(|| format!("mission item {} has no point", self.flying)),
-            Some(Entry::Refused(r)) => Err(format!(
-                "mission item {} not flown: {}",
-                self.flying,
-                result_name(*r)
-            )),
-            Some(Entry::Skip) => Err(format!("mission item {} passed over", self.flying)),
-            None => Err(format!("no mission item {}", self.flying)),
+        match self.entry(seq) {
+            Some(Entry::Fly(item)) => self.point(item).ok_or(IdleReason::ItemWithoutPoint { seq }),
+            Some(&Entry::Refused(code)) => Err(IdleReason::ItemNotFlown { seq, code }),
+            Some(Entry::Skip) | None => Err(IdleReason::ItemWithoutPoint { seq }),
         }
     }
 

@@ -14,6 +14,7 @@
 //! | [`signing`] | MAVLink 2 signatures, the replay rules and a link's signing state |
 //! | [`ftp`] | the refusal of MAVLink FTP (a NAK for every request, so clients fall back to the parameter protocol at once) |
 //! | [`out`] | a sender identity (system, component, sequence) and builders of common replies |
+//! | [`params`] | the parameter protocol (list, read, set -> PARAM_VALUE) over a component's table |
 //! | [`setpoint`] | the type masks of velocity setpoints |
 //! | [`route`] | frame targets and the routing table (which link each system/component was seen on) |
 //! | [`tlog`] | pymavlink telemetry logs: 8-byte big-endian microsecond timestamp, then the frame |
@@ -25,6 +26,7 @@ pub mod command;
 pub mod ftp;
 pub mod numbers;
 pub mod out;
+pub mod params;
 pub mod route;
 pub mod setpoint;
 pub mod signing;

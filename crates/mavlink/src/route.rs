@@ -58,11 +58,6 @@ impl Routes {
         self.seen.insert((sys, comp), link);
     }
 
-    /// The link (`sys`, `comp`) was heard on.
-    pub fn link_of(&self, sys: u8, comp: u8) -> Option<usize> {
-        self.seen.get(&(sys, comp)).copied()
-    }
-
     /// The links other than `from` to forward a frame addressed to `to` to, out of `n_links`.
     pub fn forward_to(&self, from: usize, to: Target, n_links: usize) -> Vec<usize> {
         if to.system == 0 {

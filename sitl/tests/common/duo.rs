@@ -9,7 +9,7 @@ use std::collections::VecDeque;
 use flowguide_config::Config;
 use flowguide_core::flow::Flow;
 use flowguide_core::mpc::NoClock;
-use flowguide_guidance::Guidance;
+use flowguide_guidance::{Guidance, Inline};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::route::is_for;
 use flowguide_mavlink::MavMessage;
@@ -28,7 +28,7 @@ enum Hop {
 /// A vehicle and its guidance.
 pub struct Duo {
     pub b: Bench,
-    pub g: Guidance<Flow>,
+    pub g: Inline<Flow>,
     /// Everything the ground station's link got.
     pub gcs_heard: Vec<MavMessage>,
     /// What the guidance said (STATUSTEXT).
@@ -40,7 +40,7 @@ impl Duo {
     /// first heartbeat has reached the vehicle.
     pub fn new(cfg: Config) -> Self {
         let flow = cfg.flow.model().expect("a core model").clone();
-        let g = Guidance::new(flow, &cfg.guidance_config(), None).unwrap();
+        let g = Inline::new(Guidance::new(flow, &cfg.guidance_config()), None, NoClock);
         let mut d = Self {
             b: Bench::new(cfg),
             g,
@@ -58,7 +58,7 @@ impl Duo {
             match h {
                 Hop::ToGuidance(m) => {
                     let wall = self.b.wall_s;
-                    let out = self.g.on_frame_inline(&frame((1, 1), m), wall, &NoClock);
+                    let out = self.g.on_frame(&frame((1, 1), m), wall);
                     q.extend(out.into_iter().map(Hop::ToVehicle));
                 }
                 Hop::ToVehicle(m) => {
