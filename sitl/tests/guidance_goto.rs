@@ -26,19 +26,34 @@ fn active_towards(d: &Duo, p: [f64; 2]) -> bool {
     d.guidance_texts.iter().any(|t| t == &want)
 }
 
+fn gotos(d: &Duo) -> usize {
+    d.guidance_texts
+        .iter()
+        .filter(|t| t.starts_with("guidance: goto, station-keeping"))
+        .count()
+}
+
+fn goto_taken(d: &Duo, p: [f64; 2]) -> bool {
+    let want = format!(
+        "guidance: goto, station-keeping at ({:.3}, {:.3})",
+        p[0], p[1]
+    );
+    d.guidance_texts.iter().any(|t| t == &want)
+}
+
 #[test]
 fn gotos_reported_by_the_vehicle_become_the_guidances_goals() {
-    // The default current (the double gyre), from (1.0, 0.5): the separatrix, where it is
-    // strongest.
+    // The default current (the double gyre), near the left gyre's centre, where the boat can
+    // hold against it.
     let mut cfg = Config::default();
-    cfg.scenario.start = [1.0, 0.5];
+    cfg.scenario.start = [0.55, 0.5];
     let mut d = Duo::new(cfg);
     d.arm();
     assert_eq!(d.mode(15), MavResult::MAV_RESULT_ACCEPTED);
     d.run_until(2.0, |_| false);
     assert!(d.g.goal().is_err(), "no goal yet");
     // MAVSDK's goto_location: COMMAND_INT DO_REPOSITION, frame GLOBAL_INT, change-mode flag.
-    let a = [0.9, 0.45];
+    let a = [0.5, 0.45];
     let (lat, lon) = d.b.cfg.frames.model_to_global(a);
     let back = d.gcs(MavMessage::COMMAND_INT(COMMAND_INT_DATA {
         param1: f32::NAN,
@@ -53,9 +68,8 @@ fn gotos_reported_by_the_vehicle_become_the_guidances_goals() {
     }));
     assert!(back.iter().any(|m| matches!(m, MavMessage::COMMAND_ACK(k)
         if k.result == MavResult::MAV_RESULT_ACCEPTED)));
-    d.run_until(5.0, |d| d.g.goal().is_ok())
+    d.run_until(5.0, |d| goto_taken(d, a) && active_towards(d, a))
         .expect("the guidance takes the goto");
-    assert!(active_towards(&d, a), "{:?}", d.guidance_texts);
     d.run_until(600.0, |d| dist_m(d, a) <= RADIUS_M)
         .expect("it gets there");
     let applied = d.b.ap.v.setpoints.applied;
@@ -65,7 +79,7 @@ fn gotos_reported_by_the_vehicle_become_the_guidances_goals() {
     assert!(dist_m(&d, a) <= 2.0 * RADIUS_M, "{}", dist_m(&d, a));
 
     // DroneKit's simple_goto: MISSION_ITEM, current = 2, frame GLOBAL_RELATIVE_ALT, degrees.
-    let b = [0.95, 0.55];
+    let b = [0.55, 0.55];
     let (lat, lon) = d.b.cfg.frames.model_to_global(b);
     let back = d.gcs(MavMessage::MISSION_ITEM(MISSION_ITEM_DATA {
         x: lat as f32,
@@ -79,16 +93,13 @@ fn gotos_reported_by_the_vehicle_become_the_guidances_goals() {
     }));
     assert!(back.iter().any(|m| matches!(m, MavMessage::MISSION_ACK(k)
         if k.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED)));
+    // Its point in f32 degrees is off by up to a metre: any new goto announced is it.
+    d.run_until(5.0, |d| gotos(d) == 2)
+        .expect("the guidance takes the second goto");
     // An f32 holds these degrees to about a metre.
     d.run_until(600.0, |d| dist_m(d, b) <= RADIUS_M + 1.0)
         .expect("the second goto is flown");
-    assert!(
-        d.guidance_texts
-            .iter()
-            .filter(|t| t.contains("goto"))
-            .count()
-            >= 2
-    );
+    assert_eq!(gotos(&d), 2, "each goto taken once");
 
     // Out of GUIDED the goto is over.
     d.mode(4);

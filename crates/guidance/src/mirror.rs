@@ -337,7 +337,7 @@ impl Mirror {
             "vehicle mission mirrored"
         );
         out.push(info(&format!(
-            "guidance: mirrored the vehicle's mission, {} items, plan id {id:#010x}",
+            "guidance: vehicle mission read, {} items",
             self.entries.len()
         )));
         for (i, e) in self.entries.iter().enumerate() {
