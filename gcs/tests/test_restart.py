@@ -68,7 +68,8 @@ def test_a_restarted_vehicle_is_resynchronised(sitl, gcs):
     after = fgcs.wait(gcs, "LOCAL_POSITION_NED", lambda p: p.time_boot_ms < before.time_boot_ms,
                       timeout=15, what="a position from the new boot")
     assert after.time_boot_ms < before.time_boot_ms
-    fgcs.wait(gcs, "STATUSTEXT", lambda t: fgcs.from_guidance(t) and "clock went back" in t.text,
+    # The clock going back or SYSTEM_TIME's boot instant moving, whichever it hears first.
+    fgcs.wait(gcs, "STATUSTEXT", lambda t: fgcs.from_guidance(t) and "re-synchronised" in t.text,
               timeout=15, what="the guidance's re-synchronisation")
     fgcs.set_guided_and_arm(gcs)
     sp = fgcs.wait(gcs, "POSITION_TARGET_LOCAL_NED", lambda p: p.get_srcComponent() == 1

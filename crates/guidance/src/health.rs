@@ -98,6 +98,12 @@ impl Health {
         back
     }
 
+    /// Forgets the vehicle's clock (after a reboot, by whatever sign): the next report starts
+    /// it again, and is not taken for another reboot.
+    pub fn forget_clock(&mut self) {
+        self.tau_s = 0.0;
+    }
+
     /// Latest vehicle time heard (s).
     pub fn tau_s(&self) -> f64 {
         self.tau_s

@@ -15,6 +15,7 @@ use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::statustext;
 use flowguide_mission::Geo;
 
+use crate::boot::Boot;
 use crate::effect::{Effect, Push};
 use crate::guidance::Guidance;
 use crate::ids::{GUIDANCE_COMP, MODE_GUIDED};
@@ -106,6 +107,9 @@ impl<F: FlowField + Clone> Guidance<F> {
 
     /// Drops every vehicle-time mark, asks for the telemetry again and reads the mission again.
     pub(crate) fn resync(&mut self, now: f64, out: &mut Vec<Effect<F>>) {
+        // One reboot is one: its other sign, heard next, starts the new boot's marks.
+        self.health.forget_clock();
+        self.boot = Boot::default();
         self.schedule.reset();
         self.last_current_report_s = f64::NEG_INFINITY;
         self.mission.arrived_at = None;

@@ -381,7 +381,7 @@ impl GriddedFlow {
         check_min("flow.land_margin_m", keep_out.margin, 0.0, true)?;
         check_min("flow.land_weight", keep_out.weight, 0.0, false)?;
         let dist = distance_field(&layout);
-        let cache = Mutex::new(vec![Weak::new(); layout.t.len]);
+        let cache = Mutex::new((0..layout.t.len).map(|_| Weak::new()).collect());
         Ok(Self {
             shared: Arc::new(Shared {
                 layout,
