@@ -63,7 +63,8 @@ impl<F: FlowField + Clone> Guidance<F> {
             msg @ (MavMessage::PARAM_REQUEST_LIST(_)
             | MavMessage::PARAM_REQUEST_READ(_)
             | MavMessage::PARAM_SET(_)) => {
-                if params::on_message(&mut self.cfg, msg, out) {
+                let changed = params::on_message(&mut self.cfg, msg, out);
+                if changed {
                     self.schedule.config_changed();
                 }
             }

@@ -90,7 +90,8 @@ impl<F: FlowField + Clone> Guidance<F> {
                 self.rates.on_ack(a, now, &mut msgs)
             }
             MavMessage::SYSTEM_TIME(t) => {
-                if self.boot.on_system_time(t) {
+                let rebooted = self.boot.on_system_time(t);
+                if rebooted {
                     self.stats.clock_resets += 1;
                     tracing::warn!("vehicle boot time moved: rebooted");
                     msgs.push(statustext(
