@@ -72,14 +72,7 @@ fn start_mission(g: &mut G) {
 
 #[test]
 fn a_rebooted_vehicle_is_resynchronised_and_planned_for_at_once() {
-    let cfg = Config::default();
-    let mut g = Inline::new(
-        Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()),
-        None,
-        NoClock,
-    );
-    start_mission(&mut g);
-    g.on_frame(&from_vehicle(heartbeat_armed_guided()), 0.0);
+    let mut g = guidance_flying_a_station();
     // 100 s of vehicle time at 5 Hz: a plan every dt T_s = 8 s.
     for k in 0..500u32 {
         g.on_frame(&from_vehicle(position(200_000 + 200 * k)), 0.0);

@@ -16,11 +16,6 @@ use flowguide_mavlink::MavMessage;
 /// The guidance's default acceptance radius (m).
 const RADIUS_M: f64 = 5.0;
 
-fn dist_m(d: &Duo, p: [f64; 2]) -> f64 {
-    let q = d.pos();
-    d.b.cfg.frames.len_scale_m * (q[0] - p[0]).hypot(q[1] - p[1])
-}
-
 fn active_towards(d: &Duo, p: [f64; 2]) -> bool {
     let want = format!("guidance active: goal ({:.3}, {:.3})", p[0], p[1]);
     d.guidance_texts.iter().any(|t| t == &want)
@@ -70,13 +65,13 @@ fn gotos_reported_by_the_vehicle_become_the_guidances_goals() {
         if k.result == MavResult::MAV_RESULT_ACCEPTED)));
     d.run_until(5.0, |d| goto_taken(d, a) && active_towards(d, a))
         .expect("the guidance takes the goto");
-    d.run_until(600.0, |d| dist_m(d, a) <= RADIUS_M)
+    d.run_until(600.0, |d| d.dist_m(a) <= RADIUS_M)
         .expect("it gets there");
     let applied = d.b.ap.v.setpoints.applied;
     assert!(applied > 0, "the guidance's setpoints steered");
     // It keeps station there, against the current.
     d.run_until(200.0, |_| false);
-    assert!(dist_m(&d, a) <= 2.0 * RADIUS_M, "{}", dist_m(&d, a));
+    assert!(d.dist_m(a) <= 2.0 * RADIUS_M, "{}", d.dist_m(a));
 
     // DroneKit's simple_goto: MISSION_ITEM, current = 2, frame GLOBAL_RELATIVE_ALT, degrees.
     let b = [0.55, 0.55];
@@ -97,7 +92,7 @@ fn gotos_reported_by_the_vehicle_become_the_guidances_goals() {
     d.run_until(5.0, |d| gotos(d) == 2)
         .expect("the guidance takes the second goto");
     // An f32 holds these degrees to about a metre.
-    d.run_until(600.0, |d| dist_m(d, b) <= RADIUS_M + 1.0)
+    d.run_until(600.0, |d| d.dist_m(b) <= RADIUS_M + 1.0)
         .expect("the second goto is flown");
     assert_eq!(gotos(&d), 2, "each goto taken once");
 

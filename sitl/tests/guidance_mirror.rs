@@ -6,8 +6,7 @@
 
 mod common;
 
-use common::bench::still_water;
-use common::duo::Duo;
+use common::duo::{still_at, Duo};
 use flowguide_config::Config;
 use flowguide_mavlink::dialect::*;
 
@@ -17,14 +16,7 @@ const E7_TOL_M: f64 = 0.05;
 
 /// Boots at model (1.0, 0.5) in still water.
 fn config() -> Config {
-    let mut c = Config::default();
-    c.scenario.start = [1.0, 0.5];
-    still_water(c)
-}
-
-fn dist_m(d: &Duo, p: [f64; 2]) -> f64 {
-    let q = d.pos();
-    d.b.cfg.frames.len_scale_m * (q[0] - p[0]).hypot(q[1] - p[1])
+    still_at([1.0, 0.5])
 }
 
 fn two_waypoints(d: &Duo, a: [f64; 2], b: [f64; 2]) -> Vec<MISSION_ITEM_INT_DATA> {
@@ -50,10 +42,10 @@ fn guided_flies_the_vehicles_mission_and_the_ground_station_sees_the_progress() 
     // 10 m west, then 10 m north, at most 0.125 m/s.
     d.run_until(400.0, |d| d.gcs_current().is_some_and(|c| c.seq == 2))
         .expect("the ground station sees item 2 current");
-    assert!(dist_m(&d, [0.9, 0.5]) < 2.0 * RADIUS_M);
+    assert!(d.dist_m([0.9, 0.5]) < 2.0 * RADIUS_M);
     d.run_until(400.0, |d| d.g.mirror().flying() == (2, true))
         .expect("the guidance finishes the mission");
-    assert!(dist_m(&d, [0.9, 0.6]) <= RADIUS_M + E7_TOL_M);
+    assert!(d.dist_m([0.9, 0.6]) <= RADIUS_M + E7_TOL_M);
     assert!(d.g.stats().solves > 5, "{:?}", d.g.stats());
     assert!(d.b.ap.v.setpoints.applied > 0);
     assert!(d
@@ -62,7 +54,7 @@ fn guided_flies_the_vehicles_mission_and_the_ground_station_sees_the_progress() 
         .any(|t| t.contains("mission complete")));
     // After the last item it keeps station there.
     d.run_until(100.0, |_| false);
-    assert!(dist_m(&d, [0.9, 0.6]) <= RADIUS_M + E7_TOL_M);
+    assert!(d.dist_m([0.9, 0.6]) <= RADIUS_M + E7_TOL_M);
 }
 
 #[test]
@@ -83,7 +75,7 @@ fn a_new_plan_is_read_again_and_flown_from_the_vehicles_current_item() {
     assert_eq!(d.g.mirror().flying(), (1, false));
     d.run_until(600.0, |d| d.g.mirror().flying() == (2, true))
         .expect("the new plan is flown");
-    assert!(dist_m(&d, [1.1, 0.4]) <= RADIUS_M + E7_TOL_M);
+    assert!(d.dist_m([1.1, 0.4]) <= RADIUS_M + E7_TOL_M);
     assert!(d.g.mirror().downloads >= 3, "at start, and once per plan");
 }
 

@@ -5,8 +5,7 @@
 
 mod common;
 
-use common::bench::still_water;
-use common::duo::Duo;
+use common::duo::{still_at, Duo};
 use flowguide_config::Config;
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::MavMessage;
@@ -15,15 +14,9 @@ use flowguide_mavlink::MavMessage;
 const RADIUS_M: f64 = 5.0;
 const E7_TOL_M: f64 = 0.05;
 
+/// Boots at model (1.0, 0.5) in still water.
 fn config() -> Config {
-    let mut c = Config::default();
-    c.scenario.start = [1.0, 0.5];
-    still_water(c)
-}
-
-fn dist_m(d: &Duo, p: [f64; 2]) -> f64 {
-    let q = d.pos();
-    d.b.cfg.frames.len_scale_m * (q[0] - p[0]).hypot(q[1] - p[1])
+    still_at([1.0, 0.5])
 }
 
 fn fly_two_waypoints(d: &mut Duo) {
@@ -56,7 +49,7 @@ fn a_ground_station_turning_positions_off_on_its_link_does_not_stop_the_mission(
     fly_two_waypoints(&mut d);
     d.run_until(800.0, |d| d.g.mirror().flying() == (2, true))
         .expect("the mission completes");
-    assert!(dist_m(&d, [0.9, 0.6]) <= RADIUS_M + E7_TOL_M);
+    assert!(d.dist_m([0.9, 0.6]) <= RADIUS_M + E7_TOL_M);
     assert_eq!(positions(&d.gcs_heard[heard..]), 0, "off on the GCS link");
     assert_eq!(d.b.ap.v.setpoints.timeouts, 0);
 }
@@ -83,5 +76,5 @@ fn positions_turned_off_on_the_companion_link_are_asked_for_again() {
     d.run_until(800.0, |d| d.g.mirror().flying() == (2, true))
         .expect("the mission completes");
     assert!(d.g.rates().requests > asked, "asked again");
-    assert!(dist_m(&d, [0.9, 0.6]) <= RADIUS_M + E7_TOL_M);
+    assert!(d.dist_m([0.9, 0.6]) <= RADIUS_M + E7_TOL_M);
 }

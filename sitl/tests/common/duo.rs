@@ -235,4 +235,17 @@ impl Duo {
     pub fn pos(&self) -> [f64; 2] {
         self.b.cfg.frames.ned_to_model(self.b.ned())
     }
+
+    /// The boat's distance from model point `p` (m).
+    pub fn dist_m(&self, p: [f64; 2]) -> f64 {
+        let q = self.pos();
+        self.b.cfg.frames.len_scale_m * (q[0] - p[0]).hypot(q[1] - p[1])
+    }
+}
+
+/// The default config in still water, booting at model point `start`.
+pub fn still_at(start: [f64; 2]) -> Config {
+    let mut c = super::bench::still_water(Config::default());
+    c.scenario.start = start;
+    c
 }
