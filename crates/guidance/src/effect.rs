@@ -13,8 +13,6 @@ use crate::mission::MissionState;
 use crate::schedule::SolveJob;
 
 /// One thing for the runner to do.
-// A solve is the largest by far, and there is one per MPC step: boxing it buys nothing.
-#[allow(clippy::large_enum_variant)]
 pub enum Effect<F> {
     /// Send this message as this component.
     Send(MavMessage),
