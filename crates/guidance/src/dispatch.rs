@@ -13,8 +13,9 @@
 //! | PARAM_EXT_SET | PARAM_EXT_ACK PARAM_ACK_FAILED |
 //!
 //! An obeyed frame goes to its job: the vehicle's HEARTBEAT to [`crate::health`], its
-//! position to the supervision ([`crate::guidance`]), parameter messages to
-//! [`crate::params`], mission messages to [`crate::upload`], commands to [`crate::command`].
+//! position to the supervision ([`crate::guidance`]), its other reports and its replies to
+//! [`crate::reports`], parameter messages to [`crate::params`], mission messages to
+//! [`crate::upload`], commands to [`crate::command`].
 
 use flowguide_core::flow::FlowField;
 use flowguide_mavlink::codec::Frame;
@@ -27,7 +28,7 @@ use crate::authorize::{authorize, Policy, Refusal, Verdict};
 use crate::command::{self, Command};
 use crate::effect::{Effect, Push};
 use crate::guidance::Guidance;
-use crate::ids::GUIDANCE_COMP;
+use crate::ids::{GUIDANCE_COMP, VEHICLE_COMP};
 use crate::params;
 use crate::upload::ItemCheck;
 
@@ -54,13 +55,11 @@ impl<F: FlowField + Clone> Guidance<F> {
     #[allow(deprecated)]
     fn obey(&mut self, f: &Frame, now: f64, out: &mut Vec<Effect<F>>) {
         let from = (f.sys(), f.comp());
+        let from_vehicle = from == (self.sys, VEHICLE_COMP);
         match &f.msg {
-            MavMessage::HEARTBEAT(h) => {
-                if let Some(m) = self.health.on_heartbeat(h, now) {
-                    out.send(m);
-                }
-            }
-            MavMessage::LOCAL_POSITION_NED(p) => self.on_position(p, out),
+            MavMessage::HEARTBEAT(h) => self.on_heartbeat(h, now, out),
+            MavMessage::LOCAL_POSITION_NED(p) => self.on_position(p, now, out),
+            msg if from_vehicle => self.on_vehicle_report(msg, now, out),
             msg @ (MavMessage::PARAM_REQUEST_LIST(_)
             | MavMessage::PARAM_REQUEST_READ(_)
             | MavMessage::PARAM_SET(_)) => {
@@ -92,6 +91,7 @@ impl<F: FlowField + Clone> Guidance<F> {
     }
 
     fn on_command(&mut self, from: (u8, u8), cmd: &Command, out: &mut Vec<Effect<F>>) {
+        let station = self.reposition;
         command::on_command(
             from,
             cmd,
@@ -101,6 +101,10 @@ impl<F: FlowField + Clone> Guidance<F> {
             &mut self.reposition,
             out,
         );
+        if self.reposition != station {
+            // A station of its own supersedes a goto.
+            self.targets.goto = None;
+        }
     }
 
     fn refuse(&mut self, f: &Frame, why: Refusal, out: &mut Vec<Effect<F>>) {

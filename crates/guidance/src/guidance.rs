@@ -11,10 +11,10 @@
 //! the state and the supervision on each position report.
 //!
 //! On each position report: the vehicle's clock is checked (a reboot re-synchronises), the
-//! mission's progress is reported (MISSION_ITEM_REACHED, MISSION_CURRENT on change and at
-//! 1 Hz of vehicle time), and the phase follows from the vehicle and the goal
-//! ([`crate::phase`]). While streaming (armed, GUIDED, a goal: a started mission or a
-//! DO_REPOSITION station): if a step is due, the report's state is handed to a solve, and the
+//! mission's progress is reported (its own: MISSION_ITEM_REACHED, MISSION_CURRENT on change and
+//! at 1 Hz of vehicle time; the vehicle's, flown in GUIDED: [`crate::mirror`]), and the phase
+//! follows from the vehicle and the goal ([`crate::phase`], [`Guidance::goal`]). While
+//! streaming: if a step is due, the report's state is handed to a solve, and the
 //! current setpoint is re-sent either way (so setpoints flow at the report rate, 5 Hz by
 //! default, and never lapse into the vehicle's timeout). Leaving streaming while the vehicle
 //! is still armed in GUIDED sends a zero setpoint at once rather than waiting for the
@@ -25,14 +25,18 @@ use flowguide_core::frames::Ned;
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::statustext;
 
+use crate::boot::Boot;
 use crate::config::GuidanceConfig;
 use crate::effect::{Effect, Push, StateChange};
 use crate::health::Health;
-use crate::ids::VEHICLE_SYS;
+use crate::ids::{MODE_AUTO, MODE_GUIDED, VEHICLE_SYS};
+use crate::mirror::Mirror;
 use crate::mission::MissionState;
 use crate::phase::{IdleReason, Phase};
+use crate::rates::Rates;
 use crate::schedule::{Schedule, Setpoint, Solved};
 use crate::stats::GuidanceStats;
+use crate::targets::Targets;
 use crate::upload::Upload;
 
 /// The guidance state. The job modules reach its parts through the crate.
@@ -47,10 +51,18 @@ pub struct Guidance<F: FlowField> {
     pub(crate) health: Health,
     phase: Phase,
     /// Vehicle time (s) of the last MISSION_CURRENT sent.
-    last_current_report_s: f64,
+    pub(crate) last_current_report_s: f64,
     pub(crate) stats: GuidanceStats,
     /// The vehicle's system id, which is also this component's.
     pub(crate) sys: u8,
+    /// The vehicle's mission, mirrored.
+    pub(crate) mirror: Mirror,
+    /// Goals from the vehicle's position targets.
+    pub(crate) targets: Targets,
+    /// The telemetry asked for on this link.
+    pub(crate) rates: Rates,
+    /// The vehicle's boot instant.
+    pub(crate) boot: Boot,
 }
 
 impl<F: FlowField + Clone> Guidance<F> {
@@ -69,6 +81,10 @@ impl<F: FlowField + Clone> Guidance<F> {
             last_current_report_s: f64::NEG_INFINITY,
             stats: GuidanceStats::default(),
             sys: VEHICLE_SYS,
+            mirror: Mirror::new(VEHICLE_SYS),
+            targets: Targets::default(),
+            rates: Rates::new(VEHICLE_SYS, cfg.guidance.report_rate_hz),
+            boot: Boot::default(),
         }
     }
 
@@ -83,7 +99,19 @@ impl<F: FlowField + Clone> Guidance<F> {
     /// as that system.
     pub fn for_vehicle(mut self, sys: u8) -> Self {
         self.sys = sys;
+        self.mirror = Mirror::new(sys);
+        self.rates = Rates::new(sys, self.cfg.guidance.report_rate_hz);
         self
+    }
+
+    /// The vehicle's mission as mirrored.
+    pub fn mirror(&self) -> &Mirror {
+        &self.mirror
+    }
+
+    /// The telemetry asked for on this link.
+    pub fn rates(&self) -> &Rates {
+        &self.rates
     }
 
     /// The vehicle's system id.
@@ -128,6 +156,10 @@ impl<F: FlowField + Clone> Guidance<F> {
             .on_timer(now)
             .into_iter()
             .for_each(|m| out.send(m));
+        let mut msgs = Vec::new();
+        self.mirror.on_timer(now, &mut msgs);
+        self.rates.on_timer(now, &mut msgs);
+        msgs.into_iter().for_each(|m| out.send(m));
         out
     }
 
@@ -157,12 +189,51 @@ impl<F: FlowField + Clone> Guidance<F> {
         )
     }
 
-    fn goal(&self) -> Option<Vec2> {
-        self.reposition.or_else(|| self.mission.goal())
+    /// The goal of the moment, or why there is none. In GUIDED: a goto the vehicle reported,
+    /// else a station or a started mission of the guidance's own (component 191), else the
+    /// vehicle's mission, mirrored. In AUTO: the point of the NAV_GUIDED_ENABLE item the
+    /// vehicle is at.
+    pub fn goal(&self) -> Result<Vec2, IdleReason> {
+        match self.health.mode() {
+            None => Err(IdleReason::WaitingForVehicle),
+            Some(MODE_GUIDED) => match self
+                .targets
+                .goto
+                .or(self.reposition)
+                .or_else(|| self.mission.goal())
+            {
+                Some(g) => Ok(g),
+                None => self.mirror.guided_goal(),
+            },
+            Some(MODE_AUTO) => self
+                .mirror
+                .handover_goal()
+                .or_else(|| {
+                    self.mirror
+                        .vehicle_seq()
+                        .and_then(|s| self.targets.handover(s))
+                })
+                .ok_or(IdleReason::AutopilotFlies),
+            Some(_) => Err(IdleReason::NotGuided),
+        }
     }
 
-    /// A position report from the vehicle.
-    pub(crate) fn on_position(&mut self, p: &LOCAL_POSITION_NED_DATA, out: &mut Vec<Effect<F>>) {
+    /// Whether the guidance flies the vehicle's own (mirrored) mission now.
+    fn flies_mirror(&self) -> bool {
+        self.health.armed()
+            && self.health.guided()
+            && self.targets.goto.is_none()
+            && self.reposition.is_none()
+            && self.mission.goal().is_none()
+    }
+
+    /// A position report from the vehicle, heard at wall time `now`.
+    pub(crate) fn on_position(
+        &mut self,
+        p: &LOCAL_POSITION_NED_DATA,
+        now: f64,
+        out: &mut Vec<Effect<F>>,
+    ) {
         let pos = self.cfg.frames.ned_to_model(Ned {
             north: p.x as f64,
             east: p.y as f64,
@@ -172,9 +243,15 @@ impl<F: FlowField + Clone> Guidance<F> {
         if let Some(back) = self.health.on_report(tau, &mut self.stats) {
             // The vehicle rebooted: every vehicle-time mark is from its previous life.
             out.send(back.message());
-            self.schedule.reset();
-            self.last_current_report_s = f64::NEG_INFINITY;
-            self.mission.arrived_at = None;
+            self.resync(now, out);
+        }
+        self.rates.on_report(tau);
+        if self.flies_mirror() {
+            let mut msgs = Vec::new();
+            let radius = self.cfg.guidance.waypoint_radius_m;
+            self.mirror
+                .progress(pos, tau, now, &self.cfg.frames, radius, &mut msgs);
+            msgs.into_iter().for_each(|m| out.send(m));
         }
 
         let pr = self.mission.progress(pos, tau, &self.cfg.frames);
@@ -190,7 +267,8 @@ impl<F: FlowField + Clone> Guidance<F> {
 
         let goal = self.goal();
         let (armed, guided) = (self.health.armed(), self.health.guided());
-        let phase = Phase::of(armed, guided, goal);
+        let phase = Phase::of(armed, goal);
+        let goal = goal.ok();
         if phase != self.phase {
             let text = phase.announcement(goal);
             tracing::info!(tau, %text, "guidance state change");

@@ -98,6 +98,12 @@ impl Health {
         back
     }
 
+    /// Forgets the vehicle's clock (after a reboot, by whatever sign): the next report starts
+    /// it again, and is not taken for another reboot.
+    pub fn forget_clock(&mut self) {
+        self.tau_s = 0.0;
+    }
+
     /// Latest vehicle time heard (s).
     pub fn tau_s(&self) -> f64 {
         self.tau_s
@@ -106,6 +112,16 @@ impl Health {
     /// Armed, as of the last heartbeat.
     pub fn armed(&self) -> bool {
         self.armed
+    }
+
+    /// Whether a heartbeat has been heard.
+    pub fn heard(&self) -> bool {
+        self.last_heartbeat.is_some()
+    }
+
+    /// The mode (Rover number), as of the last heartbeat.
+    pub fn mode(&self) -> Option<u32> {
+        self.mode
     }
 
     /// In GUIDED, as of the last heartbeat.

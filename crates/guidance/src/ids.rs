@@ -9,3 +9,5 @@ pub const VEHICLE_COMP: u8 = 1;
 pub const GUIDANCE_COMP: u8 = 191;
 /// ArduPilot Rover's GUIDED mode number.
 pub const MODE_GUIDED: u32 = 15;
+/// ArduPilot Rover's AUTO mode number.
+pub const MODE_AUTO: u32 = 10;

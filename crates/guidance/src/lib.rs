@@ -12,10 +12,15 @@
 //! | [`guidance`] | the state machine's state, and the supervision on each position report |
 //! | [`dispatch`] | who a received frame is for, and which job handles it ([`Guidance::on_frame`]) |
 //! | [`authorize`] | who may do what: the allow-lists of reads and writes, default deny |
+//! | [`reports`] | the vehicle's other reports and replies: to the mirror, the targets, the rates, the boot watch |
+//! | [`mirror`] | the vehicle's mission, downloaded from the autopilot and flown in GUIDED |
+//! | [`targets`] | goals from the vehicle's position targets: a ground station's goto, NAV_GUIDED_ENABLE's point |
+//! | [`rates`] | the telemetry rates it asks for on its own link |
+//! | [`boot`] | which boot of the vehicle it hears (reboots by the boot instant) |
 //! | [`params`] | the parameter table over the MPC settings, the frames and the guidance's settings |
-//! | [`upload`] | the mission protocol: upload with resends and timeout, download, clear, set current |
+//! | [`upload`] | its own mission protocol (component 191): upload with resends and timeout, download, clear, set current |
 //! | [`command`] | the commands it owns: MISSION_START, DO_REPOSITION |
-//! | [`mission`] | mission items, their frames and their progress |
+//! | [`mission`] | its own mission's items, their frames and their progress |
 //! | [`schedule`] | the MPC step schedule: due steps, deadlines, solve jobs, the setpoint |
 //! | [`health`] | the vehicle as heard: heartbeat loss, armed / mode, reboots (clock going back) |
 //! | [`phase`] | idle (and why) or streaming |
@@ -26,6 +31,7 @@
 //! | [`inline`] | the synchronous runner (tests, simple loops) |
 
 pub mod authorize;
+pub mod boot;
 pub mod command;
 pub mod config;
 pub mod dispatch;
@@ -34,13 +40,17 @@ pub mod guidance;
 pub mod health;
 pub mod ids;
 pub mod inline;
+pub mod mirror;
 pub mod mission;
 pub mod params;
 pub mod phase;
+pub mod rates;
+pub mod reports;
 pub mod run;
 pub mod schedule;
 pub mod stats;
 pub mod store;
+pub mod targets;
 pub mod upload;
 
 pub use config::{GuidanceConfig, GuidanceSettings, SigningSettings};
