@@ -47,12 +47,12 @@ def free_port():
 class Sitl:
     """A running vehicle + guidance pair."""
 
-    def __init__(self, tmp, speedup=100, extra_config="", guidance=True):
+    def __init__(self, tmp, speedup=100, extra_config="", guidance=True, base_config=TEST_CONFIG):
         if not SITL.exists() or not GUIDE.exists():
             pytest.fail(f"build first: cargo build --profile {PROFILE} --workspace ({SITL} missing)")
         self.tmp = tmp
         self.config = tmp / "sitl.toml"
-        self.config.write_text(TEST_CONFIG.format(speedup=speedup) + extra_config)
+        self.config.write_text(base_config.format(speedup=speedup) + extra_config)
         self.gcs_port, self.companion_port = free_port(), free_port()
         self.url = f"udpin:127.0.0.1:{self.gcs_port}"
         self.state_dir = tmp / "state"
@@ -108,6 +108,55 @@ def gcs(sitl):
     fgcs.wait(m, "HEARTBEAT", fgcs.from_guidance, timeout=10, what="the guidance heartbeat")
     yield m
     m.close()
+
+
+# The real-client tests (test_client_*.py): clients pace themselves by the wall clock (MAVSDK's
+# 3 s heartbeat timeout, DroneKit's 1 Hz loops, GUID_TIMEOUT), so the vehicle runs near real
+# time; a nearly still current and a 1 m/s thrust limit (umax 0.8 L / T_s) make each leg a few
+# seconds long.
+CLIENT_SPEEDUP = 2
+CLIENT_CONFIG = """
+[flow]
+amplitude = 0.001
+[mpc]
+horizon = 4.0
+r_over_q = 2.0
+umax = 0.8
+[scenario]
+start = [0.6, 0.5]
+[vehicle]
+speedup = {speedup}
+"""
+LEN_SCALE_M = 100.0
+EARTH_RADIUS_M = 6371000.0
+ORIGIN_LAT, ORIGIN_LON = -35.363261, 149.165230
+# Where the vehicle boots (TEST_CONFIG's and CLIENT_CONFIG's start), metres east and north of the origin.
+START_EAST_M, START_NORTH_M = 60.0, 50.0
+
+
+def lat_lon(east_m, north_m):
+    """Degrees of the point `east_m`, `north_m` metres from the model origin (docs/frames.md)."""
+    import math
+    lat = ORIGIN_LAT + math.degrees(north_m / EARTH_RADIUS_M)
+    lon = ORIGIN_LON + math.degrees(east_m / (EARTH_RADIUS_M * math.cos(math.radians(ORIGIN_LAT))))
+    return lat, lon
+
+
+def distance_m(lat_a, lon_a, lat_b, lon_b):
+    """Metres between two nearby points (local tangent plane)."""
+    import math
+    north = math.radians(lat_b - lat_a) * EARTH_RADIUS_M
+    east = math.radians(lon_b - lon_a) * EARTH_RADIUS_M * math.cos(math.radians(ORIGIN_LAT))
+    return math.hypot(north, east)
+
+
+@pytest.fixture
+def client_sitl(tmp_path, request):
+    """Vehicle + guidance at CLIENT_SPEEDUP; `extra` config text via indirect parametrisation."""
+    s = Sitl(tmp_path, speedup=CLIENT_SPEEDUP, base_config=CLIENT_CONFIG,
+             extra_config=getattr(request, "param", ""))
+    yield s
+    s.close()
 
 
 def wait_until(cond, timeout, step=0.05):
