@@ -26,7 +26,7 @@ use flowguide_core::mpc::{Clock, Controller, PlanStatus};
 use flowguide_mavlink::codec::{Auth, Frame};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::{command_ack, named_value, statustext, text_of};
-use flowguide_mavlink::route::is_for;
+use flowguide_mavlink::route::{is_for, Target};
 use flowguide_mavlink::setpoint::VELOCITY_ONLY;
 
 use crate::config::GuidanceConfig;
@@ -616,6 +616,12 @@ impl<F: FlowField + Clone> Guidance<F> {
     #[allow(deprecated)]
     fn on_request(&mut self, f: &Frame, now: f64, out: &mut Vec<MavMessage>) {
         let from = (f.sys(), f.comp());
+        if !is_command(&f.msg) && Target::of(&f.msg).component == 0 {
+            // A parameter or mission message to every component is the autopilot's to answer.
+            // DroneKit sends all of them so and takes any component's PARAM_VALUE, MISSION_COUNT
+            // or MISSION_ACK for the vehicle's; commands to component 0 are sorted out below.
+            return;
+        }
         if self.refuse_untrusted(f, out) {
             return;
         }
@@ -936,6 +942,13 @@ fn report_store_error(
             &format!("cannot save {what}"),
         ));
     }
+}
+
+fn is_command(msg: &MavMessage) -> bool {
+    matches!(
+        msg,
+        MavMessage::COMMAND_LONG(_) | MavMessage::COMMAND_INT(_)
+    )
 }
 
 fn mission_ack(to: (u8, u8), result: MavMissionResult) -> MavMessage {
