@@ -23,6 +23,7 @@ TIMEOUT_S = 60.0
 RESEND_S = 5.0
 ARRIVED_M = 3.0  # WP_RADIUS (2 m) plus a position report's travel
 MISSION_COMPLETE = 5  # MISSION_STATE_COMPLETE
+LINE = r"(?:^|> )"  # a printed line's start: MAVProxy's prompt ("GUIDED> ") may come before it
 
 
 class MavProxy:
@@ -124,10 +125,10 @@ def test_mavproxy_loads_a_waypoint_file_flies_it_in_auto_goes_guided_and_sets_a_
     write_waypoints(client_sitl.tmp / "mission.txt", home, wps)
     mp.until("wp load mission.txt", r"Sent all 3 waypoints", resend=False)
     # The stored mission, read back: the last item at its place.
-    mp.until("wp list", r"^16 3 (-?[\d.]+) (-?[\d.]+) ",
+    mp.until("wp list", LINE + r"16 3 (-?[\d.]+) (-?[\d.]+) ",
              lambda m: distance_m(float(m.group(1)), float(m.group(2)), *wps[1]) < 0.1)
 
-    mp.until("arm throttle", r"^ARMED")
+    mp.until("arm throttle", LINE + "ARMED$")
     mp.until("mode AUTO", r"Mode AUTO")
     mp.until("status MISSION_CURRENT", rf"MISSION_CURRENT \{{seq : 2, total : 2, mission_state : {MISSION_COMPLETE}")
     wait_near(mp, wps[1])
@@ -142,4 +143,4 @@ def test_mavproxy_loads_a_waypoint_file_flies_it_in_auto_goes_guided_and_sets_a_
     mp.type("param set MPC_R_OVER_Q 3")  # MAVProxy tries 3 times; a success is silent
     mp.until("param show MPC_R_OVER_Q", r"MPC_R_OVER_Q\s+3\.0\b")
     mp.until("vehicle 1:1", r"Set vehicle 1:1")
-    mp.until("disarm", r"^DISARMED")
+    mp.until("disarm", LINE + "DISARMED$")
