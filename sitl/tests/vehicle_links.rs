@@ -150,6 +150,10 @@ fn the_telemetry_dronekit_and_mavsdk_wait_for() {
                     | MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_GPS;
                 assert!(s.onboard_control_sensors_present.contains(want));
                 assert!(s.onboard_control_sensors_health.contains(want));
+                // No fence and none breached, as ArduPilot's (MAVProxy: "fence breach").
+                let fence = MavSysStatusSensor::MAV_SYS_STATUS_GEOFENCE;
+                assert!(s.onboard_control_sensors_health.contains(fence));
+                assert!(!s.onboard_control_sensors_present.contains(fence));
                 assert!(s.battery_remaining > 0 && s.voltage_battery > 0);
             }
             MavMessage::BATTERY_STATUS(s) => {

@@ -7,7 +7,7 @@
 //! | id | message | content |
 //! |---|---|---|
 //! | 0 | HEARTBEAT | SURFACE_BOAT, ARDUPILOTMEGA, base_mode ([`crate::modes`]), custom_mode the Rover mode, system_status STANDBY in HOLD else ACTIVE |
-//! | 1 | SYS_STATUS | GPS, AHRS, gyro, accelerometer, compass, battery, motor outputs and PREARM_CHECK present, enabled and healthy; the battery ([`battery`]); errors_comm = frames dropped |
+//! | 1 | SYS_STATUS | GPS, AHRS, gyro, accelerometer, compass, battery, motor outputs and PREARM_CHECK present, enabled and healthy; GEOFENCE healthy (no fence, none breached); the battery ([`battery`]); errors_comm = frames dropped |
 //! | 2 | SYSTEM_TIME | Unix time of boot + vehicle time; time_boot_ms |
 //! | 24 | GPS_RAW_INT | 3-D fix, 12 satellites, HDOP 1.0, position, altitude, ground speed and course |
 //! | 30 | ATTITUDE | roll = pitch = 0; yaw = heading (rad, -pi..pi) |
@@ -130,7 +130,9 @@ pub fn messages<F: FlowField + ?Sized>(
             MavMessage::SYS_STATUS(SYS_STATUS_DATA {
                 onboard_control_sensors_present: sensors,
                 onboard_control_sensors_enabled: sensors,
-                onboard_control_sensors_health: sensors,
+                // No fence, so none breached: ArduPilot sets the GEOFENCE health bit whenever
+                // its fence has not failed (MAVProxy says "fence breach" when it is clear).
+                onboard_control_sensors_health: sensors | S::MAV_SYS_STATUS_GEOFENCE,
                 voltage_battery: (BATTERY_V * 1e3) as u16,
                 current_battery: (current_a * 100.0).round() as i16,
                 battery_remaining: remaining.round() as i8,
