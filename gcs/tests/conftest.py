@@ -115,22 +115,10 @@ def gcs(sitl):
 # time; a nearly still current and a 1 m/s thrust limit (umax 0.8 L / T_s) make each leg a few
 # seconds long.
 CLIENT_SPEEDUP = 2
-CLIENT_CONFIG = """
-[flow]
-amplitude = 0.001
-[mpc]
-horizon = 4.0
-r_over_q = 2.0
-umax = 0.8
-[scenario]
-start = [0.6, 0.5]
-[vehicle]
-speedup = {speedup}
-"""
-LEN_SCALE_M = 100.0
+CLIENT_CONFIG = "[flow]\namplitude = 0.001\n" + TEST_CONFIG.replace("[mpc]\n", "[mpc]\numax = 0.8\n")
 EARTH_RADIUS_M = 6371000.0
 ORIGIN_LAT, ORIGIN_LON = -35.363261, 149.165230
-# Where the vehicle boots (TEST_CONFIG's and CLIENT_CONFIG's start), metres east and north of the origin.
+# Where the vehicle boots (both configs' start), metres east and north of the origin.
 START_EAST_M, START_NORTH_M = 60.0, 50.0
 
 

@@ -6,7 +6,6 @@ legacy MISSION_ITEM / MISSION_REQUEST, as it always does."""
 
 import time
 
-import pytest
 from dronekit import Command, LocationGlobalRelative, VehicleMode, connect
 from pymavlink import mavutil
 

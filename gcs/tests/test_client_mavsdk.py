@@ -9,7 +9,6 @@ import subprocess
 from pathlib import Path
 
 import mavsdk_grpc
-import pytest
 from mavsdk_grpc import System
 from mavsdk_grpc.info import InfoError
 from mavsdk_grpc.mission_raw import MissionItem
