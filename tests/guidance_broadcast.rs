@@ -7,14 +7,14 @@ mod common;
 use common::{frame, loiter_item, mission_count};
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
-use flowguide_guidance::Guidance;
+use flowguide_guidance::{Guidance, Inline};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::MavMessage;
 
-type G = Guidance<flowguide_core::flow::Flow>;
+type G = Inline<flowguide_core::flow::Flow>;
 
 fn send(g: &mut G, msg: MavMessage) -> Vec<MavMessage> {
-    g.on_frame_inline(&frame(255, 0, msg), 0.0, &NoClock)
+    g.on_frame(&frame(255, 0, msg), 0.0)
 }
 
 fn requests(comp: u8) -> Vec<MavMessage> {
@@ -56,12 +56,11 @@ fn to_component(mut msg: MavMessage, comp: u8) -> MavMessage {
 #[test]
 fn broadcast_parameter_and_mission_messages_are_left_to_the_autopilot() {
     let cfg = Config::default();
-    let mut g = Guidance::new(
-        cfg.flow.model().unwrap().clone(),
-        &cfg.guidance_config(),
+    let mut g = Inline::new(
+        Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()),
         None,
-    )
-    .unwrap();
+        NoClock,
+    );
     // The guidance's own one-item mission, uploaded to component 191.
     assert!(!send(&mut g, mission_count(1)).is_empty());
     let ack = send(&mut g, loiter_item(0, 5000, 5000));
