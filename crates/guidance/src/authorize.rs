@@ -25,7 +25,8 @@
 //! protocol's refusal where it has one.
 //!
 //! Ignored (not refused, not counted): a message addressed to another system or component;
-//! one broadcast to the system that is in no list (another component's business, e.g.
+//! a parameter or mission message to component 0 (the autopilot answers it); one broadcast
+//! to the system that is in no list (another component's business, e.g.
 //! SET_MODE for the autopilot); an untargeted report other than the vehicle's own (a ground
 //! station's HEARTBEAT, the vehicle's other telemetry).
 
@@ -141,7 +142,11 @@ pub fn authorize(f: &Frame, policy: &Policy) -> Verdict {
             Verdict::Ignore
         };
     }
-    if PARAMETERS.contains(&id) && msg.target_component_id() != Some(GUIDANCE_COMP) {
+    let command = id == COMMAND_LONG_DATA::ID || id == COMMAND_INT_DATA::ID;
+    if !command && msg.target_component_id() == Some(0) {
+        // Parameters and missions to every component are the autopilot's: DroneKit sends all
+        // of them so and takes any component's PARAM_VALUE, MISSION_COUNT or MISSION_ACK for
+        // the vehicle's (a second count broke its uploads and downloads).
         return Verdict::Ignore;
     }
     if READS.contains(&id) {
