@@ -33,6 +33,7 @@ use flowguide_mavlink::udp::{Endpoint, UdpLink};
 use flowguide_plot::draw::trajectory_png;
 use flowguide_vehicle::autopilot as node;
 use flowguide_vehicle::faults::FaultSettings;
+use flowguide_vehicle::modes::Mode;
 use flowguide_vehicle::{Links, RunOptions, VehicleReport};
 use serde::{Deserialize, Serialize};
 use tokio::sync::{mpsc, watch};
@@ -134,8 +135,43 @@ impl MissionFile {
         }
     }
 
+    /// Item `i`'s acceptance radius (m): its `radius_m`, or the guidance's default.
+    pub fn radius_m(&self, i: usize, cfg: &Config) -> f64 {
+        match self.item[i].radius_m {
+            r if r > 0.0 => r,
+            _ => cfg.guidance.waypoint_radius_m,
+        }
+    }
+
+    /// The mission as `pilot`'s component takes it: MISSION_ITEM_INTs (local NED unless given
+    /// as lat/lon), after home at 0 for the vehicle.
+    pub fn wire(&self, cfg: &Config, pilot: Pilot) -> Vec<MISSION_ITEM_INT_DATA> {
+        let home = (pilot == Pilot::Auto).then(|| {
+            let (lat, lon) = cfg.frames.model_to_global(cfg.scenario.start);
+            MISSION_ITEM_INT_DATA {
+                x: (lat * 1e7).round() as i32,
+                y: (lon * 1e7).round() as i32,
+                command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+                target_system: 1,
+                target_component: node::COMP,
+                frame: global_int_frame(),
+                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+                ..Default::default()
+            }
+        });
+        let first = home.is_some() as u16;
+        home.into_iter()
+            .chain((0..self.item.len()).map(|i| MISSION_ITEM_INT_DATA {
+                seq: first + i as u16,
+                target_component: pilot.mission_comp(),
+                current: (first + i as u16 == 0) as u8,
+                ..self.item_wire(i, cfg)
+            }))
+            .collect()
+    }
+
     /// Item `i` as MISSION_ITEM_INT (local NED unless given as lat/lon).
-    pub fn wire(&self, i: usize, cfg: &Config) -> MISSION_ITEM_INT_DATA {
+    fn item_wire(&self, i: usize, cfg: &Config) -> MISSION_ITEM_INT_DATA {
         let it = &self.item[i];
         let command = match it.command.as_str() {
             "waypoint" => MavCmd::MAV_CMD_NAV_WAYPOINT,
@@ -170,12 +206,9 @@ impl MissionFile {
             },
             x,
             y,
-            seq: i as u16,
             command,
             target_system: 1,
-            target_component: GUIDANCE_COMP,
             frame,
-            current: (i == 0) as u8,
             autocontinue: 1,
             mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
             ..Default::default()
@@ -201,6 +234,54 @@ pub struct RunnerOptions {
     pub faults: FaultSettings,
 }
 
+/// Who flies the mission: the autopilot alone (the baseline a user has without flowguide) or
+/// the guidance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Pilot {
+    /// The mission uploaded to the vehicle (component 1, home at item 0) as a ground station
+    /// uploads it, the vehicle armed in AUTO: its own navigation, straight at each point at
+    /// WP_SPEED, ignoring the current. No guidance runs.
+    Auto,
+    /// The mission uploaded to the guidance (component 191), the vehicle armed in GUIDED,
+    /// MISSION_START: the MPC steers with velocity setpoints.
+    Guidance,
+}
+
+impl Pilot {
+    /// The name in tables and file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Pilot::Auto => "auto",
+            Pilot::Guidance => "guidance",
+        }
+    }
+
+    /// The component that holds the mission and reports its progress.
+    pub fn mission_comp(self) -> u8 {
+        match self {
+            Pilot::Auto => node::COMP,
+            Pilot::Guidance => GUIDANCE_COMP,
+        }
+    }
+
+    /// The wire sequence number of the mission file's first item (the vehicle's item 0 is home).
+    pub fn first_seq(self) -> u16 {
+        match self {
+            Pilot::Auto => 1,
+            Pilot::Guidance => 0,
+        }
+    }
+
+    /// The vehicle's mode while it flies.
+    pub fn mode(self) -> u32 {
+        match self {
+            Pilot::Auto => Mode::Auto.number(),
+            Pilot::Guidance => MODE_GUIDED,
+        }
+    }
+}
+
 /// Why a mission run failed.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
@@ -224,11 +305,14 @@ fn io(context: impl Into<String>) -> impl FnOnce(std::io::Error) -> RunError {
 /// The scores of a flown mission, as `flowguide simulate` scores a run.
 #[derive(Debug, Clone, Serialize)]
 pub struct Score {
-    /// Model time of the first MPC step (the report the first setpoint was planned from).
+    /// Model time of the first step (with the guidance: the report the first setpoint was
+    /// planned from; in AUTO: the first report after arming).
     pub t_start: f64,
     /// Position there.
     pub start: Vec2,
     pub summary: Summary,
+    /// Each mission item's arrival, in turn (see [`score`]).
+    pub arrivals: Vec<Arrival>,
 }
 
 /// Everything a mission run reports (`summary.json`).
@@ -262,28 +346,85 @@ pub struct MissionProgress {
     pub state: u8,
 }
 
+/// Whether, and when, the boat reached a mission item's point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "outcome", rename_all = "snake_case")]
+pub enum Arrival {
+    /// First within the item's acceptance radius `after_s` vehicle seconds after the start.
+    Arrived { after_s: f64 },
+    /// Never within it before the run's end; the closest it came (m).
+    NotArrived { closest_m: f64 },
+}
+
+impl Arrival {
+    /// Whether the boat got there.
+    pub fn arrived(&self) -> bool {
+        matches!(self, Arrival::Arrived { .. })
+    }
+}
+
+/// The arrivals at `targets` (model) in turn, within `radii_m`, on the track `pos` (model,
+/// by vehicle ms) from `from_ms` to `to_ms`: item `k` counts from the report where item `k - 1`
+/// was reached (where its search began, if it never was).
+fn arrivals(
+    pos: &BTreeMap<u32, Vec2>,
+    (from_ms, to_ms): (u32, u32),
+    targets: &[Vec2],
+    radii_m: &[f64],
+    len_scale_m: f64,
+) -> Vec<Arrival> {
+    let mut since = from_ms;
+    targets
+        .iter()
+        .zip(radii_m)
+        .map(|(g, &r)| {
+            let mut closest_m = f64::INFINITY;
+            for (&ms, p) in pos.range(since..=to_ms) {
+                let d = len_scale_m * (p[0] - g[0]).hypot(p[1] - g[1]);
+                if d <= r {
+                    since = ms;
+                    return Arrival::Arrived {
+                        after_s: (ms - from_ms) as f64 * 1e-3,
+                    };
+                }
+                closest_m = closest_m.min(d);
+            }
+            Arrival::NotArrived { closest_m }
+        })
+        .collect()
+}
+
 /// Scores a run from the vehicle's tlog: the tick states `x_m` (LOCAL_POSITION_NED at the
-/// vehicle times `tau_0 + m dt T_s`, `tau_0` the report the first setpoint was planned from),
-/// the thrust `u_m` (the setpoint planned from that report), the goal in force (MISSION_CURRENT
-/// as the vehicle saw it), and the energy from the vehicle's own ENERGY integral.
+/// vehicle times `tau_0 + m dt T_s`), the thrust `u_m`, the goal in force (the pilot's
+/// MISSION_CURRENT as the vehicle saw it), and the energy from the vehicle's own ENERGY
+/// integral. With the guidance, `tau_0` is the report the first setpoint was planned from and
+/// `u_m` that setpoint; in AUTO, `tau_0` is the first report after the vehicle acknowledged
+/// arming and `u_m` the velocity over the ground minus the current. Arrivals are the first
+/// reports within each item's radius ([`MissionFile::radius_m`]), counted from `tau_0`.
 pub fn score(
     cfg: &Config,
-    targets: &[Vec2],
+    mission: &MissionFile,
     frames: &[(u64, Frame)],
-    duration: f64,
+    pilot: Pilot,
 ) -> Result<(Score, Vec<StepRecord>), RunError> {
     let fr = &cfg.frames;
+    let duration = mission.duration;
+    let targets: Vec<Vec2> = (0..mission.item.len())
+        .map(|i| mission.target(i, cfg))
+        .collect();
     let mut flow = cfg
         .clone()
         .load_flow()
         .map_err(|e| RunError::Other(e.to_string()))?
         .flow;
     let mut pos: BTreeMap<u32, Vec2> = BTreeMap::new();
+    let mut vel: BTreeMap<u32, Vec2> = BTreeMap::new();
     let mut energy: BTreeMap<u32, f64> = BTreeMap::new();
     let mut setpoints: BTreeMap<u32, Vec2> = BTreeMap::new();
     let mut goal_at: BTreeMap<u32, usize> = BTreeMap::new();
     let mut current = 0usize;
     let mut last_ms = 0u32;
+    let (mut arm_acked, mut armed_ms) = (false, None);
     for (_, f) in frames {
         let vehicle = f.sys() == node::SYS && f.comp() == node::COMP;
         match &f.msg {
@@ -293,14 +434,31 @@ pub fn score(
                     east: p.y as f64,
                 };
                 pos.insert(p.time_boot_ms, fr.ned_to_model(n));
+                let v = Ned {
+                    north: p.vx as f64,
+                    east: p.vy as f64,
+                };
+                vel.insert(p.time_boot_ms, fr.ned_velocity_to_model(v));
                 goal_at.insert(p.time_boot_ms, current);
                 last_ms = p.time_boot_ms;
+                if arm_acked && armed_ms.is_none() {
+                    armed_ms = Some(p.time_boot_ms);
+                }
+            }
+            MavMessage::COMMAND_ACK(a)
+                if vehicle
+                    && a.command == MavCmd::MAV_CMD_COMPONENT_ARM_DISARM
+                    && a.result == MavResult::MAV_RESULT_ACCEPTED =>
+            {
+                arm_acked = true;
             }
             MavMessage::NAMED_VALUE_FLOAT(v) if vehicle && text_of(&v.name[..]) == "ENERGY" => {
                 energy.insert(v.time_boot_ms, v.value as f64);
             }
-            MavMessage::MISSION_CURRENT(c) if f.comp() == GUIDANCE_COMP => {
-                current = c.seq as usize;
+            MavMessage::MISSION_CURRENT(c)
+                if f.sys() == node::SYS && f.comp() == pilot.mission_comp() =>
+            {
+                current = c.seq.saturating_sub(pilot.first_seq()) as usize;
                 goal_at.insert(last_ms, current);
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) if f.comp() == GUIDANCE_COMP => {
@@ -313,10 +471,15 @@ pub fn score(
             _ => {}
         }
     }
-    let Some((&tau0_ms, _)) = setpoints.iter().find(|(_, u)| u[0] != 0.0 || u[1] != 0.0) else {
-        return Err(RunError::Protocol(
-            "the vehicle received no setpoint".into(),
-        ));
+    let tau0_ms = match pilot {
+        Pilot::Guidance => setpoints
+            .iter()
+            .find(|(_, u)| u[0] != 0.0 || u[1] != 0.0)
+            .map(|(&ms, _)| ms)
+            .ok_or_else(|| RunError::Protocol("the vehicle received no setpoint".into()))?,
+        Pilot::Auto => armed_ms.ok_or_else(|| {
+            RunError::Protocol("the vehicle never reported a position after arming".into())
+        })?,
     };
     let step_ms = (cfg.mpc.dt * fr.time_scale_s * 1e3).round() as u32;
     let m_total = (duration / cfg.mpc.dt).round() as usize;
@@ -362,12 +525,19 @@ pub fn score(
             Ok(()) => flow.velocity(x, t),
             Err(_) => [f64::NAN; 2],
         };
+        let u = match pilot {
+            Pilot::Guidance => u_held,
+            Pilot::Auto => {
+                let g = at(&vel, ms).ok_or_else(short)?;
+                [g[0] - v[0], g[1] - v[1]]
+            }
+        };
         records.push(StepRecord {
             t,
             x: x[0],
             y: x[1],
-            ux: u_held[0],
-            uy: u_held[1],
+            ux: u[0],
+            uy: u[1],
             vx: v[0],
             vy: v[1],
             iterations: 0,
@@ -407,11 +577,15 @@ pub fn score(
         qp_shortcuts_total: 0,
         qps_total: 0,
     };
+    let radii: Vec<f64> = (0..targets.len())
+        .map(|i| mission.radius_m(i, cfg))
+        .collect();
     Ok((
         Score {
             t_start: fr.model_time(tau0_ms as f64 * 1e-3),
             start,
             summary,
+            arrivals: arrivals(&pos, (tau0_ms, end_ms), &targets, &radii, fr.len_scale_m),
         },
         records,
     ))
@@ -425,6 +599,8 @@ struct Gcs {
     current: Option<MissionProgress>,
     statustext: Vec<String>,
     tau_s: f64,
+    /// The component whose mission is flown (its progress is noted).
+    mission_comp: u8,
 }
 
 impl Gcs {
@@ -441,11 +617,10 @@ impl Gcs {
                 tracing::info!(text = %t, "statustext");
                 self.statustext.push(t);
             }
-            // The mission the runner flies is the guidance's (the vehicle's own stays empty).
-            MavMessage::MISSION_ITEM_REACHED(r) if f.comp() == GUIDANCE_COMP => {
+            MavMessage::MISSION_ITEM_REACHED(r) if f.comp() == self.mission_comp => {
                 self.reached.push((r.seq, self.tau_s))
             }
-            MavMessage::MISSION_CURRENT(c) if f.comp() == GUIDANCE_COMP => {
+            MavMessage::MISSION_CURRENT(c) if f.comp() == self.mission_comp => {
                 self.current = Some(MissionProgress {
                     seq: c.seq,
                     total: c.total,
@@ -514,14 +689,16 @@ impl Gcs {
         )))
     }
 
-    /// Uploads `items` to the guidance. A lost message is sent again after a second of
-    /// silence (MISSION_COUNT, or the item last sent), as a ground station does.
+    /// Uploads `items` to the component they are addressed to. A lost message is sent again
+    /// after a second of silence (MISSION_COUNT, or the item last sent), as a ground station
+    /// does. The vehicle asks with MISSION_REQUEST, the guidance with MISSION_REQUEST_INT.
     async fn upload(&mut self, items: &[MISSION_ITEM_INT_DATA]) -> Result<(), RunError> {
         const RESENDS: u32 = 10;
+        let comp = items.first().map_or(GUIDANCE_COMP, |i| i.target_component);
         let count = MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
             count: items.len() as u16,
             target_system: 1,
-            target_component: GUIDANCE_COMP,
+            target_component: comp,
             mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
             opaque_id: 0,
         });
@@ -536,10 +713,14 @@ impl Gcs {
             let n = self
                 .wait(Duration::from_secs(1), "the mission upload", |f| {
                     match &f.msg {
-                        MavMessage::MISSION_REQUEST_INT(r) if f.comp() == GUIDANCE_COMP => {
+                        MavMessage::MISSION_REQUEST_INT(r) if f.comp() == comp => {
                             Some(Next::Item(r.seq))
                         }
-                        MavMessage::MISSION_ACK(a) if f.comp() == GUIDANCE_COMP => {
+                        #[allow(deprecated)]
+                        MavMessage::MISSION_REQUEST(r) if f.comp() == comp => {
+                            Some(Next::Item(r.seq))
+                        }
+                        MavMessage::MISSION_ACK(a) if f.comp() == comp => {
                             Some(Next::Ack(a.mavtype))
                         }
                         _ => None,
@@ -559,7 +740,7 @@ impl Gcs {
             match n {
                 Next::Item(seq) => {
                     let it = items.get(seq as usize).ok_or_else(|| {
-                        RunError::Protocol(format!("the guidance asked for item {seq}"))
+                        RunError::Protocol(format!("component {comp} asked for item {seq}"))
                     })?;
                     last = MavMessage::MISSION_ITEM_INT(it.clone());
                     self.send(&last).await?;
@@ -571,12 +752,25 @@ impl Gcs {
     }
 }
 
-/// Flies `mission` with `cfg` (validated) and writes the outputs into `opts.out_dir`.
-pub async fn run(
-    cfg: &Config,
-    mission: &MissionFile,
-    opts: &RunnerOptions,
-) -> Result<MissionSummary, RunError> {
+/// A flown mission, before it is scored: what the runner's ground station heard, the run
+/// reports, and the vehicle's `.tlog` read back.
+#[derive(Debug, Clone)]
+pub struct Flight {
+    pub pilot: Pilot,
+    /// The vehicle's `.tlog` (every frame it sent and received, in order).
+    pub frames: Vec<(u64, Frame)>,
+    pub vehicle: VehicleReport,
+    /// The guidance's counters (none in AUTO: no guidance runs).
+    pub guidance: Option<GuidanceStats>,
+    /// (item, vehicle time s) of each MISSION_ITEM_REACHED of the pilot's component heard.
+    pub reached: Vec<(u16, f64)>,
+    /// The last MISSION_CURRENT of the pilot's component heard.
+    pub mission_current: Option<MissionProgress>,
+    pub statustext: Vec<String>,
+}
+
+/// Refuses what the runner's own ground station cannot fly.
+pub fn check_runnable(cfg: &Config) -> Result<(), RunError> {
     if cfg.guidance.signing.is_some() {
         // Its built-in ground station does not sign, so every upload would be refused.
         return Err(RunError::Other(
@@ -585,6 +779,75 @@ pub async fn run(
                 .into(),
         ));
     }
+    Ok(())
+}
+
+/// Flies `mission` with `cfg` (validated) and writes the outputs into `opts.out_dir`.
+pub async fn run(
+    cfg: &Config,
+    mission: &MissionFile,
+    opts: &RunnerOptions,
+) -> Result<MissionSummary, RunError> {
+    check_runnable(cfg)?;
+    let flow = cfg
+        .clone()
+        .load_flow()
+        .map_err(|e| RunError::Other(e.to_string()))?
+        .flow;
+    let flight = fly_mission(cfg, mission, opts, Pilot::Guidance, "").await?;
+    let targets: Vec<Vec2> = (0..mission.item.len())
+        .map(|i| mission.target(i, cfg))
+        .collect();
+    let (score, records) = score(cfg, mission, &flight.frames, Pilot::Guidance)?;
+    let same_goal = targets.iter().all(|t| t == &targets[0]);
+    let reference = same_goal.then(|| {
+        let mut rc = cfg.clone();
+        rc.scenario.start = score.start;
+        rc.scenario.t0 = score.t_start;
+        rc.scenario.goal = targets[0];
+        rc.scenario.duration = mission.duration;
+        simulate(
+            &flow,
+            &rc.mpc,
+            &rc.scenario,
+            &NoClock,
+            false,
+            &mut |_, _| {},
+        )
+        .summary
+    });
+    let j_total_ratio = reference
+        .as_ref()
+        .map(|r| score.summary.j_total / r.j_total);
+    let png = trajectory_png(&flow, &cfg.mpc, &cfg.scenario, &records)
+        .map_err(|e| RunError::Other(e.to_string()))?;
+    write(&opts.out_dir.join("track.png"), &png)?;
+    let summary = MissionSummary {
+        mission: score,
+        reference,
+        j_total_ratio,
+        guidance: flight.guidance.unwrap_or_default(),
+        vehicle: flight.vehicle,
+        reached: flight.reached,
+        mission_current: flight.mission_current,
+        statustext: flight.statustext,
+    };
+    let json = serde_json::to_vec_pretty(&summary).expect("summary serializes");
+    write(&opts.out_dir.join("summary.json"), &json)?;
+    Ok(summary)
+}
+
+/// Starts the vehicle (and with [`Pilot::Guidance`] the guidance) in this process, flies
+/// `mission` with `pilot` for its duration, stops them and reads the vehicle's `.tlog` back.
+/// Writes `vehicle.tlog` (and `guidance.tlog`) into `opts.out_dir`; `label` prefixes the
+/// progress bar.
+pub async fn fly_mission(
+    cfg: &Config,
+    mission: &MissionFile,
+    opts: &RunnerOptions,
+    pilot: Pilot,
+    label: &str,
+) -> Result<Flight, RunError> {
     let flow = cfg
         .clone()
         .load_flow()
@@ -608,9 +871,7 @@ pub async fn run(
         .chain([local(&format!("udpout:127.0.0.1:{runner_port}"))])
         .collect();
     let vehicle_tlog = out.join("vehicle.tlog");
-    let guidance_tlog = out.join("guidance.tlog");
     let vt = TlogWriter::create(&vehicle_tlog).map_err(io("cannot create vehicle.tlog"))?;
-    let gt = TlogWriter::create(&guidance_tlog).map_err(io("cannot create guidance.tlog"))?;
     let (stop_tx, stop_rx) = watch::channel(false);
     let stopped = |mut rx: watch::Receiver<bool>| async move {
         let _ = rx.wait_for(|&s| s).await;
@@ -649,20 +910,26 @@ pub async fn run(
         })
     });
 
-    let store = Store::open(&state_dir).map_err(|e| RunError::Other(e.to_string()))?;
-    let g = Guidance::new(flow.clone(), &cfg.guidance_config(), Some(store))
-        .map_err(|e| RunError::Other(e.to_string()))?;
-    let gstop = stopped(stop_rx.clone());
-    let guidance = std::thread::spawn(move || {
-        own_runtime().block_on(async move {
-            let glink = UdpLink::bind(local(&format!("udpout:127.0.0.1:{companion_port}")))
-                .await
-                .map_err(|e| RunError::Other(format!("guidance link: {e}")))?;
-            flowguide_guidance::run(g, glink, Some(gt), None, gstop)
-                .await
-                .map_err(|e| RunError::Other(e.to_string()))
-        })
-    });
+    let guidance = if pilot == Pilot::Guidance {
+        let gt = TlogWriter::create(&out.join("guidance.tlog"))
+            .map_err(io("cannot create guidance.tlog"))?;
+        let store = Store::open(&state_dir).map_err(|e| RunError::Other(e.to_string()))?;
+        let g = Guidance::new(flow.clone(), &cfg.guidance_config(), Some(store))
+            .map_err(|e| RunError::Other(e.to_string()))?;
+        let gstop = stopped(stop_rx.clone());
+        Some(std::thread::spawn(move || {
+            own_runtime().block_on(async move {
+                let glink = UdpLink::bind(local(&format!("udpout:127.0.0.1:{companion_port}")))
+                    .await
+                    .map_err(|e| RunError::Other(format!("guidance link: {e}")))?;
+                flowguide_guidance::run(g, glink, Some(gt), None, gstop)
+                    .await
+                    .map_err(|e| RunError::Other(e.to_string()))
+            })
+        }))
+    } else {
+        None
+    };
 
     let link = std::sync::Arc::new(runner);
     let (tx, rx) = mpsc::channel(8192);
@@ -688,55 +955,27 @@ pub async fn run(
         current: None,
         statustext: Vec::new(),
         tau_s: 0.0,
+        mission_comp: pilot.mission_comp(),
     };
-    let flown = fly(&mut gcs, cfg, mission, opts.progress).await;
+    let flown = fly(&mut gcs, cfg, mission, opts.progress, pilot, label).await;
     let _ = stop_tx.send(true);
     reader.abort();
-    let vreport = join(vehicle, "vehicle")??;
-    let greport = join(guidance, "guidance")??;
-    flown?;
-
-    let (frames, _) = tlog::read(&vehicle_tlog).map_err(io("cannot read vehicle.tlog"))?;
-    let targets: Vec<Vec2> = (0..mission.item.len())
-        .map(|i| mission.target(i, cfg))
-        .collect();
-    let (score, records) = score(cfg, &targets, &frames, mission.duration)?;
-    let same_goal = targets.iter().all(|t| t == &targets[0]);
-    let reference = same_goal.then(|| {
-        let mut rc = cfg.clone();
-        rc.scenario.start = score.start;
-        rc.scenario.t0 = score.t_start;
-        rc.scenario.goal = targets[0];
-        rc.scenario.duration = mission.duration;
-        simulate(
-            &flow,
-            &rc.mpc,
-            &rc.scenario,
-            &NoClock,
-            false,
-            &mut |_, _| {},
-        )
-        .summary
-    });
-    let j_total_ratio = reference
-        .as_ref()
-        .map(|r| score.summary.j_total / r.j_total);
-    let png = trajectory_png(&flow, &cfg.mpc, &cfg.scenario, &records)
-        .map_err(|e| RunError::Other(e.to_string()))?;
-    write(&out.join("track.png"), &png)?;
-    let summary = MissionSummary {
-        mission: score,
-        reference,
-        j_total_ratio,
-        guidance: greport.guidance,
-        vehicle: vreport,
-        reached: gcs.reached.clone(),
-        mission_current: gcs.current,
-        statustext: gcs.statustext.clone(),
+    let vehicle = join(vehicle, "vehicle")??;
+    let guidance = match guidance {
+        Some(h) => Some(join(h, "guidance")??.guidance),
+        None => None,
     };
-    let json = serde_json::to_vec_pretty(&summary).expect("summary serializes");
-    write(&out.join("summary.json"), &json)?;
-    Ok(summary)
+    flown?;
+    let (frames, _) = tlog::read(&vehicle_tlog).map_err(io("cannot read vehicle.tlog"))?;
+    Ok(Flight {
+        pilot,
+        frames,
+        vehicle,
+        guidance,
+        reached: gcs.reached,
+        mission_current: gcs.current,
+        statustext: gcs.statustext,
+    })
 }
 
 fn local(p: &str) -> Endpoint {
@@ -762,35 +1001,40 @@ fn join<T>(h: std::thread::JoinHandle<T>, what: &str) -> Result<T, RunError> {
         .map_err(|_| RunError::Other(format!("the {what} thread panicked")))
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
+/// Writes `bytes` to `path` atomically.
+pub(crate) fn write(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
     flowguide_io::fsio::write_atomic(path, bytes)
         .map_err(io(format!("cannot write {}", path.display())))
 }
 
+/// The ground station's part: waits for the heartbeats, uploads the mission to the pilot's
+/// component, sets the pilot's mode, arms (and starts the guidance's mission), then watches
+/// for the mission's duration of vehicle time.
 async fn fly(
     gcs: &mut Gcs,
     cfg: &Config,
     mission: &MissionFile,
     progress: bool,
+    pilot: Pilot,
+    label: &str,
 ) -> Result<(), RunError> {
     let boot = Duration::from_secs(10);
     gcs.wait(boot, "the vehicle's heartbeat", |f| {
         matches!(f.msg, MavMessage::HEARTBEAT(_) if f.comp() == node::COMP).then_some(())
     })
     .await?;
-    gcs.wait(boot, "the guidance's heartbeat", |f| {
-        matches!(f.msg, MavMessage::HEARTBEAT(_) if f.comp() == GUIDANCE_COMP).then_some(())
-    })
-    .await?;
-    let items: Vec<_> = (0..mission.item.len())
-        .map(|i| mission.wire(i, cfg))
-        .collect();
-    gcs.upload(&items).await?;
+    if pilot == Pilot::Guidance {
+        gcs.wait(boot, "the guidance's heartbeat", |f| {
+            matches!(f.msg, MavMessage::HEARTBEAT(_) if f.comp() == GUIDANCE_COMP).then_some(())
+        })
+        .await?;
+    }
+    gcs.upload(&mission.wire(cfg, pilot)).await?;
     let custom = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;
     gcs.command(
         node::COMP,
         MavCmd::MAV_CMD_DO_SET_MODE,
-        [custom, MODE_GUIDED as f32, 0., 0., 0., 0., 0.],
+        [custom, pilot.mode() as f32, 0., 0., 0., 0., 0.],
     )
     .await?;
     gcs.command(
@@ -799,8 +1043,10 @@ async fn fly(
         [1., 0., 0., 0., 0., 0., 0.],
     )
     .await?;
-    gcs.command(GUIDANCE_COMP, MavCmd::MAV_CMD_MISSION_START, [0.; 7])
-        .await?;
+    if pilot == Pilot::Guidance {
+        gcs.command(GUIDANCE_COMP, MavCmd::MAV_CMD_MISSION_START, [0.; 7])
+            .await?;
+    }
     let start_s = gcs.tau_s;
     let span_s = cfg.frames.vehicle_time(cfg.frames.t0 + mission.duration);
     // One MPC step beyond the end, so the last tick's report and energy are in the log.
@@ -811,9 +1057,10 @@ async fn fly(
         indicatif::ProgressBar::hidden()
     };
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} vehicle s  {msg}")
+        indicatif::ProgressStyle::with_template("{prefix}{bar:40} {pos}/{len} vehicle s  {msg}")
             .expect("valid template"),
     );
+    bar.set_prefix(label.to_string());
     let wall_limit = Duration::from_secs_f64((span_s / cfg.vehicle.speedup) * 3.0 + 30.0);
     let mut last_msg = String::new();
     gcs.wait(wall_limit, "the end of the mission", |f| {

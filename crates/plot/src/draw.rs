@@ -2,12 +2,14 @@
 //!
 //! Drawn like the seed's Fig. 3 panels: the double gyre's velocity at the final time as a
 //! quiver on a coarse grid, the trajectory as segments coloured by the instantaneous energy
-//! `|u|^2` (colour bar on the right), the start as a circle and the goal as a cross.
+//! `|u|^2` (colour bar on the right), the start as a circle and the goal as a cross. Several
+//! tracks of one mission side by side ([`tracks_png`]): each in its own colour over the same
+//! quiver, with the mission's points as numbered crosses.
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
-use flowguide_core::flow::FlowField;
+use flowguide_core::flow::{FlowField, Vec2};
 use flowguide_core::lcs::{ftle::FtleField, ridges::Ridge};
 use flowguide_core::mpc::MpcSettings;
 use flowguide_core::sim::{Scenario, StepRecord};
@@ -158,6 +160,92 @@ pub fn trajectory_png<F: FlowField + Clone>(
             .map_err(draw_err)?;
 
         colour_bar(&bar, "|u|^2", emax, 70, |v| format!("{v:.1e}"), viridis)?;
+        root.present().map_err(draw_err)?;
+    }
+    encode_png(&buf, WIDTH, HEIGHT)
+}
+
+/// One track of [`tracks_png`]: its legend label, its colour (RGB) and its points (model).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Track {
+    pub label: String,
+    pub rgb: (u8, u8, u8),
+    pub points: Vec<Vec2>,
+}
+
+/// Several tracks over `flow`'s quiver at model time `t`, from `start` (a circle) through
+/// `waypoints` (crosses numbered from 1), as PNG bytes.
+pub fn tracks_png<F: FlowField + Clone>(
+    flow: &F,
+    t: f64,
+    title: &str,
+    tracks: &[Track],
+    start: Vec2,
+    waypoints: &[Vec2],
+) -> Result<Vec<u8>, PlotError> {
+    let mut buf = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let d = flow.domain();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{title}   (flow at t = {t:.1})"),
+                ("sans-serif", 20),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(d.x_min..d.x_max, d.y_min..d.y_max)
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .label_style(("sans-serif", 13))
+            .x_desc("x (east)")
+            .y_desc("y (north)")
+            .draw()
+            .map_err(draw_err)?;
+        quiver(&mut chart, flow, t, 40)?;
+        for tr in tracks {
+            let c = RGBColor(tr.rgb.0, tr.rgb.1, tr.rgb.2);
+            let pts: Vec<(f64, f64)> = tr.points.iter().map(|p| (p[0], p[1])).collect();
+            chart
+                .draw_series([PathElement::new(pts, c.stroke_width(3))])
+                .map_err(draw_err)?
+                .label(tr.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+                });
+        }
+        chart
+            .draw_series([Circle::new((start[0], start[1]), 7, BLACK.filled())])
+            .map_err(draw_err)?
+            .label("start")
+            .legend(|(x, y)| Circle::new((x, y), 5, BLACK.filled()));
+        for (i, w) in waypoints.iter().enumerate() {
+            let s = chart
+                .draw_series([Cross::new((w[0], w[1]), 9, RED.stroke_width(3))])
+                .map_err(draw_err)?;
+            if i == 0 {
+                s.label("mission items")
+                    .legend(|(x, y)| Cross::new((x, y), 6, RED.stroke_width(3)));
+            }
+            chart
+                .draw_series([Text::new(
+                    format!("{}", i + 1),
+                    (w[0] + 0.02, w[1] + 0.02),
+                    ("sans-serif", 16).into_font().color(&RED),
+                )])
+                .map_err(draw_err)?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(draw_err)?;
         root.present().map_err(draw_err)?;
     }
     encode_png(&buf, WIDTH, HEIGHT)

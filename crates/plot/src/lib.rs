@@ -7,7 +7,7 @@
 //!
 //! | module | what it does |
 //! |---|---|
-//! | [`draw`] | colour maps, colour bars, quivers, energy paths, FTLE backgrounds; the track and FTLE figures |
+//! | [`draw`] | colour maps, colour bars, quivers, energy paths, FTLE backgrounds; the track figure, several tracks side by side, the FTLE figures |
 
 pub mod draw;
 

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use flowguide_sitl::args;
+use flowguide_sitl::compare::compare;
 use flowguide_sitl::mission_run::{run, MissionFile, RunnerOptions};
 
 /// Fly a mission file on the bundled SITL vehicle and score it like `flowguide simulate`.
@@ -18,9 +19,14 @@ struct Args {
     /// Run configuration (flow, mpc, frames, vehicle, scenario.start).
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Output directory: vehicle.tlog, guidance.tlog, track.png, summary.json.
+    /// Output directory: vehicle.tlog, guidance.tlog, track.png, summary.json (with
+    /// --compare: compare.json, compare.csv, compare.png, and auto/, guidance/ with the tlogs).
     #[arg(long, default_value = "out/mission")]
     out: PathBuf,
+    /// Fly the mission twice, in AUTO (the vehicle's own navigation, no guidance) and with the
+    /// guidance, each for the mission's duration, and print the two side by side.
+    #[arg(long)]
+    compare: bool,
     /// Ground-station links the vehicle also serves (repeat); default udpout:127.0.0.1:14550.
     #[arg(long = "gcs")]
     gcs: Vec<String>,
@@ -81,6 +87,14 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
         urls.join(", "),
         args.out.display()
     );
+    if args.compare {
+        let name = args.mission.display().to_string();
+        let c = rt
+            .block_on(compare(&cfg, &mission, &opts, &name))
+            .map_err(|e| (1, anyhow::anyhow!(e)))?;
+        print!("{}", c.table());
+        return Ok(());
+    }
     let s = rt
         .block_on(run(&cfg, &mission, &opts))
         .map_err(|e| (1, anyhow::anyhow!(e)))?;
