@@ -257,7 +257,11 @@ impl Comparison {
         let t_end = self.runs.first().map_or(cfg.frames.t0, |r| r.t_start) + self.duration;
         let points: Vec<Vec2> = self.items.iter().map(|i| i.point).collect();
         let start = self.runs.first().map_or(cfg.scenario.start, |r| r.start);
-        tracks_png(&flow, t_end, &self.mission, &tracks, start, &points)
+        let name = std::path::Path::new(&self.mission)
+            .file_name()
+            .map_or(self.mission.clone(), |n| n.to_string_lossy().into_owned());
+        let title = format!("{name}: AUTO against the guidance");
+        tracks_png(&flow, t_end, &title, &tracks, start, &points)
             .map_err(|e| RunError::Other(e.to_string()))
     }
 }

@@ -4,13 +4,15 @@
 //! 1. The vehicle starts with its GCS links (the user's, default `udpout:127.0.0.1:14550`, so
 //!    QGroundControl / MAVProxy / pymavlink can watch, plus the runner's own) and a companion
 //!    link; the guidance connects to the companion link with a fresh state directory.
-//! 2. The runner (system 255, component 190) waits for both heartbeats, uploads the mission to
-//!    the guidance (mission protocol, with resends), sets GUIDED, arms and sends
-//!    MAV_CMD_MISSION_START, then watches for `duration` model time units of vehicle time.
+//! 2. The runner (system 255, component 190) waits for the heartbeats and flies the mission
+//!    with its [`Pilot`]: with the guidance it uploads the mission to the guidance (mission
+//!    protocol, with resends), sets GUIDED, arms and sends MAV_CMD_MISSION_START; in AUTO (the
+//!    baseline, no guidance started) it uploads the mission to the vehicle (home at item 0),
+//!    sets AUTO and arms. Then it watches for `duration` model time units of vehicle time.
 //! 3. It stops both, reads the vehicle's `.tlog` and scores the run exactly as
-//!    `flowguide simulate` scores its own (see [`score`]), runs `flowguide simulate` from the
-//!    same start state and model time for the reference, and writes `summary.json`, `track.png`,
-//!    `vehicle.tlog` and `guidance.tlog`.
+//!    `flowguide simulate` scores its own (see [`score`]), with each item's arrival; [`run`]
+//!    runs `flowguide simulate` from the same start state and model time for the reference,
+//!    and writes `summary.json`, `track.png`, `vehicle.tlog` and `guidance.tlog`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -756,7 +758,6 @@ impl Gcs {
 /// reports, and the vehicle's `.tlog` read back.
 #[derive(Debug, Clone)]
 pub struct Flight {
-    pub pilot: Pilot,
     /// The vehicle's `.tlog` (every frame it sent and received, in order).
     pub frames: Vec<(u64, Frame)>,
     pub vehicle: VehicleReport,
@@ -968,7 +969,6 @@ pub async fn fly_mission(
     flown?;
     let (frames, _) = tlog::read(&vehicle_tlog).map_err(io("cannot read vehicle.tlog"))?;
     Ok(Flight {
-        pilot,
         frames,
         vehicle,
         guidance,

@@ -223,7 +223,15 @@ pub fn tracks_png<F: FlowField + Clone>(
             .map_err(draw_err)?
             .label("start")
             .legend(|(x, y)| Circle::new((x, y), 5, BLACK.filled()));
+        // One cross a point, named by every item there ("1, 2").
+        let mut named: Vec<(Vec2, Vec<String>)> = Vec::new();
         for (i, w) in waypoints.iter().enumerate() {
+            match named.iter_mut().find(|(p, _)| p == w) {
+                Some((_, names)) => names.push(format!("{}", i + 1)),
+                None => named.push((*w, vec![format!("{}", i + 1)])),
+            }
+        }
+        for (i, (w, names)) in named.iter().enumerate() {
             let s = chart
                 .draw_series([Cross::new((w[0], w[1]), 9, RED.stroke_width(3))])
                 .map_err(draw_err)?;
@@ -233,17 +241,35 @@ pub fn tracks_png<F: FlowField + Clone>(
             }
             chart
                 .draw_series([Text::new(
-                    format!("{}", i + 1),
+                    names.join(", "),
                     (w[0] + 0.02, w[1] + 0.02),
                     ("sans-serif", 16).into_font().color(&RED),
                 )])
                 .map_err(draw_err)?;
         }
+        // The legend in the corner farthest from the start and the mission's points.
+        let corners = [
+            (SeriesLabelPosition::UpperLeft, [d.x_min, d.y_max]),
+            (SeriesLabelPosition::UpperRight, [d.x_max, d.y_max]),
+            (SeriesLabelPosition::LowerLeft, [d.x_min, d.y_min]),
+            (SeriesLabelPosition::LowerRight, [d.x_max, d.y_min]),
+        ];
+        let clearance = |c: Vec2| {
+            waypoints
+                .iter()
+                .chain([&start])
+                .map(|p| (p[0] - c[0]).hypot(p[1] - c[1]))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let (position, _) = corners
+            .into_iter()
+            .max_by(|a, b| clearance(a.1).total_cmp(&clearance(b.1)))
+            .expect("four corners");
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(position)
             .draw()
             .map_err(draw_err)?;
         root.present().map_err(draw_err)?;

@@ -1,0 +1,163 @@
+//! `flowguide-mission --compare` flies one mission in AUTO (the vehicle's own navigation) and
+//! with the guidance, and reports both side by side: a table on stdout, compare.json,
+//! compare.csv and compare.png. Both runs are real flights of the vehicle: the boat moved,
+//! AUTO thrust at WP_SPEED, the guidance solved, and each item has a typed arrival.
+
+use std::process::Command;
+
+/// The boot point of config/sitl.toml and the mission's point, 14 m south-west of it in the
+/// calm corner of the right gyre: each pilot gets there well within the time limit.
+const BOOT: [f64; 2] = [2.0, 1.0];
+const POINT: [f64; 2] = [1.9, 0.9];
+/// Model time units flown by each run (400 s of vehicle time).
+const DURATION: f64 = 5.0;
+/// Relative tolerance of AUTO's energy against WP_SPEED^2 x its driving time (the f32 of the
+/// ENERGY report, interpolation at the step's ends).
+const ENERGY_REL_TOL: f64 = 1e-3;
+/// Model lengths: the first step's position is the boot point, up to what the current moved
+/// it while the runner armed the vehicle.
+const START_TOL: f64 = 0.01;
+
+const MISSION: &str = r#"
+duration = 5.0
+[[item]]
+command = "waypoint"
+model = [1.9, 0.9]
+radius_m = 5.0
+[[item]]
+command = "loiter_unlim"
+model = [1.9, 0.9]
+"#;
+
+fn run(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_flowguide-mission"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn compare_flies_auto_and_the_guidance_and_tabulates_both() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let dir = tempfile::tempdir().unwrap();
+    let mission = dir.path().join("m.toml");
+    std::fs::write(&mission, MISSION).unwrap();
+    let out = dir.path().join("out");
+    let o = run(&[
+        mission.to_str().unwrap(),
+        "--config",
+        root.join("config/sitl.toml").to_str().unwrap(),
+        "--speedup",
+        "50",
+        "--compare",
+        "--no-progress",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+
+    // The table: a header naming both pilots, then one row per metric, per item, and the goal.
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert!(lines[0].contains("400 s of vehicle time"), "{stdout}");
+    let head: Vec<&str> = lines[1].split_whitespace().collect();
+    assert_eq!(head, ["auto", "guidance"], "{stdout}");
+    let rows = [
+        "energy",
+        "j_state",
+        "j_control",
+        "j_total",
+        "final error (model)",
+        "1 waypoint (1.90, 0.90)",
+        "2 loiter_unlim (1.90, 0.90)",
+        "goal",
+    ];
+    assert_eq!(lines.len(), 2 + rows.len(), "{stdout}");
+    for (line, name) in lines[2..].iter().zip(rows) {
+        assert!(line.starts_with(name), "{line:?} is not the {name} row");
+    }
+    let goal: Vec<&str> = lines[9].split_whitespace().collect();
+    assert_eq!(goal, ["goal", "arrived", "arrived"], "{stdout}");
+
+    let c: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(c["duration"], DURATION);
+    let runs = c["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    assert_eq!(runs[0]["pilot"], "auto");
+    assert_eq!(runs[1]["pilot"], "guidance");
+    for r in runs {
+        let pilot = &r["pilot"];
+        let track = r["track"].as_array().unwrap();
+        assert_eq!(track.len(), 50, "{pilot}: one state a step");
+        let p = |v: &serde_json::Value| [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()];
+        let first = p(&track[0]);
+        assert!(
+            (first[0] - BOOT[0]).hypot(first[1] - BOOT[1]) < START_TOL,
+            "{pilot}: starts at {first:?}"
+        );
+        // It moved to the point: the last state is nearer the point than the boot point is.
+        let last = p(track.last().unwrap());
+        let from_boot = (BOOT[0] - POINT[0]).hypot(BOOT[1] - POINT[1]);
+        assert!(
+            (last[0] - POINT[0]).hypot(last[1] - POINT[1]) < from_boot / 2.0,
+            "{pilot}: ends at {last:?}"
+        );
+        // Typed outcomes: both items reached, the loiter in the same report as the waypoint.
+        let arrivals = r["arrivals"].as_array().unwrap();
+        assert_eq!(arrivals.len(), 2);
+        for a in arrivals {
+            assert_eq!(a["outcome"], "arrived", "{pilot}: {a}");
+            let after = a["after_s"].as_f64().unwrap();
+            assert!(after > 0.0 && after < 400.0, "{pilot}: {a}");
+        }
+        assert_eq!(arrivals[0], arrivals[1]);
+        assert_eq!(r["goal"], arrivals[1]);
+        assert!(r["summary"]["energy"].as_f64().unwrap() > 0.0, "{pilot}");
+    }
+    // AUTO drives at WP_SPEED (the thrust limit, 0.1 model units) until it arrives:
+    // energy = 0.01 x the driving time (model units), then holds station in the weak corner
+    // current.
+    let auto = &runs[0];
+    let driving = auto["arrivals"][0]["after_s"].as_f64().unwrap() / 80.0;
+    let e = auto["summary"]["energy"].as_f64().unwrap();
+    assert!(
+        e >= 0.01 * driving * (1.0 - ENERGY_REL_TOL),
+        "AUTO energy {e}"
+    );
+    assert!(auto["guidance"].is_null(), "no guidance runs in AUTO");
+    assert!(runs[1]["guidance"]["solves"].as_u64().unwrap() >= 50);
+
+    // The CSV: a header and one row a run, as many fields each.
+    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
+    let csv: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(csv.len(), 3);
+    assert_eq!(csv[0][..3], ["pilot", "energy", "j_state"]);
+    assert!(csv.iter().all(|r| r.len() == csv[0].len()));
+    assert_eq!((csv[1][0], csv[2][0]), ("auto", "guidance"));
+    assert_eq!((csv[1][6], csv[2][6]), ("arrived", "arrived"));
+    let png = std::fs::read(out.join("compare.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    for f in [
+        "auto/vehicle.tlog",
+        "guidance/vehicle.tlog",
+        "guidance/guidance.tlog",
+    ] {
+        assert!(out.join(f).metadata().unwrap().len() > 0, "{f}");
+    }
+}
+
+#[test]
+fn compare_refuses_a_bad_mission_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = dir.path().join("m.toml");
+    std::fs::write(&m, MISSION.replace("radius_m = 5.0", "radius_m = -1.0")).unwrap();
+    let o = run(&[m.to_str().unwrap(), "--compare", "--no-progress"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("item[0].radius_m"), "{err}");
+}
