@@ -16,7 +16,9 @@ mod common;
 
 use flowguide_config::Config;
 use flowguide_core::flow::{Domain, DoubleGyre, FlowField, Hess2, Mat2, Vec2};
-use flowguide_core::mpc::{Controller, Mode, MpcSettings, NoClock, PlanStatus, Thrust};
+use flowguide_core::mpc::{
+    Controller, FallbackReason, Mode, MpcSettings, NoClock, PlanStatus, SolveFailure, Thrust,
+};
 use flowguide_guidance::Guidance;
 use flowguide_mavlink::codec::{
     decode, decode_raw, encode, encode_raw, parse, DecodeStats, RawMessage,
@@ -128,7 +130,14 @@ proptest! {
         let mut ctl = Controller::new(&s, [0.5, 0.5]);
         ctl.plan(&good, [x, y], t, &NoClock);
         let p = ctl.plan(&NanFlow(good), [x, y], t + s.dt, &NoClock);
-        prop_assert!(matches!(p.status, PlanStatus::Fallback(_)), "{:?}", p.status);
+        prop_assert!(
+            matches!(
+                p.status,
+                PlanStatus::Fallback(FallbackReason { failure: SolveFailure::NonFiniteModel, .. })
+            ),
+            "{:?}",
+            p.status
+        );
         let u = p.first_control();
         prop_assert!(u[0].is_finite() && u[1].is_finite() && inside(u, &s));
     }

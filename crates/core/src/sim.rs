@@ -4,21 +4,20 @@
 //! true state `x_m`, apply the plan's first control `u_m` for one `dt` (zero-order hold), and
 //! advance the plant by `plant_substeps` RK4 steps of `dx/dt = v(x, t) + u_m`.
 //!
-//! Metrics over the `M` steps (model units; `x_m` is the state where `u_m` is applied):
-//!
-//! ```text
-//! state_error = dt sum |x_m - g|^2     energy = dt sum |u_m|^2
-//! j_state = Q state_error   j_control = R energy   j_total = j_state + j_control
-//! ```
+//! The run's metrics are [`crate::metrics`]'s, with the scenario's goal in force throughout and
+//! each step's energy `dt |u_m|^2`.
 //!
 //! A flow with bounded data (a gridded file) is covered for `[t_m, t_m + N dt]` before each
 //! step; a run stops early, with its [`RunEnd`], when the data cannot cover the next horizon
 //! or the vehicle is on land or outside the grid. The metrics are then over the steps run.
+//!
+//! Each step is recorded as a [`StepRecord`] whose [`StepStatus`] says how its thrust came about.
 
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::step;
 use crate::flow::{FlowField, Place, Vec2};
+use crate::metrics::{metrics, Metrics, Sample};
 use crate::mpc::{Clock, Controller, MpcSettings, Plan, PlanStatus};
 use crate::validate::{check_min, invalid, InvalidField};
 
@@ -91,6 +90,53 @@ impl Scenario {
     }
 }
 
+/// How a step's thrust came about: a [`PlanStatus`] without its details, or a step flown over
+/// MAVLink (a mission scored from the vehicle's log). Serialised as its name (`converged`, ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepStatus {
+    /// [`PlanStatus::Converged`].
+    Converged,
+    /// [`PlanStatus::IterationLimit`].
+    IterationLimit,
+    /// [`PlanStatus::RealTime`].
+    RealTime,
+    /// [`PlanStatus::Fallback`] (the reason is in the plan, not in the record).
+    Fallback,
+    /// The thrust was a setpoint sent to the vehicle over MAVLink.
+    Mavlink,
+}
+
+impl StepStatus {
+    /// The serialised name (as in the run JSON and CSV).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Converged => "converged",
+            Self::IterationLimit => "iteration_limit",
+            Self::RealTime => "real_time",
+            Self::Fallback => "fallback",
+            Self::Mavlink => "mavlink",
+        }
+    }
+}
+
+impl std::fmt::Display for StepStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl From<&PlanStatus> for StepStatus {
+    fn from(s: &PlanStatus) -> Self {
+        match s {
+            PlanStatus::Converged => Self::Converged,
+            PlanStatus::IterationLimit => Self::IterationLimit,
+            PlanStatus::RealTime => Self::RealTime,
+            PlanStatus::Fallback(_) => Self::Fallback,
+        }
+    }
+}
+
 /// One control step of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StepRecord {
@@ -112,8 +158,8 @@ pub struct StepRecord {
     pub iterations: u32,
     /// Solve time (milliseconds) by the caller's clock.
     pub solve_ms: f64,
-    /// The plan's status (`converged`, `iteration_limit`, `real_time`, `fallback`).
-    pub status: String,
+    /// How the thrust came about.
+    pub status: StepStatus,
     /// The predicted states `x_0..x_N`, if asked for.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub predicted: Option<Vec<Vec2>>,
@@ -193,6 +239,30 @@ pub struct Summary {
     pub qps_total: u64,
 }
 
+impl Summary {
+    /// The summary of `steps` steps with the metrics `m`, ending at `final_state`, with no
+    /// solver statistics (zero counts, zero spreads).
+    pub fn of_metrics(m: &Metrics, steps: usize, final_state: Vec2) -> Self {
+        Self {
+            j_total: m.j_total,
+            j_state: m.j_state,
+            j_control: m.j_control,
+            state_error: m.state_error,
+            energy: m.energy,
+            steps,
+            final_state,
+            final_error: m.final_error,
+            fallbacks: 0,
+            iteration_limits: 0,
+            solve_ms: Spread::of(&[]),
+            sqp_iterations: IterationSpread::default(),
+            qp_iterations_total: 0,
+            qp_shortcuts_total: 0,
+            qps_total: 0,
+        }
+    }
+}
+
 /// Why a run stopped.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -223,15 +293,6 @@ pub struct Run {
     pub end: RunEnd,
 }
 
-fn status_name(s: &PlanStatus) -> &'static str {
-    match s {
-        PlanStatus::Converged => "converged",
-        PlanStatus::IterationLimit => "iteration_limit",
-        PlanStatus::RealTime => "real_time",
-        PlanStatus::Fallback(_) => "fallback",
-    }
-}
-
 /// Runs the closed loop of a validated scenario `sc` with the MPC `s` through `flow` (a clone
 /// of it, whose data window the loop advances). `progress(done, total)` is called after every
 /// step.
@@ -251,7 +312,7 @@ pub fn simulate<F: FlowField + Clone>(
     let mut ctl = Controller::new(s, sc.goal);
     let mut x = sc.start;
     let mut records = Vec::with_capacity(m_total);
-    let (mut state_error, mut energy) = (0.0, 0.0);
+    let mut samples = Vec::with_capacity(m_total);
     let mut solve_ms = Vec::with_capacity(m_total);
     let mut iters = Vec::with_capacity(m_total);
     let (mut fallbacks, mut limits, mut qp_total) = (0usize, 0usize, 0u64);
@@ -266,8 +327,7 @@ pub fn simulate<F: FlowField + Clone>(
         let plan: Plan = ctl.plan(flow, x, t, clock);
         let u = plan.first_control();
         let v = flow.velocity(x, t);
-        state_error += s.dt * ((x[0] - sc.goal[0]).powi(2) + (x[1] - sc.goal[1]).powi(2));
-        energy += s.dt * (u[0] * u[0] + u[1] * u[1]);
+        samples.push(Sample::held(x, sc.goal, u, s.dt));
         match plan.status {
             PlanStatus::Fallback(_) => fallbacks += 1,
             PlanStatus::IterationLimit => limits += 1,
@@ -288,7 +348,7 @@ pub fn simulate<F: FlowField + Clone>(
             vy: v[1],
             iterations: plan.iterations,
             solve_ms: plan.solve_time_s * 1e3,
-            status: status_name(&plan.status).to_string(),
+            status: StepStatus::from(&plan.status),
             predicted: keep_predictions.then(|| plan.x.clone()),
             predicted_controls: keep_predictions.then(|| plan.u.clone()),
         });
@@ -301,18 +361,9 @@ pub fn simulate<F: FlowField + Clone>(
             end = stop;
         }
     }
-    let j_state = s.q * state_error;
-    let j_control = s.r() * energy;
+    let met = metrics(&samples, x, sc.goal, s);
     let it_spread = Spread::of(&iters);
     let summary = Summary {
-        j_total: j_state + j_control,
-        j_state,
-        j_control,
-        state_error,
-        energy,
-        steps: records.len(),
-        final_state: x,
-        final_error: (x[0] - sc.goal[0]).hypot(x[1] - sc.goal[1]),
         fallbacks,
         iteration_limits: limits,
         solve_ms: Spread::of(&solve_ms),
@@ -323,6 +374,7 @@ pub fn simulate<F: FlowField + Clone>(
         qp_iterations_total: qp_total,
         qp_shortcuts_total: shortcuts,
         qps_total: qps,
+        ..Summary::of_metrics(&met, records.len(), x)
     };
     Run {
         records,
@@ -369,5 +421,17 @@ mod tests {
         assert_eq!(s.median, 2.5);
         let v: Vec<f64> = (1..=100).map(f64::from).collect();
         assert_eq!(Spread::of(&v).p95, 95.0);
+    }
+
+    /// Each status' display name is its serde name, so the CSV and the JSON agree.
+    #[test]
+    fn step_status_names_are_the_serde_names() {
+        use serde::de::IntoDeserializer;
+        use StepStatus::*;
+        for s in [Converged, IterationLimit, RealTime, Fallback, Mavlink] {
+            let de: serde::de::value::StrDeserializer<'_, serde::de::value::Error> =
+                s.name().into_deserializer();
+            assert_eq!(StepStatus::deserialize(de), Ok(s), "{s}");
+        }
     }
 }
