@@ -114,22 +114,7 @@ pub fn trajectory_png<F: FlowField + Clone>(
             "T_H = {}, R/Q = {}, dt = {}   (flow at t = {:.1})",
             mpc.horizon, mpc.r_over_q, mpc.dt, t_end
         );
-        let mut chart = ChartBuilder::on(&main)
-            .caption(title, ("sans-serif", 20))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(45)
-            .build_cartesian_2d(d.x_min..d.x_max, d.y_min..d.y_max)
-            .map_err(draw_err)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .label_style(("sans-serif", 13))
-            .x_desc("x (east)")
-            .y_desc("y (north)")
-            .draw()
-            .map_err(draw_err)?;
-
+        let mut chart = model_chart(&main, d, title)?;
         quiver(&mut chart, flow, t_end, 40)?;
 
         // Trajectory coloured by |u|^2.
@@ -165,6 +150,30 @@ pub fn trajectory_png<F: FlowField + Clone>(
     encode_png(&buf, WIDTH, HEIGHT)
 }
 
+/// A chart of the domain `d` in model coordinates with its axes and `caption`.
+fn model_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, plotters::coord::Shift>,
+    d: flowguide_core::flow::Domain,
+    caption: String,
+) -> Result<ModelChart<'a, 'a, DB>, PlotError> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(45)
+        .build_cartesian_2d(d.x_min..d.x_max, d.y_min..d.y_max)
+        .map_err(draw_err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .label_style(("sans-serif", 13))
+        .x_desc("x (east)")
+        .y_desc("y (north)")
+        .draw()
+        .map_err(draw_err)?;
+    Ok(chart)
+}
+
 /// One track of [`tracks_png`]: its legend label, its colour (RGB) and its points (model).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Track {
@@ -188,24 +197,7 @@ pub fn tracks_png<F: FlowField + Clone>(
         let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         let d = flow.domain();
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!("{title}   (flow at t = {t:.1})"),
-                ("sans-serif", 20),
-            )
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(45)
-            .build_cartesian_2d(d.x_min..d.x_max, d.y_min..d.y_max)
-            .map_err(draw_err)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .label_style(("sans-serif", 13))
-            .x_desc("x (east)")
-            .y_desc("y (north)")
-            .draw()
-            .map_err(draw_err)?;
+        let mut chart = model_chart(&root, d, format!("{title}   (flow at t = {t:.1})"))?;
         quiver(&mut chart, flow, t, 40)?;
         for tr in tracks {
             let c = RGBColor(tr.rgb.0, tr.rgb.1, tr.rgb.2);
