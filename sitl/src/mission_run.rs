@@ -149,7 +149,7 @@ impl MissionFile {
     /// The mission as `pilot`'s component takes it: MISSION_ITEM_INTs (local NED unless given
     /// as lat/lon), after home at 0 for the vehicle.
     pub fn wire(&self, cfg: &Config, pilot: Pilot) -> Vec<MISSION_ITEM_INT_DATA> {
-        let home = (pilot == Pilot::Auto).then(|| {
+        let home = (pilot.mission_comp() == node::COMP).then(|| {
             let (lat, lon) = cfg.frames.model_to_global(cfg.scenario.start);
             MISSION_ITEM_INT_DATA {
                 x: (lat * 1e7).round() as i32,
@@ -247,7 +247,9 @@ pub enum Pilot {
     /// WP_SPEED, ignoring the current. No guidance runs.
     Auto,
     /// The mission uploaded to the guidance (component 191), the vehicle armed in GUIDED,
-    /// MISSION_START: the MPC steers with velocity setpoints.
+    /// MISSION_START: the MPC steers with velocity setpoints. (A guidance that mirrors the
+    /// vehicle's mission takes it from component 1: then [`Pilot::mission_comp`] and
+    /// [`Pilot::first_seq`] are the vehicle's, and no MISSION_START is sent.)
     Guidance,
 }
 
