@@ -137,6 +137,9 @@ fn cell(a: &Arrival) -> String {
     }
 }
 
+/// One metric of a run's summary.
+type Metric = fn(&Summary) -> f64;
+
 /// Track colours (RGB), in [`PILOTS`]' order: AUTO orange, the guidance blue.
 const COLOURS: [(u8, u8, u8); 2] = [(230, 120, 20), (30, 90, 200)];
 
@@ -156,7 +159,7 @@ impl Comparison {
             let _ = write!(t, " {h:>22}");
         }
         t.push('\n');
-        let rows: [(&str, fn(&Summary) -> f64); 5] = [
+        let rows: [(&str, Metric); 5] = [
             ("energy", |s| s.energy),
             ("j_state", |s| s.j_state),
             ("j_control", |s| s.j_control),
