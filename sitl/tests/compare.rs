@@ -100,13 +100,14 @@ fn compare_flies_auto_and_the_guidance_and_tabulates_both() {
             (first[0] - BOOT[0]).hypot(first[1] - BOOT[1]) < START_TOL,
             "{pilot}: starts at {first:?}"
         );
-        // It moved to the point: the last state is nearer the point than the boot point is.
-        let last = p(track.last().unwrap());
+        // It moved to the point: a step's state came within 3/4 of the boot point's distance
+        // (arrival is within 5 m of 14 m; a step is 8 s, at most 3 m of travel).
         let from_boot = (BOOT[0] - POINT[0]).hypot(BOOT[1] - POINT[1]);
-        assert!(
-            (last[0] - POINT[0]).hypot(last[1] - POINT[1]) < from_boot / 2.0,
-            "{pilot}: ends at {last:?}"
-        );
+        let nearest = track
+            .iter()
+            .map(|x| (p(x)[0] - POINT[0]).hypot(p(x)[1] - POINT[1]))
+            .fold(f64::INFINITY, f64::min);
+        assert!(nearest < 0.75 * from_boot, "{pilot}: nearest {nearest}");
         // Typed outcomes: both items reached, the loiter in the same report as the waypoint.
         let arrivals = r["arrivals"].as_array().unwrap();
         assert_eq!(arrivals.len(), 2);
