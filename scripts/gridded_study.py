@@ -7,7 +7,9 @@ T = 15, against the analytic flow; the observed orders.
 scale: a synthetic Gulf-sized file (1000 x 800 x 120, HYCOM layout), a 24-hour run planned on
 it under /usr/bin/time -v: peak memory, solve times, the file's size.
 
-Usage: scripts/gridded_study.py [convergence|scale|all] (after cargo build --release).
+Usage: scripts/gridded_study.py [convergence|scale|all] [--spacings 0.04,0.02,0.01]
+(after `cargo build --release --workspace`; FLOWGUIDE_BIN_PROFILE=ci for the `ci` profile's
+binaries). Each step is logged to stderr with its elapsed time as it ends.
 """
 
 import json
@@ -23,7 +25,13 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-BIN = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "release" / "flowguide"
+PROFILE = os.environ.get("FLOWGUIDE_BIN_PROFILE", "release")
+BIN = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / PROFILE / "flowguide"
+START = time.time()
+
+
+def log(msg):
+    print(f"[{time.time() - START:7.0f} s] {msg}", file=sys.stderr, flush=True)
 
 
 def fg(*args, timed=False):
@@ -34,14 +42,16 @@ def fg(*args, timed=False):
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode != 0:
         sys.exit(f"{' '.join(cmd)}: {p.stderr}")
-    return p, time.time() - t0
+    dt = time.time() - t0
+    log(f"{' '.join(map(str, args[:2]))} ... {dt:.1f} s")
+    return p, dt
 
 
 def j_total(path):
     return json.loads(Path(path).read_text())["summary"]["j_total"]
 
 
-def convergence(tmp):
+def convergence(tmp, spacings):
     rqs = [2.0, 3.0, 5.0]
     ref = {}
     for rq in rqs:
@@ -52,7 +62,7 @@ def convergence(tmp):
     _, ta = fg("ftle", "--t0", 0, "--duration", 15, "--out", fa)
     sa = np.load(fa)
     rows = []
-    for h in [0.04, 0.02, 0.01]:
+    for h in spacings:
         nc = tmp / f"gyre-{h}.nc"
         fg("flow", "export", "--spacing", h, "--t-range", "0,85", "--t-step", 0.05, "--out", nc)
         size = nc.stat().st_size
@@ -110,10 +120,16 @@ def scale(tmp):
 
 
 if __name__ == "__main__":
-    what = sys.argv[1] if len(sys.argv) > 1 else "all"
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("what", nargs="?", default="all", choices=["convergence", "scale", "all"])
+    ap.add_argument("--spacings", default="0.04,0.02,0.01")
+    a = ap.parse_args()
+    what = a.what
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
         if what in ("convergence", "all"):
-            convergence(d)
+            convergence(d, [float(h) for h in a.spacings.split(",")])
         if what in ("scale", "all"):
             scale(d)

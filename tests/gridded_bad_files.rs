@@ -56,13 +56,13 @@ fn write(
     path
 }
 
-/// `flowguide flow info --flow FILE`: its exit code and stderr.
+/// `flowguide flow info --flow FILE`: its exit code and stderr (also printed, for
+/// `cargo test --test gridded_bad_files -- --nocapture`, which docs/currents.md quotes).
 fn info(file: &Path) -> (Option<i32>, String) {
     let o = flowguide(&["flow", "info", "--flow", s(file)]);
-    (
-        o.status.code(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    eprintln!("{} -> exit {:?}: {}", file.display(), o.status.code(), err.trim());
+    (o.status.code(), err)
 }
 
 #[test]
@@ -154,6 +154,7 @@ fn a_start_on_land_or_outside_the_grid_is_refused() {
             s(&out),
         ]);
         let err = String::from_utf8_lossy(&o.stderr);
+        eprintln!("--start {start} -> exit {:?}: {}", o.status.code(), err.trim());
         assert_eq!(o.status.code(), Some(2), "{start}: {err}");
         assert!(
             err.contains("scenario.start") && err.contains(want),
