@@ -53,18 +53,21 @@ def gridded_flow(path):
         x = f["x"][:].filled() / LEN_M
         y = f["y"][:].filled() / LEN_M
         # (time, y, x) in m/s -> numbacs' (time, x, y) in model units
-        u, v = (np.asarray(f[n][:].filled(np.nan), float).transpose(0, 2, 1) * TIME_S / LEN_M
-                for n in ("u", "v"))
+        # (numbacs' spline prefilter needs C-contiguous arrays)
+        u, v = (np.ascontiguousarray(
+            np.asarray(f[n][:].filled(np.nan), float).transpose(0, 2, 1) * TIME_S / LEN_M)
+            for n in ("u", "v"))
     assert np.isfinite(u).all() and np.isfinite(v).all()
     grid_vel, cu, cv = get_interp_arrays_2D(t, x, y, u, v)
-    return get_flow_2D(grid_vel, cu, cv), np.array([1.0])
+    # The callback reads the coefficient arrays in place: they are returned to stay alive.
+    return get_flow_2D(grid_vel, cu, cv), np.array([1.0]), (cu, cv)
 
 
 def numbacs(flow=None):
     if flow is None:
         funcptr, params, domain = get_predefined_flow("double_gyre", int_direction=1.0)
     else:
-        funcptr, params = flow
+        funcptr, params, _ = flow
     x = np.linspace(0.0, 2.0, NX)
     y = np.linspace(0.0, 1.0, NY)
     c = time.perf_counter()
