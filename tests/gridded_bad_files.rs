@@ -61,7 +61,12 @@ fn write(
 fn info(file: &Path) -> (Option<i32>, String) {
     let o = flowguide(&["flow", "info", "--flow", s(file)]);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    eprintln!("{} -> exit {:?}: {}", file.display(), o.status.code(), err.trim());
+    eprintln!(
+        "{} -> exit {:?}: {}",
+        file.display(),
+        o.status.code(),
+        err.trim()
+    );
     (o.status.code(), err)
 }
 
@@ -154,7 +159,11 @@ fn a_start_on_land_or_outside_the_grid_is_refused() {
             s(&out),
         ]);
         let err = String::from_utf8_lossy(&o.stderr);
-        eprintln!("--start {start} -> exit {:?}: {}", o.status.code(), err.trim());
+        eprintln!(
+            "--start {start} -> exit {:?}: {}",
+            o.status.code(),
+            err.trim()
+        );
         assert_eq!(o.status.code(), Some(2), "{start}: {err}");
         assert!(
             err.contains("scenario.start") && err.contains(want),
