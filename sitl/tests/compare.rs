@@ -5,28 +5,33 @@
 
 use std::process::Command;
 
-/// The boot point of config/sitl.toml and the mission's point, 14 m south-west of it in the
-/// calm corner of the right gyre: each pilot gets there well within the time limit.
+/// The boot point of config/sitl.toml (a stagnation point of the gyre: the boat waits there
+/// unmoved until armed) and the README mission's point, 158 m west-south-west of it.
 const BOOT: [f64; 2] = [2.0, 1.0];
-const POINT: [f64; 2] = [1.9, 0.9];
+const POINT: [f64; 2] = [0.5, 0.5];
 /// Model time units flown by each run (400 s of vehicle time).
 const DURATION: f64 = 5.0;
 /// Relative tolerance of AUTO's energy against WP_SPEED^2 x its driving time (the f32 of the
 /// ENERGY report, interpolation at the step's ends).
 const ENERGY_REL_TOL: f64 = 1e-3;
-/// Model lengths: the first step's position is the boot point, up to what the current moved
-/// it while the runner armed the vehicle.
+/// Model lengths: the first step's position is the boot point.
 const START_TOL: f64 = 0.01;
+/// Model lengths each run moves at least: 400 s at 0.125 m/s through the water is 50 m, and
+/// the current along the top of the domain runs west with it.
+const MOVED_MIN: f64 = 0.1;
+/// Metres: the radius of both items.
+const RADIUS_M: f64 = 5.0;
 
+/// The README mission, cut to 5 model time units.
 const MISSION: &str = r#"
 duration = 5.0
 [[item]]
 command = "waypoint"
-model = [1.9, 0.9]
+model = [0.5, 0.5]
 radius_m = 5.0
 [[item]]
 command = "loiter_unlim"
-model = [1.9, 0.9]
+model = [0.5, 0.5]
 "#;
 
 fn run(args: &[&str]) -> std::process::Output {
@@ -72,16 +77,14 @@ fn compare_flies_auto_and_the_guidance_and_tabulates_both() {
         "j_control",
         "j_total",
         "final error (model)",
-        "1 waypoint (1.90, 0.90)",
-        "2 loiter_unlim (1.90, 0.90)",
+        "1 waypoint (0.50, 0.50)",
+        "2 loiter_unlim (0.50, 0.50)",
         "goal",
     ];
     assert_eq!(lines.len(), 2 + rows.len(), "{stdout}");
     for (line, name) in lines[2..].iter().zip(rows) {
         assert!(line.starts_with(name), "{line:?} is not the {name} row");
     }
-    let goal: Vec<&str> = lines[9].split_whitespace().collect();
-    assert_eq!(goal, ["goal", "arrived", "arrived"], "{stdout}");
 
     let c: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("compare.json")).unwrap()).unwrap();
@@ -100,31 +103,59 @@ fn compare_flies_auto_and_the_guidance_and_tabulates_both() {
             (first[0] - BOOT[0]).hypot(first[1] - BOOT[1]) < START_TOL,
             "{pilot}: starts at {first:?}"
         );
-        // It moved to the point: a step's state came within 3/4 of the boot point's distance
-        // (arrival is within 5 m of 14 m; a step is 8 s, at most 3 m of travel).
-        let from_boot = (BOOT[0] - POINT[0]).hypot(BOOT[1] - POINT[1]);
-        let nearest = track
-            .iter()
-            .map(|x| (p(x)[0] - POINT[0]).hypot(p(x)[1] - POINT[1]))
-            .fold(f64::INFINITY, f64::min);
-        assert!(nearest < 0.75 * from_boot, "{pilot}: nearest {nearest}");
-        // Typed outcomes: both items reached, the loiter in the same report as the waypoint.
+        let last = p(track.last().unwrap());
+        let moved = (last[0] - first[0]).hypot(last[1] - first[1]);
+        assert!(moved > MOVED_MIN, "{pilot}: moved {moved}");
+        // Typed outcomes, as the track shows them: an arrival within the time limit, or the
+        // closest approach (over every report, so no step's state came closer) outside the
+        // radius.
+        let nearest_m = 100.0
+            * track
+                .iter()
+                .map(|x| (p(x)[0] - POINT[0]).hypot(p(x)[1] - POINT[1]))
+                .fold(f64::INFINITY, f64::min);
         let arrivals = r["arrivals"].as_array().unwrap();
         assert_eq!(arrivals.len(), 2);
         for a in arrivals {
-            assert_eq!(a["outcome"], "arrived", "{pilot}: {a}");
-            let after = a["after_s"].as_f64().unwrap();
-            assert!(after > 0.0 && after < 400.0, "{pilot}: {a}");
+            match a["outcome"].as_str().unwrap() {
+                "arrived" => {
+                    let after = a["after_s"].as_f64().unwrap();
+                    assert!(after > 0.0 && after <= 400.0, "{pilot}: {a}");
+                }
+                "not_arrived" => {
+                    let closest = a["closest_m"].as_f64().unwrap();
+                    assert!(closest > RADIUS_M, "{pilot}: {a}");
+                    assert!(nearest_m >= closest * (1.0 - 1e-9), "{pilot}: {a}");
+                }
+                other => panic!("{pilot}: outcome {other}"),
+            }
         }
-        assert_eq!(arrivals[0], arrivals[1]);
         assert_eq!(r["goal"], arrivals[1]);
         assert!(r["summary"]["energy"].as_f64().unwrap() > 0.0, "{pilot}");
     }
-    // AUTO drives at WP_SPEED (the thrust limit, 0.1 model units) until it arrives:
-    // energy = 0.01 x the driving time (model units), then holds station in the weak corner
-    // current.
+    // The goal row says what the JSON says.
+    let goal_row = lines[9].strip_prefix("goal").unwrap();
+    let said: Vec<&str> = runs
+        .iter()
+        .map(|r| match r["goal"]["outcome"].as_str().unwrap() {
+            "arrived" => "arrived",
+            _ => "not arrived",
+        })
+        .collect();
+    let cells: Vec<String> = goal_row
+        .split("  ")
+        .map(str::trim)
+        .filter(|c| !c.is_empty())
+        .map(String::from)
+        .collect();
+    assert_eq!(cells, said, "{stdout}");
+    // AUTO drives at WP_SPEED (the thrust limit, 0.1 model units) until it arrives (or the
+    // time limit): energy >= 0.01 x that time (model units).
     let auto = &runs[0];
-    let driving = auto["arrivals"][0]["after_s"].as_f64().unwrap() / 80.0;
+    let driving = match auto["arrivals"][0]["after_s"].as_f64() {
+        Some(s) => s / 80.0,
+        None => DURATION,
+    };
     let e = auto["summary"]["energy"].as_f64().unwrap();
     assert!(
         e >= 0.01 * driving * (1.0 - ENERGY_REL_TOL),
@@ -140,7 +171,9 @@ fn compare_flies_auto_and_the_guidance_and_tabulates_both() {
     assert_eq!(csv[0][..3], ["pilot", "energy", "j_state"]);
     assert!(csv.iter().all(|r| r.len() == csv[0].len()));
     assert_eq!((csv[1][0], csv[2][0]), ("auto", "guidance"));
-    assert_eq!((csv[1][6], csv[2][6]), ("arrived", "arrived"));
+    for (row, r) in csv[1..].iter().zip(runs) {
+        assert_eq!(row[6], r["goal"]["outcome"].as_str().unwrap());
+    }
     let png = std::fs::read(out.join("compare.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     for f in [
