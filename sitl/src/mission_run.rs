@@ -25,9 +25,9 @@ use flowguide_core::metrics::{metrics, Sample};
 use flowguide_core::mpc::NoClock;
 use flowguide_core::sim::{simulate, StepRecord, StepStatus, Summary};
 use flowguide_core::validate::{check_min, InvalidField};
-use flowguide_guidance::guidance::{GUIDANCE_COMP, MODE_GUIDED};
+use flowguide_guidance::ids::{GUIDANCE_COMP, MODE_GUIDED};
 use flowguide_guidance::store::Store;
-use flowguide_guidance::{Guidance, GuidanceStats};
+use flowguide_guidance::GuidanceStats;
 use flowguide_mavlink::codec::{decode, DecodeStats, Frame};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::{text_of, Identity};
@@ -909,7 +909,8 @@ pub async fn fly_mission(
         let gt = TlogWriter::create(&out.join("guidance.tlog"))
             .map_err(io("cannot create guidance.tlog"))?;
         let store = Store::open(&state_dir).map_err(|e| RunError::Other(e.to_string()))?;
-        let g = Guidance::new(flow.clone(), &cfg.guidance_config(), Some(store))
+        let g = store
+            .restore(flow.clone(), &cfg.guidance_config())
             .map_err(|e| RunError::Other(e.to_string()))?;
         let gstop = stopped(stop_rx.clone());
         Some(std::thread::spawn(move || {
@@ -917,7 +918,7 @@ pub async fn fly_mission(
                 let glink = UdpLink::bind(local(&format!("udpout:127.0.0.1:{companion_port}")))
                     .await
                     .map_err(|e| RunError::Other(format!("guidance link: {e}")))?;
-                flowguide_guidance::run(g, glink, Some(gt), None, gstop)
+                flowguide_guidance::run(g, Some(store), glink, Some(gt), None, gstop)
                     .await
                     .map_err(|e| RunError::Other(e.to_string()))
             })

@@ -226,7 +226,7 @@ impl Sweep {
             let flow = cfg.load_flow().map_err(|e| e.to_string())?.flow;
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 let run = simulate(&flow, &cfg.mpc, &cfg.scenario, clock, false, &mut |_, _| {});
-                let f = features(&run.records, cfg.scenario.goal, &flow);
+                let f = features(&run.records, cfg.scenario.goal, &flow, cfg.mpc.umax);
                 (run.summary, f)
             }))
             .map_err(|e| {
