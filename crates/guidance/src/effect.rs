@@ -24,6 +24,8 @@ pub enum Effect<F> {
 
 /// State that changed and is to be persisted: the whole of it, as it now stands.
 #[derive(Debug, Clone, PartialEq)]
+// Made once per parameter or mission change, never in a loop: boxing buys nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum StateChange {
     /// The mission (items, current item, progress).
     Mission(MissionState),
