@@ -27,6 +27,8 @@ pub enum Effect<F> {
 // the MPC's settings); a MavMessage to send is as large, so boxing one variant saves nothing.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
+// Made once per parameter or mission change, never in a loop: boxing buys nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum StateChange {
     /// The mission (items, current item, progress).
     Mission(MissionState),
