@@ -23,9 +23,6 @@ pub enum Effect<F> {
 }
 
 /// State that changed and is to be persisted: the whole of it, as it now stands.
-// A change of parameters is rare and carries the whole configuration in force (it grew with
-// the MPC's settings); a MavMessage to send is as large, so boxing one variant saves nothing.
-#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 // Made once per parameter or mission change, never in a loop: boxing buys nothing.
 #[allow(clippy::large_enum_variant)]
