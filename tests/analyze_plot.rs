@@ -67,7 +67,13 @@ fn a_run_is_analysed_into_approach_orbit_histograms_and_lcs() {
     // The settled half of the run against the ridges' intersections.
     let st = &a["station"];
     assert_eq!(st["steps"], 200);
-    assert!(st["median_distance"].as_f64().unwrap() >= 0.0);
+    // The distance to the nearest intersection is null (NaN) exactly when no frame has one:
+    // the seed's stretch measure at this grid may keep too few ridges to cross.
+    let crossings = st["mean_intersections"].as_f64().unwrap();
+    match st["median_distance"].as_f64() {
+        Some(d) => assert!(crossings > 0.0 && d >= 0.0, "{st}"),
+        None => assert_eq!(crossings, 0.0, "{st}"),
+    }
     assert!(a.get("split").is_none());
 
     // Against the R/Q = 2 run, which loops around the right gyre: the two part.
