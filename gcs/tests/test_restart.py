@@ -68,9 +68,8 @@ def test_a_restarted_vehicle_is_resynchronised(sitl, gcs):
     after = fgcs.wait(gcs, "LOCAL_POSITION_NED", lambda p: p.time_boot_ms < before.time_boot_ms,
                       timeout=15, what="a position from the new boot")
     assert after.time_boot_ms < before.time_boot_ms
-    # The clock going back or SYSTEM_TIME's boot instant moving, whichever it hears first.
-    fgcs.wait(gcs, "STATUSTEXT", lambda t: fgcs.from_guidance(t) and "re-synchronised" in t.text,
-              timeout=15, what="the guidance's re-synchronisation")
+    # The guidance's STATUSTEXT "re-synchronised" is one datagram, not state to wait on: what
+    # shows the re-synchronisation is that it steers the new boot (below).
     fgcs.set_guided_and_arm(gcs)
     sp = fgcs.wait(gcs, "POSITION_TARGET_LOCAL_NED", lambda p: p.get_srcComponent() == 1
                    and math.hypot(p.vx, p.vy) > 0, timeout=15, what="setpoints on the new boot")
