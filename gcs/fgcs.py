@@ -117,17 +117,30 @@ def command_long(m, comp, cmd, *params, timeout=1.5, tries=3):
     raise GcsError(f"no COMMAND_ACK for {cmd} after {tries} tries")
 
 
-def set_guided_and_arm(m, timeout=5.0):
-    """GUIDED, then armed; waits until the heartbeat shows both."""
-    m.set_mode("GUIDED")
-    m.arducopter_arm()
+def set_guided_and_arm(m, timeout=10.0):
+    """GUIDED, then armed, both re-sent each second until the heartbeat shows them."""
     deadline = time.time() + timeout
     while time.time() < deadline:
-        hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=1)
-        if hb is not None and hb.get_srcComponent() == AUTOPILOT and m.flightmode == "GUIDED" \
-                and m.motors_armed():
-            return
+        if m.flightmode != "GUIDED":
+            m.set_mode("GUIDED")
+        if not m.motors_armed():
+            m.arducopter_arm()
+        resend = min(deadline, time.time() + 1.0)
+        while time.time() < resend:
+            hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=max(0.05, resend - time.time()))
+            if hb is not None and hb.get_srcComponent() == AUTOPILOT and m.flightmode == "GUIDED" \
+                    and m.motors_armed():
+                return
     raise GcsError("the vehicle did not show GUIDED and ARMED")
+
+
+def tlog_statustexts(path):
+    """The STATUSTEXT texts a component's .tlog holds, in order (what it sent, lost or not)."""
+    log = mavutil.mavlink_connection(str(path))
+    texts = []
+    while (msg := log.recv_match(type="STATUSTEXT")) is not None:
+        texts.append(msg.text)
+    return texts
 
 
 def params(m, timeout=5.0):

@@ -67,7 +67,7 @@ fn a_run_is_analysed_into_approach_orbit_histograms_and_lcs() {
     // The settled half of the run against the ridges' intersections.
     let st = &a["station"];
     assert_eq!(st["steps"], 200);
-    // The distance to the nearest intersection is null (NaN) exactly when no frame has one:
+    // The distance to the nearest intersection is null (not finite) exactly when no frame has one:
     // the seed's stretch measure at this grid may keep too few ridges to cross.
     let crossings = st["mean_intersections"].as_f64().unwrap();
     match st["median_distance"].as_f64() {

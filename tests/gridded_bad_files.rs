@@ -124,27 +124,7 @@ fn bad_files_are_refused_naming_the_file_and_the_problem() {
 #[test]
 fn a_start_on_land_or_outside_the_grid_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("gulf.nc");
-    let o = flowguide(&[
-        "flow",
-        "synth",
-        "--nx",
-        "60",
-        "--ny",
-        "44",
-        "--frames",
-        "8",
-        "--out",
-        s(&file),
-    ]);
-    common::cli::ok(&o);
-    let cfg = dir.path().join("c.toml");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("config/gulf-synthetic.toml"),
-    )
-    .unwrap()
-    .replace("out/gulf.nc", s(&file));
-    std::fs::write(&cfg, text).unwrap();
+    let cfg = common::cli::synthetic_gulf(dir.path(), 8);
     let out = dir.path().join("run.json");
     // 97.5 W, 30.8 N: the synthetic basin's north-west coast (land).
     for (start, want) in [("-86.4,69.5", "on land"), ("500,0", "outside")] {

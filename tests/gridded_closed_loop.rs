@@ -5,34 +5,12 @@ mod common;
 
 use std::path::Path;
 
-use common::cli::{flowguide, ok, s};
+use common::cli::{flowguide, ok, s, synthetic_gulf};
 use flowguide_config::{Config, FlowSpec};
 use flowguide_core::flow::{FlowField, Place};
 
-/// The synthetic ocean (60 x 44 nodes, 30 hourly frames) and the example config over it.
-fn setup(dir: &Path) -> std::path::PathBuf {
-    let file = dir.join("gulf.nc");
-    ok(&flowguide(&[
-        "flow",
-        "synth",
-        "--nx",
-        "60",
-        "--ny",
-        "44",
-        "--frames",
-        "30",
-        "--out",
-        s(&file),
-    ]));
-    let cfg = dir.join("c.toml");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("config/gulf-synthetic.toml"),
-    )
-    .unwrap()
-    .replace("out/gulf.nc", s(&file));
-    std::fs::write(&cfg, text).unwrap();
-    cfg
-}
+/// Hourly frames of the synthetic ocean the runs plan in.
+const FRAMES: usize = 30;
 
 fn run_json(cfg: &Path, extra: &[&str], out: &Path) -> serde_json::Value {
     let mut args = vec![
@@ -51,7 +29,7 @@ fn run_json(cfg: &Path, extra: &[&str], out: &Path) -> serde_json::Value {
 #[test]
 fn a_run_along_a_coast_stays_in_the_water() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = setup(dir.path());
+    let cfg = synthetic_gulf(dir.path(), FRAMES);
     // From just off the synthetic north coast (near 90 W, 29.9 N) to a goal along it.
     let doc = run_json(
         &cfg,
@@ -78,13 +56,14 @@ fn a_run_along_a_coast_stays_in_the_water() {
 #[test]
 fn a_run_past_the_data_stops_with_data_ended() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = setup(dir.path());
+    let cfg = synthetic_gulf(dir.path(), FRAMES);
     // 30 hourly frames from the file's start; the config starts 6 h in and plans 4 h ahead.
     let doc = run_json(&cfg, &["--duration", "40"], &dir.path().join("r.json"));
     let end = &doc["end"];
     assert_eq!(end["kind"], "data_ended", "{doc:?}");
     let t = end["t"].as_f64().unwrap();
-    // The last horizon that fits ends at the data's last frame, model time 29 - 6 = 23.
+    // The data's last frame is model time 29 - 6 = 23: the run stops at the first step whose
+    // 4-unit horizon would pass it, 19.1.
     assert!((t - 19.1).abs() < 0.11, "stopped at {t}");
     let steps = doc["summary"]["steps"].as_u64().unwrap();
     assert_eq!(steps as usize, doc["trajectory"].as_array().unwrap().len());

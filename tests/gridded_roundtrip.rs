@@ -73,3 +73,26 @@ fn exported_gyre_reads_back_with_the_interpolants_order() {
     assert!(v1 / v2 > 5.0, "velocity order: {v1} -> {v2}");
     assert!(j1 / j2 > 3.0, "Jacobian order: {j1} -> {j2}");
 }
+
+#[test]
+fn a_subset_with_negative_ranges_is_exported() {
+    // As docs/currents.md shows it: ranges whose first value is negative are values, not flags.
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = common::cli::synthetic_gulf(dir.path(), 8);
+    let subset = dir.path().join("subset.nc");
+    ok(&flowguide(&[
+        "flow",
+        "export",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&subset),
+        "--x-range",
+        "-20,20",
+        "--y-range",
+        "-10,10",
+        "--spacing",
+        "1",
+    ]));
+    ok(&flowguide(&["flow", "info", "--flow", s(&subset)]));
+}

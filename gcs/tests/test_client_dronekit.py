@@ -26,6 +26,28 @@ def poll(cond, what, every=0.2):
         time.sleep(every)
 
 
+def insist(act, cond, what, every=1.0):
+    """`act` (a setting DroneKit sends once, never again) repeated each `every` s until `cond`."""
+    deadline = time.time() + TIMEOUT_S
+    while True:
+        act()
+        resend = time.time() + every
+        while time.time() < resend:
+            if cond():
+                return
+            assert time.time() < deadline, f"DroneKit never saw {what}"
+            time.sleep(0.2)
+
+
+def set_mode(vehicle, name):
+    insist(lambda: setattr(vehicle, "mode", VehicleMode(name)), lambda: vehicle.mode.name == name, name)
+
+
+def set_armed(vehicle, armed):
+    insist(lambda: setattr(vehicle, "armed", armed), lambda: vehicle.armed == armed,
+           "armed" if armed else "disarmed")
+
+
 def waypoint(lat, lon):
     return Command(0, 0, 0, mav.MAV_FRAME_GLOBAL_RELATIVE_ALT, mav.MAV_CMD_NAV_WAYPOINT,
                    0, 0, 0, 0, 0, 0, lat, lon, 0)
@@ -80,16 +102,13 @@ def test_dronekit_connects_uploads_commands_flies_auto_and_simple_goto(client_si
         poll(lambda: stored(downloaded(vehicle), wps), "the uploaded commands downloaded back", every=1.0)
         out(f"commands downloaded: {downloaded(vehicle)}")
 
-        vehicle.mode = VehicleMode("AUTO")
-        poll(lambda: vehicle.mode.name == "AUTO", "AUTO")
-        vehicle.armed = True
-        poll(lambda: vehicle.armed, "armed")
+        set_mode(vehicle, "AUTO")
+        set_armed(vehicle, True)
         out(f"mode {vehicle.mode.name}, armed {vehicle.armed}")
         poll(lambda: vehicle.commands.next == len(wps) and near(vehicle, wps[-1]), "the last waypoint reached")
         out(f"commands.next {vehicle.commands.next} at {vehicle.location.global_frame}")
 
-        vehicle.mode = VehicleMode("GUIDED")
-        poll(lambda: vehicle.mode.name == "GUIDED", "GUIDED")
+        set_mode(vehicle, "GUIDED")
         goal = lat_lon(START_EAST_M, START_NORTH_M + 8.0)
         deadline = time.time() + TIMEOUT_S
         while not near(vehicle, goal):
@@ -98,7 +117,6 @@ def test_dronekit_connects_uploads_commands_flies_auto_and_simple_goto(client_si
             out(f"simple_goto: at {vehicle.location.global_frame}, groundspeed {vehicle.groundspeed:.2f}")
             time.sleep(LOOP_S)
         out(f"arrived: {vehicle.location.global_frame}")
-        vehicle.armed = False
-        poll(lambda: not vehicle.armed, "disarmed")
+        set_armed(vehicle, False)
     finally:
         vehicle.close()

@@ -31,6 +31,7 @@ class MavProxy:
 
     def __init__(self, url, log_path):
         self.lines = []
+        self.cursor = 0  # the line after the last match
         self.lock = threading.Lock()
         self.log = open(log_path, "w")
         self.proc = subprocess.Popen(
@@ -56,8 +57,11 @@ class MavProxy:
 
     def until(self, command, pattern, check=lambda m: True, resend=True):
         """Types `command` (again every RESEND_S if `resend`) until a line printed after it
-        matches `pattern` and `check(match)` holds; returns the match."""
-        start = len(self.lines)
+        matches `pattern` and `check(match)` holds; returns the match. With no command, the
+        lines looked at start after the last match (what MAVProxy printed once, in the same
+        read as that match, is not skipped)."""
+        with self.lock:
+            start = self.cursor if command is None else len(self.lines)
         deadline = time.time() + TIMEOUT_S
         sent = 0.0
         while time.time() < deadline:
@@ -66,9 +70,10 @@ class MavProxy:
                 sent = time.time()
             with self.lock:
                 new = self.lines[start:]
-            for line in new:
+            for i, line in enumerate(new):
                 m = re.search(pattern, line)
                 if m and check(m):
+                    self.cursor = start + i + 1
                     return m
             time.sleep(0.1)
         raise AssertionError(f"MAVProxy never printed /{pattern}/ after `{command}`; "
@@ -140,7 +145,7 @@ def test_mavproxy_loads_a_waypoint_file_flies_it_in_auto_goes_guided_and_sets_a_
 
     mp.until("vehicle 1:191", r"Set vehicle 1:191")
     mp.until(None, r"Received 10 parameters")
-    mp.type("param set MPC_R_OVER_Q 3")  # MAVProxy tries 3 times; a success is silent
-    mp.until("param show MPC_R_OVER_Q", r"MPC_R_OVER_Q\s+3\.0\b")
+    # A set's success is silent: the set and the show are typed again together until it shows.
+    mp.until("param set MPC_R_OVER_Q 3\nparam show MPC_R_OVER_Q", r"MPC_R_OVER_Q\s+3\.0\b")
     mp.until("vehicle 1:1", r"Set vehicle 1:1")
     mp.until("disarm", LINE + "DISARMED$")

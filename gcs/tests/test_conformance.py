@@ -225,9 +225,17 @@ RESULTS = {v: k[len("MAV_RESULT_"):] for k, v in vars(common).items()
            if k.startswith("MAV_RESULT_") and k != "MAV_RESULT_ENUM_END"}
 
 
+def discard_late(m, types, quiet_s=0.5):
+    """Reads `types` until none has come for `quiet_s`: late answers to an earlier query (a
+    COMMAND_ACK names no request) are not taken for this one's."""
+    while m.recv_match(type=types, blocking=True, timeout=quiet_s) is not None:
+        pass
+
+
 def answer(m, comp, cmd, as_int, tries=10, wait_s=1.0):
     """The COMMAND_ACK result of `cmd` sent to (1, comp), sent again until it comes; None if
     it never does."""
+    discard_late(m, "COMMAND_ACK")
     for confirmation in range(tries):
         if as_int:
             m.mav.command_int_send(1, comp, 0, cmd, 0, 0, 0, 0, 0, 0, 0, 0, 0)
@@ -268,6 +276,7 @@ def test_every_command_is_answered(tmp_path):
 
 def until_answered(m, send, types, cond, tries=10, wait_s=1.0):
     """The first message of `types` satisfying `cond`, sending again until it comes."""
+    discard_late(m, types)
     for _ in range(tries):
         send()
         deadline = time.time() + wait_s
@@ -288,13 +297,13 @@ def test_what_ardupilot_ground_stations_ask_at_connect_is_answered(gcs):
     # ArduPilot's first banner line names the firmware (MAVProxy reads the vehicle type there).
     assert "flowguide-sitl" in banner.text
     assert fgcs.command_long(gcs, 1, mav.MAV_CMD_DO_SEND_BANNER) == mav.MAV_RESULT_ACCEPTED
+    until_answered(gcs, lambda: gcs.mav.autopilot_version_request_send(1, 1),
+                   "AUTOPILOT_VERSION", from_vehicle)
     v = until_answered(
         gcs, lambda: gcs.mav.command_long_send(
             1, 1, mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 0, 1, 0, 0, 0, 0, 0, 0),
         "AUTOPILOT_VERSION", from_vehicle)
     assert v.capabilities & mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-    until_answered(gcs, lambda: gcs.mav.autopilot_version_request_send(1, 1),
-                   "AUTOPILOT_VERSION", from_vehicle)
     # MAVProxy's first try at the parameters: MAVLink FTP, OpenFileRO of @PARAM/param.pck.
     path = b"@PARAM/param.pck"
     req = list(struct.pack("<HBBBBBBI", 41, 3, 4, len(path), 0, 0, 0, 0) + path)

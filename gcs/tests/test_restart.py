@@ -68,9 +68,12 @@ def test_a_restarted_vehicle_is_resynchronised(sitl, gcs):
     after = fgcs.wait(gcs, "LOCAL_POSITION_NED", lambda p: p.time_boot_ms < before.time_boot_ms,
                       timeout=15, what="a position from the new boot")
     assert after.time_boot_ms < before.time_boot_ms
-    # The guidance's STATUSTEXT "re-synchronised" is one datagram, not state to wait on: what
-    # shows the re-synchronisation is that it steers the new boot (below).
     fgcs.set_guided_and_arm(gcs)
     sp = fgcs.wait(gcs, "POSITION_TARGET_LOCAL_NED", lambda p: p.get_srcComponent() == 1
                    and math.hypot(p.vx, p.vy) > 0, timeout=15, what="setpoints on the new boot")
     assert sp.time_boot_ms >= after.time_boot_ms
+    # Its STATUSTEXT is one datagram on the wire, so it is read from the guidance's own .tlog
+    # (every frame it sent): the clock going back or the boot instant moving, whichever came first.
+    sitl.stop_guidance()
+    texts = fgcs.tlog_statustexts(sitl.tmp / "guidance.tlog")
+    assert sum("re-synchronised" in t for t in texts) == 1, texts

@@ -21,7 +21,7 @@
 use std::fmt::Write as _;
 
 use flowguide_config::Config;
-use flowguide_core::flow::Vec2;
+use flowguide_core::flow::{Flow, Vec2};
 use flowguide_core::sim::Summary;
 use flowguide_guidance::GuidanceStats;
 use flowguide_plot::draw::{tracks_png, Track};
@@ -29,7 +29,8 @@ use flowguide_vehicle::VehicleReport;
 use serde::Serialize;
 
 use crate::mission_run::{
-    check_runnable, fly_mission, score, write, Arrival, MissionFile, Pilot, RunError, RunnerOptions,
+    check_runnable, fly_mission, load_flow, score, write, Arrival, MissionFile, Pilot, RunError,
+    RunnerOptions,
 };
 
 /// The pilots in the order they fly.
@@ -85,6 +86,7 @@ pub async fn compare(
     name: &str,
 ) -> Result<Comparison, RunError> {
     check_runnable(cfg)?;
+    let flow = load_flow(cfg)?;
     let mut runs = Vec::new();
     for (k, pilot) in PILOTS.into_iter().enumerate() {
         let run_opts = RunnerOptions {
@@ -92,8 +94,8 @@ pub async fn compare(
             ..opts.clone()
         };
         let label = format!("{}/{} {:<9}", k + 1, PILOTS.len(), pilot.name());
-        let flight = fly_mission(cfg, mission, &run_opts, pilot, &label).await?;
-        let (score, records) = score(cfg, mission, &flight.frames, pilot)?;
+        let flight = fly_mission(cfg, &flow, mission, &run_opts, pilot, &label).await?;
+        let (score, records) = score(cfg, &flow, mission, &flight.frames, pilot)?;
         let goal = *score.arrivals.last().expect("a mission has an item");
         runs.push(CompareRun {
             pilot,
@@ -125,7 +127,7 @@ pub async fn compare(
     let json = serde_json::to_vec_pretty(&c).expect("a comparison serializes");
     write(&out.join("compare.json"), &json)?;
     write(&out.join("compare.csv"), c.csv().as_bytes())?;
-    write(&out.join("compare.png"), &c.figure(cfg)?)?;
+    write(&out.join("compare.png"), &c.figure(cfg, &flow)?)?;
     Ok(c)
 }
 
@@ -241,12 +243,7 @@ impl Comparison {
     }
 
     /// Both tracks over the current at the runs' last step, with the mission's points.
-    pub fn figure(&self, cfg: &Config) -> Result<Vec<u8>, RunError> {
-        let flow = cfg
-            .clone()
-            .load_flow()
-            .map_err(|e| RunError::Other(e.to_string()))?
-            .flow;
+    pub fn figure(&self, cfg: &Config, flow: &Flow) -> Result<Vec<u8>, RunError> {
         let tracks: Vec<Track> = self
             .runs
             .iter()
@@ -264,7 +261,7 @@ impl Comparison {
             .file_name()
             .map_or(self.mission.clone(), |n| n.to_string_lossy().into_owned());
         let title = format!("{name}: AUTO against the guidance");
-        tracks_png(&flow, t_end, &title, &tracks, start, &points)
+        tracks_png(flow, t_end, &title, &tracks, start, &points)
             .map_err(|e| RunError::Other(e.to_string()))
     }
 }

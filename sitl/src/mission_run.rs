@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use flowguide_config::Config;
-use flowguide_core::flow::{FlowField, Vec2};
+use flowguide_core::flow::{Flow, FlowField, Vec2};
 use flowguide_core::frames::Ned;
 use flowguide_core::metrics::{metrics, Sample};
 use flowguide_core::mpc::NoClock;
@@ -30,7 +30,7 @@ use flowguide_guidance::store::Store;
 use flowguide_guidance::GuidanceStats;
 use flowguide_mavlink::codec::{decode, DecodeStats, Frame};
 use flowguide_mavlink::dialect::*;
-use flowguide_mavlink::out::{text_of, Identity};
+use flowguide_mavlink::out::{command_long, text_of, Identity};
 use flowguide_mavlink::tlog::{self, TlogWriter};
 use flowguide_mavlink::udp::{Endpoint, UdpLink};
 use flowguide_plot::draw::trajectory_png;
@@ -409,6 +409,7 @@ fn arrivals(
 /// reports within each item's radius ([`MissionFile::radius_m`]), counted from `tau_0`.
 pub fn score(
     cfg: &Config,
+    flow: &Flow,
     mission: &MissionFile,
     frames: &[(u64, Frame)],
     pilot: Pilot,
@@ -418,11 +419,7 @@ pub fn score(
     let targets: Vec<Vec2> = (0..mission.item.len())
         .map(|i| mission.target(i, cfg))
         .collect();
-    let mut flow = cfg
-        .clone()
-        .load_flow()
-        .map_err(|e| RunError::Other(e.to_string()))?
-        .flow;
+    let mut flow = flow.clone();
     let mut pos: BTreeMap<u32, Vec2> = BTreeMap::new();
     let mut vel: BTreeMap<u32, Vec2> = BTreeMap::new();
     let mut energy: BTreeMap<u32, f64> = BTreeMap::new();
@@ -652,20 +649,7 @@ impl Gcs {
 
     async fn command(&mut self, comp: u8, cmd: MavCmd, p: [f32; 7]) -> Result<(), RunError> {
         for _attempt in 0..5 {
-            self.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-                param1: p[0],
-                param2: p[1],
-                param3: p[2],
-                param4: p[3],
-                param5: p[4],
-                param6: p[5],
-                param7: p[6],
-                command: cmd,
-                target_system: 1,
-                target_component: comp,
-                confirmation: 0,
-            }))
-            .await?;
+            self.send(&command_long((1, comp), cmd, p)).await?;
             let r = self
                 .wait(Duration::from_secs(1), "COMMAND_ACK", |f| match &f.msg {
                     MavMessage::COMMAND_ACK(a) if a.command == cmd && f.comp() == comp => {
@@ -777,6 +761,16 @@ pub fn check_runnable(cfg: &Config) -> Result<(), RunError> {
     Ok(())
 }
 
+/// The config's flow, loaded once for a run and handed to each part of it (a gridded file is
+/// opened once, not per part).
+pub fn load_flow(cfg: &Config) -> Result<Flow, RunError> {
+    Ok(cfg
+        .clone()
+        .load_flow()
+        .map_err(|e| RunError::Other(e.to_string()))?
+        .flow)
+}
+
 /// Flies `mission` with `cfg` (validated) and writes the outputs into `opts.out_dir`.
 pub async fn run(
     cfg: &Config,
@@ -784,16 +778,12 @@ pub async fn run(
     opts: &RunnerOptions,
 ) -> Result<MissionSummary, RunError> {
     check_runnable(cfg)?;
-    let flow = cfg
-        .clone()
-        .load_flow()
-        .map_err(|e| RunError::Other(e.to_string()))?
-        .flow;
-    let flight = fly_mission(cfg, mission, opts, Pilot::Guidance, "").await?;
+    let flow = load_flow(cfg)?;
+    let flight = fly_mission(cfg, &flow, mission, opts, Pilot::Guidance, "").await?;
     let targets: Vec<Vec2> = (0..mission.item.len())
         .map(|i| mission.target(i, cfg))
         .collect();
-    let (score, records) = score(cfg, mission, &flight.frames, Pilot::Guidance)?;
+    let (score, records) = score(cfg, &flow, mission, &flight.frames, Pilot::Guidance)?;
     let same_goal = targets.iter().all(|t| t == &targets[0]);
     let reference = same_goal.then(|| {
         let mut rc = cfg.clone();
@@ -838,16 +828,12 @@ pub async fn run(
 /// progress bar.
 pub async fn fly_mission(
     cfg: &Config,
+    flow: &Flow,
     mission: &MissionFile,
     opts: &RunnerOptions,
     pilot: Pilot,
     label: &str,
 ) -> Result<Flight, RunError> {
-    let flow = cfg
-        .clone()
-        .load_flow()
-        .map_err(|e| RunError::Other(e.to_string()))?
-        .flow;
     let out = &opts.out_dir;
     std::fs::create_dir_all(out).map_err(io(format!("cannot create {}", out.display())))?;
     let state_dir = out.join("state");

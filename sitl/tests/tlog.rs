@@ -3,8 +3,12 @@
 mod common;
 
 use common::{config, Client, Vehicle, WAIT};
+use flowguide_mavlink::dialect::PARAM_REQUEST_READ_DATA;
 use flowguide_mavlink::tlog;
 use flowguide_mavlink::MavMessage;
+
+/// Sends of the request from the ground before the test gives up.
+const REQUEST_TRIES: usize = 10;
 
 #[test]
 fn tlog_frames_and_timestamps() {
@@ -22,11 +26,21 @@ fn tlog_frames_and_timestamps() {
             last = p.time_boot_ms;
         }
     }
-    gcs.reply(&flowguide_mavlink::out::statustext(
-        flowguide_mavlink::dialect::MavSeverity::MAV_SEVERITY_INFO,
-        "from the ground",
-    ));
-    std::thread::sleep(std::time::Duration::from_millis(100));
+    // A request from the ground, re-sent until answered: once the answer is back the vehicle
+    // has read (and logged) a frame from the ground.
+    let request = MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+        param_index: -1,
+        target_system: 1,
+        target_component: 1,
+        param_id: "WP_RADIUS".into(),
+    });
+    let answered = (0..REQUEST_TRIES).find_map(|_| {
+        gcs.reply(&request);
+        gcs.wait(WAIT, |f| {
+            f.comp() == 1 && matches!(f.msg, MavMessage::PARAM_VALUE(_))
+        })
+    });
+    assert!(answered.is_some(), "WP_RADIUS answered");
     let r = v.stop();
     let (frames, stats) = tlog::read(&path).unwrap();
     assert_eq!(stats.corrupt(), 0);

@@ -149,15 +149,16 @@ fn the_mission_survives_a_restart_and_the_guidances_is_routed_to_it() {
     assert_eq!(&before[1..], &[(up[1].x, up[1].y), (up[2].x, up[2].y)]);
 
     // A mission for the guidance goes to the companion link, and the vehicle leaves it alone.
-    companion.send_to(
-        v.companion_port,
-        &MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-            ..Default::default()
-        }),
-    );
+    // The companion's heartbeat is how the vehicle learns its link: sent with every try.
     let forwarded = (0..TRIES).find_map(|_| {
+        companion.send_to(
+            v.companion_port,
+            &MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
+                autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+                ..Default::default()
+            }),
+        );
         gcs.reply(&count(2, 191));
         companion.wait(WAIT, |f| {
             f.sys() == 255
@@ -167,8 +168,13 @@ fn the_mission_survives_a_restart_and_the_guidances_is_routed_to_it() {
     assert!(forwarded.is_some(), "routed to the guidance");
     assert!(
         gcs.wait(WAIT / 5, |f| from_vehicle(f)
-            && matches!(f.msg, MavMessage::MISSION_REQUEST(_)))
-            .is_none(),
+            && matches!(
+                f.msg,
+                MavMessage::MISSION_REQUEST(_)
+                    | MavMessage::MISSION_REQUEST_INT(_)
+                    | MavMessage::MISSION_ACK(_)
+            ))
+        .is_none(),
         "not answered by the vehicle"
     );
     v.stop();

@@ -40,16 +40,16 @@ pub struct ExportArgs {
     #[command(flatten)]
     pub flow: super::FlowArgs,
     /// Grid x range X0,X1 (model length; default the flow's domain).
-    #[arg(long = "x-range", value_parser = super::simulate::parse_point)]
+    #[arg(long = "x-range", value_parser = super::parse_point, allow_hyphen_values = true)]
     pub x_range: Option<Vec2>,
     /// Grid y range Y0,Y1.
-    #[arg(long = "y-range", value_parser = super::simulate::parse_point)]
+    #[arg(long = "y-range", value_parser = super::parse_point, allow_hyphen_values = true)]
     pub y_range: Option<Vec2>,
     /// Node spacing (model length; default: a file's own nodes, else 0.02).
     #[arg(long)]
     pub spacing: Option<f64>,
     /// Time range T0,T1 (model time; default 0,15 for an analytic flow, the file's span).
-    #[arg(long = "t-range", value_parser = super::simulate::parse_point)]
+    #[arg(long = "t-range", value_parser = super::parse_point, allow_hyphen_values = true)]
     pub t_range: Option<Vec2>,
     /// Time between frames (model time; default: a file's own frames, else 0.1).
     #[arg(long = "t-step")]

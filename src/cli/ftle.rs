@@ -38,10 +38,10 @@ pub struct FtleArgs {
     #[arg(long, default_value_t = 501)]
     pub ny: usize,
     /// Grid x range X0,X1 (default: the domain).
-    #[arg(long = "x-range", value_parser = super::simulate::parse_point)]
+    #[arg(long = "x-range", value_parser = super::parse_point, allow_hyphen_values = true)]
     pub x_range: Option<Vec2>,
     /// Grid y range Y0,Y1 (default: the domain).
-    #[arg(long = "y-range", value_parser = super::simulate::parse_point)]
+    #[arg(long = "y-range", value_parser = super::parse_point, allow_hyphen_values = true)]
     pub y_range: Option<Vec2>,
     /// Flow-map gradient from an auxiliary stencil of this half-width around each node
     /// (four extra drifters per node; for coarse grids) instead of grid differences.

@@ -247,3 +247,20 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Flow(cmd) => flow::run(&cmd),
     }
 }
+
+/// `X,Y` as two finite numbers. Every argument parsed by it takes `allow_hyphen_values = true`:
+/// clap reads `-1,0` as a flag otherwise (its negative-number rule does not cover the comma).
+pub(crate) fn parse_point(s: &str) -> Result<flowguide_core::flow::Vec2, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 2 {
+        return Err(format!("expected X,Y, got `{s}`"));
+    }
+    let mut p = [0.0; 2];
+    for (i, part) in parts.iter().enumerate() {
+        p[i] = part
+            .trim()
+            .parse::<f64>()
+            .map_err(|e| format!("`{part}`: {e}"))?;
+    }
+    Ok(p)
+}

@@ -481,7 +481,7 @@ fn cost_series(rows: &[Row], x: &str, c: Convention, keep: impl Fn(&Row) -> bool
         .filter(|r| keep(r))
         .filter_map(|r| {
             let k = c.costs(r.summary.as_ref()?);
-            Some((r.param(x)?, [k.total, k.j_state, k.j_control]))
+            Some((r.param(x)?, [k.j_total, k.j_state, k.j_control]))
         })
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -606,7 +606,7 @@ fn panel_runs(
             format!(
                 "{}: J = {:.2}, {}",
                 label(c),
-                metric.costs(&r.summary).total,
+                metric.costs(&r.summary).j_total,
                 f.approach.class
             )
         })

@@ -47,10 +47,10 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub duration: Option<f64>,
     /// Start position X,Y (a negative X as `--start -1,0`).
-    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    #[arg(long, value_parser = super::parse_point, allow_hyphen_values = true)]
     pub start: Option<Vec2>,
     /// Goal position X,Y.
-    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    #[arg(long, value_parser = super::parse_point, allow_hyphen_values = true)]
     pub goal: Option<Vec2>,
     /// RK4 substeps per step in the simulated plant.
     #[arg(long = "plant-substeps")]
@@ -86,22 +86,6 @@ pub struct SimulateArgs {
     /// The run document (JSON).
     #[arg(long)]
     pub out: PathBuf,
-}
-
-/// `X,Y` as two finite numbers.
-pub(crate) fn parse_point(s: &str) -> Result<Vec2, String> {
-    let parts: Vec<&str> = s.split(',').collect();
-    if parts.len() != 2 {
-        return Err(format!("expected X,Y, got `{s}`"));
-    }
-    let mut p = [0.0; 2];
-    for (i, part) in parts.iter().enumerate() {
-        p[i] = part
-            .trim()
-            .parse::<f64>()
-            .map_err(|e| format!("`{part}`: {e}"))?;
-    }
-    Ok(p)
 }
 
 /// The config file (or the defaults) with the flags applied, validated.

@@ -44,3 +44,30 @@ pub fn ok(o: &Output) {
 pub fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
+
+/// The synthetic ocean (`flowguide flow synth`, 60 x 44 nodes, `frames` hourly frames) in
+/// `dir`, and `config/gulf-synthetic.toml` pointed at it: the config's path.
+pub fn synthetic_gulf(dir: &Path, frames: usize) -> std::path::PathBuf {
+    let file = dir.join("gulf.nc");
+    let n = frames.to_string();
+    ok(&flowguide(&[
+        "flow",
+        "synth",
+        "--nx",
+        "60",
+        "--ny",
+        "44",
+        "--frames",
+        &n,
+        "--out",
+        s(&file),
+    ]));
+    let cfg = dir.join("c.toml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("config/gulf-synthetic.toml"),
+    )
+    .unwrap()
+    .replace("out/gulf.nc", s(&file));
+    std::fs::write(&cfg, text).unwrap();
+    cfg
+}

@@ -118,15 +118,20 @@ pub fn metrics(
 mod tests {
     use super::*;
 
-    /// Metrics of a two-step trajectory worked out by hand (dyadic numbers: exact sums).
-    #[test]
-    fn two_steps_by_hand() {
-        let s = MpcSettings {
+    /// Steps of 0.5, Q = 2, R = 10: dyadic, so the sums by hand are exact.
+    fn settings() -> MpcSettings {
+        MpcSettings {
             dt: 0.5,
             q: 2.0,
             r_over_q: 5.0,
             ..MpcSettings::default()
-        };
+        }
+    }
+
+    /// Metrics of a two-step trajectory worked out by hand (dyadic numbers: exact sums).
+    #[test]
+    fn two_steps_by_hand() {
+        let s = settings();
         let g = [1.0, 0.0];
         let samples = [
             // |x - g|^2 = 4, e = 0.5 (0.0625 + 0.25) = 0.15625
@@ -151,12 +156,7 @@ mod tests {
     /// The seed's code's sums over magnitudes, on 3-4-5 triangles (exact).
     #[test]
     fn magnitude_sums_by_hand() {
-        let s = MpcSettings {
-            dt: 0.5,
-            q: 2.0,
-            r_over_q: 5.0,
-            ..MpcSettings::default()
-        };
+        let s = settings();
         let g = [1.0, 0.0];
         let samples = [
             // |x - g| = 5, |u| = 1.25

@@ -41,11 +41,7 @@ pub enum Feedback {
 impl std::str::FromStr for Feedback {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "plant" => Ok(Feedback::Plant),
-            "prediction" => Ok(Feedback::Prediction),
-            _ => Err(format!("expected `plant` or `prediction`, got `{s}`")),
-        }
+        crate::validate::variant_from_str(s)
     }
 }
 

@@ -1,4 +1,5 @@
-//! Validation of settings: the error type every layer's `validate` returns, and its helpers.
+//! Validation of settings: the error type every layer's `validate` returns, its helpers, and unit
+//! enum variants read by their serde names.
 //!
 //! A leaf: every module may use it, it uses nothing. A field is named by its dotted path in
 //! the config file (`mpc.dt`), so the message tells the user what to change.
@@ -34,6 +35,14 @@ pub fn check_min(field: &str, value: f64, min: f64, strict: bool) -> Result<(), 
         return Err(invalid(field, format!("must be {op} {min}, got {value}")));
     }
     Ok(())
+}
+
+/// Parses a unit enum variant by its serde name, so the names are written once (in the
+/// `rename_all` attribute) for TOML and the command line alike.
+pub(crate) fn variant_from_str<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, String> {
+    use serde::de::IntoDeserializer;
+    let de: serde::de::value::StrDeserializer<'_, serde::de::value::Error> = s.into_deserializer();
+    T::deserialize(de).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -56,13 +56,6 @@ pub const VEHICLE_REPLIES: &[u32] = &[
     SET_POSITION_TARGET_GLOBAL_INT_DATA::ID,
 ];
 
-/// The parameter protocol's messages: answered only when addressed to component 191.
-pub const PARAMETERS: &[u32] = &[
-    PARAM_REQUEST_LIST_DATA::ID,
-    PARAM_REQUEST_READ_DATA::ID,
-    PARAM_SET_DATA::ID,
-];
-
 /// Requests anyone may make: they change nothing.
 #[allow(deprecated)] // MISSION_REQUEST: still sent by older ground stations.
 pub const READS: &[u32] = &[

@@ -41,7 +41,8 @@ impl ClockWentBack {
         statustext(
             MavSeverity::MAV_SEVERITY_WARNING,
             &format!(
-                "vehicle clock went back from {:.1} s to {:.1} s (reboot?): re-synchronised",
+                // What matters first: STATUSTEXT holds 50 bytes and the rest is cut.
+                "re-synchronised: vehicle clock went back {:.1} -> {:.1} s",
                 self.from_s, self.to_s
             ),
         )

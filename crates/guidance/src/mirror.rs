@@ -49,6 +49,7 @@ use flowguide_mission::plan::plan_id;
 use flowguide_mission::server::result_name;
 use flowguide_mission::{Cmd, Geo, MissionItem, WireItem};
 
+use crate::ids::VEHICLE_COMP;
 use crate::phase::IdleReason;
 
 /// Seconds (wall) before an unanswered request of the download, or an unconfirmed
@@ -58,9 +59,6 @@ pub const RESEND_S: f64 = 1.0;
 /// Commands from this id up are DO and CONDITION commands: one the guidance does not know is
 /// passed over instead of stopping the mission.
 const FIRST_NON_NAV_COMMAND: u16 = 112;
-
-/// The autopilot's component.
-const AUTOPILOT: u8 = 1;
 
 /// What the guidance does with one item of the vehicle's mission.
 #[derive(Debug, Clone, PartialEq)]
@@ -143,7 +141,7 @@ pub struct Mirror {
 fn to_vehicle_list(sys: u8) -> MavMessage {
     MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
         target_system: sys,
-        target_component: AUTOPILOT,
+        target_component: VEHICLE_COMP,
         mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
     })
 }
@@ -152,7 +150,7 @@ fn to_vehicle_request(sys: u8, seq: u16) -> MavMessage {
     MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
         seq,
         target_system: sys,
-        target_component: AUTOPILOT,
+        target_component: VEHICLE_COMP,
         mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
     })
 }
@@ -161,7 +159,7 @@ fn to_vehicle_set_current(sys: u8, seq: u16) -> MavMessage {
     MavMessage::MISSION_SET_CURRENT(MISSION_SET_CURRENT_DATA {
         seq,
         target_system: sys,
-        target_component: AUTOPILOT,
+        target_component: VEHICLE_COMP,
     })
 }
 

@@ -19,6 +19,7 @@ use flowguide_mavlink::dialect::{
     MissionState as WireMissionState, MISSION_CURRENT_DATA, MISSION_ITEM_INT_DATA,
     MISSION_ITEM_REACHED_DATA,
 };
+use flowguide_mavlink::numbers;
 use flowguide_mavlink::out::statustext;
 use serde::{Deserialize, Serialize};
 
@@ -49,18 +50,6 @@ pub struct MissionItem {
     pub nav: Nav,
 }
 
-// The *_INT frame names are deprecated synonyms that GCSs still send.
-#[allow(deprecated)]
-fn is_global(frame: MavFrame) -> bool {
-    matches!(
-        frame,
-        MavFrame::MAV_FRAME_GLOBAL
-            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
-            | MavFrame::MAV_FRAME_GLOBAL_INT
-            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
-    )
-}
-
 impl MissionItem {
     /// Checks a received item; the error is the MISSION_ACK result to answer with.
     pub fn from_wire(
@@ -70,7 +59,7 @@ impl MissionItem {
         default_radius_m: f64,
     ) -> Result<Self, MavMissionResult> {
         use MavMissionResult::*;
-        let target = if is_global(d.frame) {
+        let target = if numbers::is_global(d.frame) {
             frames.global_to_model(d.x as f64 * 1e-7, d.y as f64 * 1e-7)
         } else if d.frame == MavFrame::MAV_FRAME_LOCAL_NED {
             frames.ned_to_model(Ned {
@@ -135,10 +124,11 @@ impl MissionItem {
             y: self.y,
             z: self.z,
             seq,
-            command: command_from_u16(self.command),
+            command: numbers::command(self.command)
+                .expect("a stored item's command was checked at upload"),
             target_system: to.0,
             target_component: to.1,
-            frame: frame_from_u8(self.frame),
+            frame: numbers::frame(self.frame).expect("a stored item's frame was checked at upload"),
             current: current as u8,
             autocontinue: self.autocontinue,
             mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
@@ -152,27 +142,6 @@ impl MissionItem {
             | Nav::LoiterTime { radius_m, .. }
             | Nav::LoiterUnlim { radius_m } => radius_m,
         }
-    }
-}
-
-fn command_from_u16(c: u16) -> MavCmd {
-    match c {
-        16 => MavCmd::MAV_CMD_NAV_WAYPOINT,
-        17 => MavCmd::MAV_CMD_NAV_LOITER_UNLIM,
-        19 => MavCmd::MAV_CMD_NAV_LOITER_TIME,
-        other => unreachable!("stored item with unsupported command {other}"),
-    }
-}
-
-#[allow(deprecated)]
-fn frame_from_u8(f: u8) -> MavFrame {
-    match f {
-        0 => MavFrame::MAV_FRAME_GLOBAL,
-        1 => MavFrame::MAV_FRAME_LOCAL_NED,
-        3 => MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
-        5 => MavFrame::MAV_FRAME_GLOBAL_INT,
-        6 => MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-        other => unreachable!("stored item with unsupported frame {other}"),
     }
 }
 

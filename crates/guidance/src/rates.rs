@@ -26,6 +26,9 @@
 #![allow(deprecated)]
 
 use flowguide_mavlink::dialect::*;
+use flowguide_mavlink::out::command_long;
+
+use crate::ids::VEHICLE_COMP;
 
 /// Seconds (wall) before an unanswered request is sent again.
 pub const RESEND_S: f64 = 1.0;
@@ -113,14 +116,12 @@ impl Rates {
         let w = self.wants[i];
         self.inflight = Some((i, now));
         self.requests += 1;
-        out.push(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: w.id as f32,
-            param2: (1e6 / w.hz).round() as f32,
-            command: MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
-            target_system: self.sys,
-            target_component: 1,
-            ..Default::default()
-        }));
+        let interval_us = (1e6 / w.hz).round() as f32;
+        out.push(command_long(
+            (self.sys, VEHICLE_COMP),
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+            [w.id as f32, interval_us, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ));
     }
 
     /// Sends what is due (call a few times a second with the wall time).
@@ -185,7 +186,7 @@ impl Rates {
             out.push(MavMessage::REQUEST_DATA_STREAM(REQUEST_DATA_STREAM_DATA {
                 req_message_rate: w.hz.ceil() as u16,
                 target_system: self.sys,
-                target_component: 1,
+                target_component: VEHICLE_COMP,
                 req_stream_id: w.stream,
                 start_stop: 1,
             }));

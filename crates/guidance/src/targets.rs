@@ -21,9 +21,7 @@ use flowguide_core::flow::Vec2;
 use flowguide_core::frames::ModelFrame;
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::statustext;
-
-/// The position bits (x, y, z) of a position target's type_mask: all clear when it gives one.
-const POSITION_BITS: u16 = 0x0007;
+use flowguide_mavlink::setpoint::gives_position;
 
 /// The goals that come from the vehicle's position targets.
 #[derive(Debug, Clone, Default)]
@@ -52,7 +50,7 @@ impl Targets {
         usable: &dyn Fn(Vec2) -> Result<(), &'static str>,
         out: &mut Vec<MavMessage>,
     ) {
-        if t.type_mask.bits() & POSITION_BITS != 0 {
+        if !gives_position(t.type_mask.bits()) {
             return;
         }
         let key = (t.lat_int, t.lon_int);
@@ -89,7 +87,7 @@ impl Targets {
         frames: &ModelFrame,
         usable: &dyn Fn(Vec2) -> Result<(), &'static str>,
     ) {
-        if t.type_mask.bits() & POSITION_BITS != 0 {
+        if !gives_position(t.type_mask.bits()) {
             return;
         }
         let p = frames.global_to_model(t.lat_int as f64 * 1e-7, t.lon_int as f64 * 1e-7);

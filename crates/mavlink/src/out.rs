@@ -73,6 +73,23 @@ pub fn command_ack(
     })
 }
 
+/// A COMMAND_LONG of `command` with params 1..7 `p` to `to` = (system, component).
+pub fn command_long(to: (u8, u8), command: crate::dialect::MavCmd, p: [f32; 7]) -> MavMessage {
+    MavMessage::COMMAND_LONG(crate::dialect::COMMAND_LONG_DATA {
+        param1: p[0],
+        param2: p[1],
+        param3: p[2],
+        param4: p[3],
+        param5: p[4],
+        param6: p[5],
+        param7: p[6],
+        command,
+        target_system: to.0,
+        target_component: to.1,
+        confirmation: 0,
+    })
+}
+
 /// A MISSION_ACK (mission_type 0, the mission) to `to` = (system, component).
 pub fn mission_ack(to: (u8, u8), result: crate::dialect::MavMissionResult) -> MavMessage {
     MavMessage::MISSION_ACK(crate::dialect::MISSION_ACK_DATA {

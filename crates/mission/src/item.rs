@@ -82,18 +82,9 @@ pub struct MissionItem {
     pub target: Option<Vec2>,
 }
 
-// The *_INT frame names are deprecated synonyms that GCSs still send.
-#[allow(deprecated)]
+/// Global frames, and MAV_FRAME_MISSION (an item in it is read as global, as ArduPilot does).
 fn is_global(frame: u8) -> bool {
-    [
-        MavFrame::MAV_FRAME_GLOBAL,
-        MavFrame::MAV_FRAME_MISSION,
-        MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
-        MavFrame::MAV_FRAME_GLOBAL_INT,
-        MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-    ]
-    .iter()
-    .any(|f| *f as u8 == frame)
+    numbers::frame(frame).is_some_and(|f| numbers::is_global(f) || f == MavFrame::MAV_FRAME_MISSION)
 }
 
 fn is_local(frame: u8) -> bool {
@@ -200,10 +191,10 @@ impl WireItem {
             return Err(MAV_MISSION_INVALID_PARAM7);
         }
         if is_global(self.frame) {
-            if self.x.unsigned_abs() > 900_000_000 {
+            if !numbers::valid_lat_e7(self.x) {
                 return Err(MAV_MISSION_INVALID_PARAM5_X);
             }
-            if self.y.unsigned_abs() > 1_800_000_000 {
+            if !numbers::valid_lon_e7(self.y) {
                 return Err(MAV_MISSION_INVALID_PARAM6_Y);
             }
         }

@@ -35,7 +35,7 @@ use flowguide_mavlink::codec::Frame;
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::ftp;
 use flowguide_mavlink::out::{command_ack, mission_ack, statustext, text_of};
-use flowguide_mavlink::setpoint::is_velocity_only;
+use flowguide_mavlink::setpoint::{gives_position, is_velocity_only};
 use flowguide_mission::{Change, Ctx, Home, MissionItem, WireItem};
 
 use crate::commands::{self, Command};
@@ -52,9 +52,6 @@ use crate::telemetry::{self, Extras};
 pub const SYS: u8 = 1;
 /// Vehicle component id (the autopilot).
 pub const COMP: u8 = 1;
-
-/// Position bits of a position target's type_mask (x, y, z): all clear when it gives one.
-const POSITION_BITS: u16 = 0x0007;
 
 /// How late setpoints arrive, measured from the report each was planned from.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -92,10 +89,6 @@ pub struct Autopilot<F: FlowField> {
     plan_changed: bool,
     pub lag: Lag,
     late_after_s: f64,
-}
-
-fn pos_ignored(mask: u16) -> bool {
-    mask & POSITION_BITS != 0
 }
 
 impl<F: FlowField> Autopilot<F> {
@@ -191,7 +184,7 @@ impl<F: FlowField> Autopilot<F> {
     }
 
     /// One physics step of vehicle time: what falls due, on the links it is due on.
-    pub fn step(&mut self, wall_s: f64) -> Vec<Out> {
+    pub fn step(&mut self) -> Vec<Out> {
         let mut out = Vec::new();
         let t = self.v.boat.model_time();
         let span = self.h_us as f64 * 1e-6 / self.v.boat.frames.time_scale_s;
@@ -235,11 +228,11 @@ impl<F: FlowField> Autopilot<F> {
                 });
             }
         }
-        out.extend(self.on_timer(wall_s));
         out
     }
 
-    /// Protocol timeouts (wall time): the mission upload's resends and abandonment.
+    /// Protocol timeouts (wall time; the runner calls it on its clock's ticks, apart from the
+    /// vehicle-time [`Autopilot::step`]): the mission upload's resends and abandonment.
     pub fn on_timer(&mut self, wall_s: f64) -> Vec<Out> {
         let mut msgs = Vec::new();
         self.v.mission.on_timer(wall_s, &mut msgs);
@@ -559,32 +552,19 @@ impl<F: FlowField> Autopilot<F> {
                 return;
             }
         };
-        if !pos_ignored(mask) {
-            let base = if offset {
-                self.v.boat.ned()
-            } else {
-                Ned {
-                    north: 0.0,
-                    east: 0.0,
-                }
-            };
-            let dest = Ned {
-                north: base.north + s.x as f64,
-                east: base.east + s.y as f64,
-            };
-            if !self.v.set_target(dest) {
-                self.v.setpoints.ignored += 1;
-            }
-        } else if is_velocity_only(mask) {
-            let v = Ned {
-                north: s.vx as f64,
-                east: s.vy as f64,
-            };
-            let o = self.v.offer_velocity(v);
-            self.note_setpoint(o, s.time_boot_ms);
+        let base = if offset {
+            self.v.boat.ned()
         } else {
-            self.v.setpoints.ignored += 1;
-        }
+            Ned {
+                north: 0.0,
+                east: 0.0,
+            }
+        };
+        let dest = Ned {
+            north: base.north + s.x as f64,
+            east: base.east + s.y as f64,
+        };
+        self.apply_target(mask, Some(dest), (s.vx, s.vy), s.time_boot_ms);
     }
 
     #[allow(deprecated)]
@@ -604,24 +584,36 @@ impl<F: FlowField> Autopilot<F> {
             self.v.setpoints.ignored += 1;
             return;
         }
-        if !pos_ignored(mask) {
-            let ok = s.lat_int.unsigned_abs() <= 900_000_000
-                && s.lon_int.unsigned_abs() <= 1_800_000_000;
-            let dest = self
-                .v
+        let dest = commands::valid_latlon(s.lat_int, s.lon_int).then(|| {
+            self.v
                 .boat
                 .frames
-                .global_to_ned(s.lat_int as f64 * 1e-7, s.lon_int as f64 * 1e-7);
-            if !(ok && self.v.set_target(dest)) {
+                .global_to_ned(s.lat_int as f64 * 1e-7, s.lon_int as f64 * 1e-7)
+        });
+        self.apply_target(mask, dest, (s.vx, s.vy), s.time_boot_ms);
+    }
+
+    /// A position target in force: its point `dest` (`None`: not a valid one) if `mask` gives
+    /// a position, else its velocity `(vx, vy)` (NED m/s) if the mask is velocity-only; anything
+    /// else is ignored and counted.
+    fn apply_target(
+        &mut self,
+        mask: u16,
+        dest: Option<Ned>,
+        (vx, vy): (f32, f32),
+        time_boot_ms: u32,
+    ) {
+        if gives_position(mask) {
+            if !dest.is_some_and(|d| self.v.set_target(d)) {
                 self.v.setpoints.ignored += 1;
             }
         } else if is_velocity_only(mask) {
             let v = Ned {
-                north: s.vx as f64,
-                east: s.vy as f64,
+                north: vx as f64,
+                east: vy as f64,
             };
             let o = self.v.offer_velocity(v);
-            self.note_setpoint(o, s.time_boot_ms);
+            self.note_setpoint(o, time_boot_ms);
         } else {
             self.v.setpoints.ignored += 1;
         }

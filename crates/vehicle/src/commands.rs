@@ -23,6 +23,7 @@
 use flowguide_core::flow::FlowField;
 use flowguide_core::frames::Ned;
 use flowguide_mavlink::dialect::*;
+use flowguide_mavlink::numbers;
 use flowguide_mavlink::out::statustext;
 
 use crate::modes::Mode;
@@ -73,20 +74,9 @@ pub struct Ctx<'a, F: FlowField + ?Sized> {
     pub extras: Extras,
 }
 
-#[allow(deprecated)]
-fn is_global(frame: MavFrame) -> bool {
-    matches!(
-        frame,
-        MavFrame::MAV_FRAME_GLOBAL
-            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
-            | MavFrame::MAV_FRAME_GLOBAL_INT
-            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
-    )
-}
-
 /// A lat / lon (degrees x 1e7) that ArduPilot's `check_latlng` accepts.
-fn valid_latlon(lat_e7: i32, lon_e7: i32) -> bool {
-    lat_e7.unsigned_abs() <= 900_000_000 && lon_e7.unsigned_abs() <= 1_800_000_000
+pub(crate) fn valid_latlon(lat_e7: i32, lon_e7: i32) -> bool {
+    numbers::valid_lat_e7(lat_e7) && numbers::valid_lon_e7(lon_e7)
 }
 
 /// Sets the mode, saying why on `out` if it refuses.
@@ -294,7 +284,7 @@ fn reposition<F: FlowField + ?Sized>(
     if !ctx.v.in_guided_mode() && !change_mode {
         return MAV_RESULT_DENIED;
     }
-    if !valid_latlon(x, y) || (x == 0 && y == 0) || !is_global(frame) {
+    if !valid_latlon(x, y) || (x == 0 && y == 0) || !numbers::is_global(frame) {
         return MAV_RESULT_DENIED;
     }
     if !ctx.v.in_guided_mode() && set_mode(ctx, Mode::Guided.number(), out) != MAV_RESULT_ACCEPTED {

@@ -240,7 +240,7 @@ impl<F: FlowField> Node<F> {
         while self.ap.tau_us() + h <= target_us {
             self.release_held().await;
             self.ap.errors_comm = self.stats.corrupt();
-            let outs = self.ap.step(self.wall_s());
+            let outs = self.ap.step();
             self.send(outs).await;
         }
     }

@@ -5,6 +5,7 @@ use flowguide_config::Config;
 use flowguide_core::flow::Flow;
 use flowguide_mavlink::codec::{decode, encode, DecodeStats, Frame};
 use flowguide_mavlink::dialect::*;
+use flowguide_mavlink::out::command_long;
 use flowguide_mavlink::{MavMessage, MavlinkVersion};
 use flowguide_mission::MissionItem;
 use flowguide_vehicle::autopilot::Autopilot;
@@ -70,19 +71,7 @@ impl Bench {
 
     /// COMMAND_LONG from the ground station: the ACK's result, and the rest link 0 got.
     pub fn command(&mut self, cmd: MavCmd, p: [f32; 7]) -> (MavResult, Vec<MavMessage>) {
-        let out = self.gcs(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: p[0],
-            param2: p[1],
-            param3: p[2],
-            param4: p[3],
-            param5: p[4],
-            param6: p[5],
-            param7: p[6],
-            command: cmd,
-            target_system: 1,
-            target_component: 1,
-            confirmation: 0,
-        }));
+        let out = self.gcs(command_long((1, 1), cmd, p));
         split_ack(cmd, out)
     }
 
@@ -137,14 +126,22 @@ impl Bench {
         self.ap.tau_us() as f64 * 1e-6
     }
 
+    /// One physics step of `h` vehicle seconds, wall time following at the speedup, then the
+    /// protocol timers at the new wall time (as the runner's clock tick does): what was sent.
+    fn tick(&mut self, h: f64) -> Vec<Out> {
+        self.wall_s += h / self.cfg.vehicle.speedup;
+        let mut out = self.ap.step();
+        out.extend(self.ap.on_timer(self.wall_s));
+        out
+    }
+
     /// Runs `vehicle_s` of vehicle time (wall time follows at the speedup): everything sent.
     pub fn run_for(&mut self, vehicle_s: f64) -> Vec<Out> {
         let end = self.ap.tau_us() + (vehicle_s * 1e6).round() as u64;
         let mut out = Vec::new();
         let h = self.ap.step_us() as f64 * 1e-6;
         while self.ap.tau_us() < end {
-            self.wall_s += h / self.cfg.vehicle.speedup;
-            out.extend(self.ap.step(self.wall_s));
+            out.extend(self.tick(h));
         }
         out
     }
@@ -159,9 +156,8 @@ impl Bench {
         let end = self.ap.tau_us() + (max_s * 1e6).round() as u64;
         let h = self.ap.step_us() as f64 * 1e-6;
         while self.ap.tau_us() < end {
-            self.wall_s += h / self.cfg.vehicle.speedup;
             let mut found = None;
-            for o in self.ap.step(self.wall_s) {
+            for o in self.tick(h) {
                 if want(&o) && found.is_none() {
                     found = Some(o.msg);
                 }

@@ -11,6 +11,7 @@ use flowguide_core::flow::Flow;
 use flowguide_core::mpc::NoClock;
 use flowguide_guidance::{Guidance, Inline};
 use flowguide_mavlink::dialect::*;
+use flowguide_mavlink::out::command_long;
 use flowguide_mavlink::route::is_for;
 use flowguide_mavlink::MavMessage;
 use flowguide_vehicle::outbox::Out;
@@ -104,19 +105,7 @@ impl Duo {
 
     /// COMMAND_LONG from the ground station to the autopilot: the ACK's result.
     pub fn command(&mut self, cmd: MavCmd, p: [f32; 7]) -> MavResult {
-        let back = self.gcs(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: p[0],
-            param2: p[1],
-            param3: p[2],
-            param4: p[3],
-            param5: p[4],
-            param6: p[5],
-            param7: p[6],
-            command: cmd,
-            target_system: 1,
-            target_component: 1,
-            confirmation: 0,
-        }));
+        let back = self.gcs(command_long((1, 1), cmd, p));
         back.iter()
             .find_map(|m| match m {
                 MavMessage::COMMAND_ACK(a) if a.command == cmd => Some(a.result),
@@ -148,7 +137,7 @@ impl Duo {
         let h = self.b.ap.step_us() as f64 * 1e-6;
         self.b.wall_s += h / self.b.cfg.vehicle.speedup;
         let wall = self.b.wall_s;
-        let outs = self.b.ap.step(wall);
+        let outs = self.b.ap.step();
         let mut hops = self.route(outs);
         let timer_outs = self.b.ap.on_timer(wall);
         hops.extend(self.route(timer_outs));

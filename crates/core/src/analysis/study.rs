@@ -21,6 +21,7 @@ use super::bifurcation::{bifurcations, Bifurcation, JumpSettings, SeqPoint};
 use super::median;
 use super::pareto::{distance_to_front, front, knee, KneeAxes, Point};
 use super::row::{ParamValue, Row};
+use crate::metrics::Magnitudes;
 use crate::sim::Summary;
 
 pub const R_OVER_Q: &str = "mpc.r_over_q";
@@ -41,17 +42,6 @@ fn group_text(k: &BTreeMap<String, ParamValue>) -> String {
     format!("{{{}}}", fields.join(","))
 }
 
-/// A run's scores: the two axes of the fronts, their weighted terms and the cost whose jumps
-/// are bifurcations (`total = j_state + j_control`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Costs {
-    pub state_error: f64,
-    pub energy: f64,
-    pub j_state: f64,
-    pub j_control: f64,
-    pub total: f64,
-}
-
 /// The sums a study reads from each run's summary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -66,22 +56,16 @@ pub enum Convention {
 
 impl Convention {
     /// A run's costs in this convention.
-    pub fn costs(self, s: &Summary) -> Costs {
+    pub fn costs(self, s: &Summary) -> Magnitudes {
         match self {
-            Convention::Squared => Costs {
-                state_error: s.state_error,
-                energy: s.energy,
+            Convention::Squared => Magnitudes {
+                j_total: s.j_total,
                 j_state: s.j_state,
                 j_control: s.j_control,
-                total: s.j_total,
+                state_error: s.state_error,
+                energy: s.energy,
             },
-            Convention::Authors => Costs {
-                state_error: s.authors.state_error,
-                energy: s.authors.energy,
-                j_state: s.authors.j_state,
-                j_control: s.authors.j_control,
-                total: s.authors.j_total,
-            },
+            Convention::Authors => s.authors,
         }
     }
 
@@ -105,11 +89,7 @@ impl Convention {
 impl std::str::FromStr for Convention {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "squared" => Ok(Convention::Squared),
-            "authors" => Ok(Convention::Authors),
-            _ => Err(format!("expected `squared` or `authors`, got `{s}`")),
-        }
+        crate::validate::variant_from_str(s)
     }
 }
 
@@ -223,7 +203,7 @@ fn along(rows: &[&Row], varied: &str, c: Convention, s: &JumpSettings) -> Vec<Al
                 .filter_map(|r| {
                     Some(SeqPoint {
                         param: r.param(varied)?,
-                        j_total: c.costs(r.summary.as_ref()?).total,
+                        j_total: c.costs(r.summary.as_ref()?).j_total,
                         class: r.features.as_ref()?.approach.class.clone(),
                     })
                 })
@@ -379,13 +359,13 @@ pub fn study(rows: &[Row], convention: Convention) -> Study {
         let rq = |r: &Row| r.param(R_OVER_Q).map(f64::to_bits).unwrap_or(0);
         let mut best: BTreeMap<u64, f64> = BTreeMap::new();
         for r in &members {
-            let j = c.costs(r.summary.as_ref().expect("filtered")).total;
+            let j = c.costs(r.summary.as_ref().expect("filtered")).j_total;
             let b = best.entry(rq(r)).or_insert(f64::INFINITY);
             *b = b.min(j);
         }
         let mut by_h: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
         for r in &members {
-            let j = c.costs(r.summary.as_ref().expect("filtered")).total;
+            let j = c.costs(r.summary.as_ref().expect("filtered")).j_total;
             let h = r.param(HORIZON).expect("grouped on it");
             by_h.entry(h.to_bits()).or_default().push(j / best[&rq(r)]);
         }

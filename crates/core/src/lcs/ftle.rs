@@ -219,11 +219,7 @@ pub enum Measure {
 impl std::str::FromStr for Measure {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "exponent" => Ok(Measure::Exponent),
-            "stretch" => Ok(Measure::Stretch),
-            _ => Err(format!("expected `exponent` or `stretch`, got `{s}`")),
-        }
+        crate::validate::variant_from_str(s)
     }
 }
 

@@ -46,19 +46,11 @@ pub mod sqp;
 use serde::{Deserialize, Serialize};
 
 use crate::flow::{FlowField, Vec2};
-use crate::validate::{check_min, invalid, InvalidField};
+use crate::validate::{check_min, invalid, variant_from_str, InvalidField};
 
 pub use controller::{Clock, Controller, NoClock};
 pub use qp::{QpData, QpError, QpFailure, QpSettings};
 pub use sqp::{Iterate, Sqp, SqpOutcome, SqpStatus};
-
-/// Parses a unit enum variant by its serde name, so the names are written once (in the
-/// `rename_all` attribute) for TOML and the command line alike.
-fn variant_from_str<T: serde::de::DeserializeOwned>(s: &str) -> Result<T, String> {
-    use serde::de::IntoDeserializer;
-    let de: serde::de::value::StrDeserializer<'_, serde::de::value::Error> = s.into_deserializer();
-    T::deserialize(de).map_err(|e| e.to_string())
-}
 
 /// The shape of the thrust limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
