@@ -3,23 +3,13 @@
 
 mod common;
 
-use common::from_gcs;
+use common::{from_gcs, param_set};
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
 use flowguide_guidance::store::Store;
 use flowguide_guidance::Inline;
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::MavMessage;
-
-fn param_set(name: &str, v: f32) -> MavMessage {
-    MavMessage::PARAM_SET(PARAM_SET_DATA {
-        param_value: v,
-        target_system: 1,
-        target_component: 191,
-        param_id: name.into(),
-        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
-    })
-}
 
 fn upload(g: &mut Inline<flowguide_core::flow::Flow>, items: &[(i32, i32)]) -> Vec<MavMessage> {
     let mut out = g.on_frame(

@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{frame, from_gcs, loiter_item, mission_count};
+use common::{from_gcs, from_vehicle, heartbeat_armed_guided, loiter_item, mission_count};
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
 use flowguide_guidance::{Guidance, Inline};
@@ -15,22 +15,6 @@ use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::MavMessage;
 
 type G = Inline<flowguide_core::flow::Flow>;
-
-fn from_vehicle(msg: MavMessage) -> flowguide_mavlink::codec::Frame {
-    frame(1, 1, msg)
-}
-
-fn heartbeat_armed_guided() -> MavMessage {
-    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: 15,
-        mavtype: MavType::MAV_TYPE_SURFACE_BOAT,
-        autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-        base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-            | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
-        system_status: MavState::MAV_STATE_ACTIVE,
-        mavlink_version: 3,
-    })
-}
 
 /// The vehicle at model (1.0, 0.5): 50 m north, 100 m east of the origin.
 fn position(time_boot_ms: u32) -> MavMessage {

@@ -19,11 +19,11 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use flowguide_config::Config;
-use flowguide_core::flow::{Flow, FlowField, Vec2};
+use flowguide_core::flow::{Flow, FlowField, Perturbation, Perturbed, Vec2};
 use flowguide_core::frames::Ned;
 use flowguide_core::metrics::{metrics, Sample};
 use flowguide_core::mpc::NoClock;
-use flowguide_core::sim::{simulate, StepRecord, StepStatus, Summary};
+use flowguide_core::sim::{StepRecord, StepStatus, Summary};
 use flowguide_core::validate::{check_min, InvalidField};
 use flowguide_guidance::ids::{GUIDANCE_COMP, MODE_GUIDED};
 use flowguide_guidance::store::Store;
@@ -419,7 +419,11 @@ pub fn score(
     let targets: Vec<Vec2> = (0..mission.item.len())
         .map(|i| mission.target(i, cfg))
         .collect();
-    let mut flow = flow.clone();
+    // The vehicle drifted in the truth; the guidance planned in the forecast `flow`.
+    let mut truth = load_plant(cfg, flow)?;
+    let mut forecast = cfg.plant_flow.is_some().then(|| flow.clone());
+    // The guidance's correction estimate as it reported it: [north, east] m/s.
+    let mut correction: BTreeMap<u32, [f64; 2]> = BTreeMap::new();
     let mut pos: BTreeMap<u32, Vec2> = BTreeMap::new();
     let mut vel: BTreeMap<u32, Vec2> = BTreeMap::new();
     let mut energy: BTreeMap<u32, f64> = BTreeMap::new();
@@ -463,6 +467,16 @@ pub fn score(
             {
                 current = c.seq.saturating_sub(pilot.first_seq()) as usize;
                 goal_at.insert(last_ms, current);
+            }
+            MavMessage::NAMED_VALUE_FLOAT(v)
+                if f.comp() == GUIDANCE_COMP && text_of(&v.name[..]).starts_with("CORR_") =>
+            {
+                let c = correction.entry(v.time_boot_ms).or_insert([f64::NAN; 2]);
+                match text_of(&v.name[..]).as_str() {
+                    "CORR_N" => c[0] = v.value as f64,
+                    "CORR_E" => c[1] = v.value as f64,
+                    _ => {}
+                }
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) if f.comp() == GUIDANCE_COMP => {
                 let u = fr.ned_velocity_to_model(Ned {
@@ -532,10 +546,20 @@ pub fn score(
             u_held = *u;
         }
         let t = fr.model_time(ms as f64 * 1e-3);
-        let v = match flow.cover(t, t) {
-            Ok(()) => flow.velocity(x, t),
+        let v = match truth.cover(t, t) {
+            Ok(()) => truth.velocity(x, t),
             Err(_) => [f64::NAN; 2],
         };
+        let fv = forecast.as_mut().map(|f| match f.cover(t, t) {
+            Ok(()) => f.velocity(x, t),
+            Err(_) => [f64::NAN; 2],
+        });
+        let corr = correction.range(..=ms).next_back().map(|(_, c)| {
+            fr.ned_velocity_to_model(Ned {
+                north: c[0],
+                east: c[1],
+            })
+        });
         let u = match pilot {
             Pilot::Guidance => u_held,
             Pilot::Auto => {
@@ -559,6 +583,8 @@ pub fn score(
             uy: u[1],
             vx: v[0],
             vy: v[1],
+            forecast: fv,
+            correction: corr,
             iterations: 0,
             solve_ms: 0.0,
             status: StepStatus::Mavlink,
@@ -771,6 +797,16 @@ pub fn load_flow(cfg: &Config) -> Result<Flow, RunError> {
         .flow)
 }
 
+/// The current the vehicle drifts in: `[plant_flow]` beside the forecast `flow`, or the
+/// forecast itself (bitwise) when the config has none.
+pub fn load_plant(cfg: &Config, flow: &Flow) -> Result<Perturbed<Flow>, RunError> {
+    let truth = cfg
+        .clone()
+        .load_plant_flow(flow)
+        .map_err(|e| RunError::Other(e.to_string()))?;
+    Ok(truth.unwrap_or_else(|| Perturbed::new(flow.clone(), &Perturbation::default())))
+}
+
 /// Flies `mission` with `cfg` (validated) and writes the outputs into `opts.out_dir`.
 pub async fn run(
     cfg: &Config,
@@ -791,22 +827,20 @@ pub async fn run(
         rc.scenario.t0 = score.t_start;
         rc.scenario.goal = targets[0];
         rc.scenario.duration = mission.duration;
-        simulate(
-            &flow,
-            &rc.mpc,
-            &rc.scenario,
-            &NoClock,
-            false,
-            &mut |_, _| {},
-        )
-        .summary
+        // Offline, in the same forecast and truth as the vehicle's ([plant_flow]).
+        rc.run_closed_loop(&NoClock, false, &mut |_, _| {})
+            .map(|cl| cl.run.summary)
+            .map_err(|e| RunError::Other(e.to_string()))
     });
+    let reference = reference.transpose()?;
     let j_total_ratio = reference
         .as_ref()
         .map(|r| score.summary.j_total / r.j_total);
     let png = trajectory_png(&flow, &cfg.mpc, &cfg.scenario, &records)
         .map_err(|e| RunError::Other(e.to_string()))?;
     write(&opts.out_dir.join("track.png"), &png)?;
+    let track = serde_json::to_vec(&records).expect("records serialize");
+    write(&opts.out_dir.join("track.json"), &track)?;
     let summary = MissionSummary {
         mission: score,
         reference,
@@ -861,7 +895,7 @@ pub async fn fly_mission(
     // Vehicle and guidance each get a thread and a runtime of their own, as separate
     // processes would, so neither's work delays the other's clock.
     let vcfg = cfg.clone();
-    let vflow = flow.clone();
+    let vflow = load_plant(cfg, flow)?;
     let vfaults = opts.faults.clone();
     let vstop = stopped(stop_rx.clone());
     let (gcs_eps, comp_port) = (gcs_eps, companion_port);

@@ -7,10 +7,14 @@ use clap::Args;
 
 use super::output::{run_json, trajectory_csv, write_atomic};
 use super::CliError;
+use flowguide_config::closed_loop::ClosedLoop;
 use flowguide_config::Config;
+use flowguide_config::FlowSpec;
+use flowguide_core::estimate::CorrectionMode;
 use flowguide_core::flow::Vec2;
 use flowguide_core::mpc::{Clock, Hessian, Mode, NoClock, Thrust};
-use flowguide_core::sim::{simulate, Feedback};
+use flowguide_core::sim::Feedback;
+use flowguide_netcdf::GriddedSpec;
 use flowguide_plot::draw as plot;
 
 /// Arguments of `flowguide simulate`. Every flag overrides the config file's value.
@@ -43,6 +47,17 @@ pub struct SimulateArgs {
     pub thrust: Option<Thrust>,
     #[command(flatten)]
     pub flow: super::FlowArgs,
+    /// The truth the vehicle drifts in, a gridded current (CF NetCDF), while the MPC plans in
+    /// `--flow` / `[flow]` (the forecast); overrides `[plant_flow]`'s flow, keeps its
+    /// `time_shift` and `eddies`.
+    #[arg(long = "plant-flow", value_name = "FILE.nc")]
+    pub plant_flow: Option<PathBuf>,
+    /// On-line correction of the forecast from the vehicle's motion: off or bias.
+    #[arg(long)]
+    pub correction: Option<CorrectionMode>,
+    /// Time constant of the correction's filter (model time).
+    #[arg(long = "correction-tau")]
+    pub correction_tau: Option<f64>,
     /// Run length (model time).
     #[arg(long)]
     pub duration: Option<f64>,
@@ -114,7 +129,13 @@ pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
     if args.no_warm_start {
         m.warm_start = false;
     }
+    set!(m.correction.mode, args.correction);
+    set!(m.correction.time_constant, args.correction_tau);
     args.flow.apply(&mut cfg)?;
+    if let Some(path) = &args.plant_flow {
+        let plant = cfg.plant_flow.get_or_insert_with(Default::default);
+        plant.base = Some(FlowSpec::Gridded(GriddedSpec::for_file(path)));
+    }
     set!(cfg.scenario.duration, args.duration);
     set!(cfg.scenario.start, args.start);
     set!(cfg.scenario.goal, args.goal);
@@ -127,7 +148,6 @@ pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
 /// Runs `flowguide simulate`.
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let mut cfg = resolve(args)?;
-    let flow = super::load_flow(&mut cfg)?.flow;
     let total = cfg.scenario.steps(cfg.mpc.dt);
     tracing::info!(
         horizon = cfg.mpc.horizon,
@@ -148,14 +168,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             bar.set_position(done as u64);
         }
     };
-    let run = simulate(
-        &flow,
-        &cfg.mpc,
-        &cfg.scenario,
-        clock,
-        args.predictions,
-        &mut progress,
-    );
+    let ClosedLoop { run, flow } = cfg.run_closed_loop(clock, args.predictions, &mut progress)?;
     bar.finish_and_clear();
 
     let s = &run.summary;

@@ -19,6 +19,37 @@ pub fn frame(sys: u8, comp: u8, msg: MavMessage) -> Frame {
     decode(&bytes, &mut DecodeStats::default()).remove(0)
 }
 
+/// A frame from the vehicle (1, 1).
+pub fn from_vehicle(msg: MavMessage) -> Frame {
+    frame(1, 1, msg)
+}
+
+/// The vehicle's HEARTBEAT: an armed ArduPilot boat in GUIDED (mode 15).
+pub fn heartbeat_armed_guided() -> MavMessage {
+    use flowguide_mavlink::dialect::*;
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 15,
+        mavtype: MavType::MAV_TYPE_SURFACE_BOAT,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+        base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+            | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    })
+}
+
+/// PARAM_SET of `name` to `v` on the guidance (1, 191).
+pub fn param_set(name: &str, v: f32) -> MavMessage {
+    use flowguide_mavlink::dialect::*;
+    MavMessage::PARAM_SET(PARAM_SET_DATA {
+        param_value: v,
+        target_system: 1,
+        target_component: 191,
+        param_id: name.into(),
+        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+    })
+}
+
 /// From the ground station (255, 190).
 pub fn from_gcs(msg: MavMessage) -> Frame {
     frame(255, 190, msg)

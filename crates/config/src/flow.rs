@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use flowguide_core::flow::{Flow, FlowField, Place, Vec2};
+use flowguide_core::flow::{Flow, FlowField, Perturbation, Perturbed, Place, Vec2};
 use flowguide_core::frames::ModelFrame;
 use flowguide_core::tagged::{deserialize_tagged, Any};
 use flowguide_core::validate::{invalid, InvalidField};
@@ -144,6 +144,122 @@ impl<'de> Deserialize<'de> for FlowSpec {
             };
             kv.push(("kind".into(), Any::Str(kind.to_string())));
             Flow::deserialize(Any::Map(kv)).map(FlowSpec::Model)
+        })
+    }
+}
+
+/// `[plant_flow]`: the truth the vehicle drifts in, when it is not the forecast `[flow]`.
+///
+/// The table is a flow table of its own (any kind, the same keys as `[flow]`) plus two keys
+/// of [`Perturbation`], `time_shift` (model time) and `[plant_flow.eddies]`, and `known`
+/// (default false): `true` tells the planner the truth, the perfect-forecast run a study
+/// measures a wrong forecast against. A table with no flow keys (only `time_shift` /
+/// `eddies` / `known`) perturbs the `[flow]` itself:
+///
+/// ```toml
+/// [plant_flow]            # the truth: the forecast's gyre, 10 % faster, one time unit late
+/// omega = 0.6911503837897545
+/// time_shift = 1.0
+/// [plant_flow.eddies]     # plus eddies it does not have (RMS 20 % of the gyre's peak speed)
+/// rms = 0.0628
+/// seed = 3
+/// ```
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PlantFlowSpec {
+    /// The truth's own flow; `None`: the `[flow]`.
+    pub base: Option<FlowSpec>,
+    /// How the truth differs from `base`.
+    pub perturbation: Perturbation,
+    /// The planner plans in the truth (the perfect forecast), not in `[flow]`.
+    pub known: bool,
+}
+
+/// The keys of `[plant_flow]` that are the perturbation's, not the flow's.
+const PERTURBATION_KEYS: [&str; 2] = ["time_shift", "eddies"];
+/// The key of `[plant_flow]` that tells the planner the truth.
+const KNOWN: &str = "known";
+
+impl PlantFlowSpec {
+    /// Checks what can be checked without a file; fields are named `plant_flow.*`.
+    pub fn validate(&self) -> Result<(), InvalidField> {
+        if let Some(b) = &self.base {
+            b.validate().map_err(|e| InvalidField {
+                field: e.field.replacen("flow.", "plant_flow.", 1),
+                ..e
+            })?;
+        }
+        self.perturbation.validate("plant_flow")
+    }
+
+    /// The truth: `base` loaded (a file opened in `frames`) or the `forecast`, perturbed.
+    pub fn load(
+        &self,
+        forecast: &Flow,
+        frames: &mut ModelFrame,
+    ) -> Result<Perturbed<Flow>, NetcdfError> {
+        let base = match &self.base {
+            Some(spec) => spec.load(frames)?.flow,
+            None => forecast.clone(),
+        };
+        Ok(Perturbed::new(base, &self.perturbation))
+    }
+}
+
+impl Serialize for PlantFlowSpec {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::Error;
+        let mut table = match &self.base {
+            Some(b) => match toml::Value::try_from(b).map_err(S::Error::custom)? {
+                toml::Value::Table(t) => t,
+                _ => return Err(S::Error::custom("a flow is a table")),
+            },
+            None => toml::Table::new(),
+        };
+        if let toml::Value::Table(p) =
+            toml::Value::try_from(self.perturbation).map_err(S::Error::custom)?
+        {
+            table.extend(p);
+        }
+        table.insert(KNOWN.into(), toml::Value::Boolean(self.known));
+        table.serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for PlantFlowSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let mut table = toml::Table::deserialize(d)?;
+        let known = match table.remove(KNOWN) {
+            None => false,
+            Some(toml::Value::Boolean(b)) => b,
+            Some(other) => {
+                return Err(D::Error::custom(format!(
+                    "`{KNOWN}` must be true or false, got {other}"
+                )))
+            }
+        };
+        let mut pert = toml::Table::new();
+        for k in PERTURBATION_KEYS {
+            if let Some(v) = table.remove(k) {
+                pert.insert(k.to_string(), v);
+            }
+        }
+        let perturbation: Perturbation = toml::Value::Table(pert)
+            .try_into()
+            .map_err(|e: toml::de::Error| D::Error::custom(e.message().to_string()))?;
+        let base = if table.is_empty() {
+            None
+        } else {
+            Some(
+                toml::Value::Table(table)
+                    .try_into::<FlowSpec>()
+                    .map_err(|e| D::Error::custom(e.message().to_string()))?,
+            )
+        };
+        Ok(Self {
+            base,
+            perturbation,
+            known,
         })
     }
 }

@@ -12,19 +12,21 @@
 //! | module | what it does |
 //! |---|---|
 //! | (this) | [`Config`]: the file, loading, validation, and each layer's view of it |
-//! | [`flow`] | the `[flow]` table: a core model or a gridded file (`kind = "gridded"`), and loading it |
+//! | [`flow`] | the `[flow]` table: a core model or a gridded file (`kind = "gridded"`), and loading it; `[plant_flow]`, the truth beside it |
+//! | [`closed_loop`] | one closed-loop run of a config: the forecast, the truth, who plans in which |
 //! | [`sweep`] | sweep files: axes over a base config, points, and one closed-loop run per point |
 
+pub mod closed_loop;
 pub mod flow;
 pub mod sweep;
 
-pub use flow::{FlowSpec, LoadedFlow};
+pub use flow::{FlowSpec, LoadedFlow, PlantFlowSpec};
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use flowguide_core::flow::{Domain, FlowField};
+use flowguide_core::flow::{Domain, Flow, FlowField, Perturbed};
 use flowguide_core::frames::ModelFrame;
 use flowguide_core::mpc::MpcSettings;
 use flowguide_core::sim::Scenario;
@@ -57,6 +59,11 @@ pub struct Config {
     /// The background current (`kind` picks the model or a gridded file; default the double
     /// gyre). [`Config::load_flow`] makes it a flow.
     pub flow: FlowSpec,
+    /// The truth the vehicle drifts in, when it is not the forecast `[flow]` (the SITL
+    /// vehicle's current and `simulate`'s plant; the planner keeps `[flow]`). Default none:
+    /// the vehicle drifts in the flow the planner plans in.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plant_flow: Option<PlantFlowSpec>,
     /// The controller.
     pub mpc: MpcSettings,
     /// The closed-loop run.
@@ -112,6 +119,9 @@ impl Config {
     /// and time span are checked when it is loaded ([`Config::load_flow`]).
     pub fn validate(&self) -> Result<(), InvalidField> {
         self.flow.validate()?;
+        if let Some(p) = &self.plant_flow {
+            p.validate()?;
+        }
         self.mpc.validate()?;
         let everywhere = Domain {
             x_min: f64::NEG_INFINITY,
@@ -152,6 +162,22 @@ impl Config {
             }
         }
         Ok(loaded)
+    }
+
+    /// The truth the plant drifts in beside the loaded `forecast`, if `[plant_flow]` is set (a
+    /// file is opened in the forecast's frame; the start is checked to be in its water).
+    pub fn load_plant_flow(
+        &mut self,
+        forecast: &Flow,
+    ) -> Result<Option<Perturbed<Flow>>, ConfigError> {
+        let Some(spec) = &self.plant_flow else {
+            return Ok(None);
+        };
+        let truth = spec.load(forecast, &mut self.frames)?;
+        if truth.data_span().is_some() {
+            flow::check_water(truth.base(), "plant_flow", self.scenario.start)?;
+        }
+        Ok(Some(truth))
     }
 
     /// What the guidance runs on.

@@ -30,7 +30,6 @@ use serde::{Deserialize, Serialize};
 use flowguide_core::analysis::features;
 use flowguide_core::analysis::row::{ParamValue, Row};
 use flowguide_core::mpc::Clock;
-use flowguide_core::sim::simulate;
 
 use crate::{invalid, Config, InvalidField};
 
@@ -223,11 +222,12 @@ impl Sweep {
     pub fn run_point(&self, p: &SweepPoint, clock: &dyn Clock) -> Row {
         let params = p.params();
         let outcome = self.config(p).and_then(|mut cfg| {
-            let flow = cfg.load_flow().map_err(|e| e.to_string())?.flow;
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                let run = simulate(&flow, &cfg.mpc, &cfg.scenario, clock, false, &mut |_, _| {});
-                let f = features(&run.records, cfg.scenario.goal, &flow, cfg.mpc.umax);
-                (run.summary, f)
+                let cl = cfg
+                    .run_closed_loop(clock, false, &mut |_, _| {})
+                    .map_err(|e| e.to_string())?;
+                let f = features(&cl.run.records, cfg.scenario.goal, &cl.flow, cfg.mpc.umax);
+                Ok((cl.run.summary, f))
             }))
             .map_err(|e| {
                 let msg = e
@@ -237,6 +237,7 @@ impl Sweep {
                     .unwrap_or_else(|| "unknown panic".into());
                 format!("the run panicked: {msg}")
             })
+            .and_then(|r| r)
             .and_then(|(s, f)| {
                 if s.j_total.is_finite() && s.final_state.iter().all(|v| v.is_finite()) {
                     Ok((s, f))

@@ -19,7 +19,8 @@
 //! | [`dynamics`] | the discrete vehicle dynamics `x+ = Phi(x, u, t)` and its exact derivatives |
 //! | [`mpc`] | the MPC problem, SQP / RTI with an active-set Riccati QP path and Clarabel, the receding-horizon controller |
 //! | [`metrics`] | the one metrics function of a trajectory (state error, energy, costs) |
-//! | [`sim`] | the offline closed loop and the scenario it runs |
+//! | [`sim`] | the offline closed loop and the scenario it runs, with the truth apart from the forecast |
+//! | [`estimate`] | the on-line correction of the forecast from the vehicle's own motion |
 //! | [`lcs`] | FTLE fields, their composed time series, ridges, FTLE along a trajectory |
 //! | [`analysis`] | the seed's studies: Pareto fronts, bifurcations, orbits and spectra, LCS alignment, histograms, sweep rows |
 //! | [`frames`] | the one conversion between the model frame and LOCAL_NED / lat-lon / vehicle time |
@@ -52,6 +53,7 @@
 
 pub mod analysis;
 pub mod dynamics;
+pub mod estimate;
 pub mod flow;
 pub mod frames;
 pub mod integrate;

@@ -19,10 +19,17 @@
 //! or the vehicle is on land or outside the grid. The metrics are then over the steps run.
 //!
 //! Each step is recorded as a [`StepRecord`] whose [`StepStatus`] says how its thrust came about.
+//!
+//! Truth apart from forecast ([`simulate_in`]): the controller plans in the forecast `flow`
+//! while the plant drifts in its own `truth` (by default the forecast itself, [`simulate`]).
+//! With `mpc.correction.mode = "bias"` the controller plans in the forecast plus the
+//! [`crate::estimate`] bias, updated after every step from where the plant went against where
+//! the corrected model said it would go.
 
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::step;
+use crate::estimate::{BiasEstimator, CorrectionReport};
 use crate::flow::{FlowField, Place, Vec2};
 use crate::metrics::{metrics, Magnitudes, Metrics, Sample};
 use crate::mpc::{Clock, Controller, MpcSettings, Plan, PlanStatus};
@@ -177,10 +184,16 @@ pub struct StepRecord {
     pub ux: f64,
     /// Applied thrust, north.
     pub uy: f64,
-    /// Flow at `(x, y, t)`, east.
+    /// The true flow (the plant's) at `(x, y, t)`, east.
     pub vx: f64,
-    /// Flow at `(x, y, t)`, north.
+    /// The true flow at `(x, y, t)`, north.
     pub vy: f64,
+    /// The forecast's flow at `(x, y, t)`, when the truth is a flow of its own.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub forecast: Option<Vec2>,
+    /// The correction the controller planned with, when correction is on.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub correction: Option<Vec2>,
     /// SQP iterations of this step's solve.
     pub iterations: u32,
     /// Solve time (milliseconds) by the caller's clock.
@@ -266,6 +279,9 @@ pub struct Summary {
     pub qps_total: u64,
     /// The seed's code's sums over magnitudes ([`crate::metrics`]).
     pub authors: Magnitudes,
+    /// The on-line correction's final estimate and counts, when correction is on.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub correction: Option<CorrectionReport>,
 }
 
 impl Summary {
@@ -289,6 +305,7 @@ impl Summary {
             qp_shortcuts_total: 0,
             qps_total: 0,
             authors: m.authors,
+            correction: None,
         }
     }
 }
@@ -324,10 +341,24 @@ pub struct Run {
 }
 
 /// Runs the closed loop of a validated scenario `sc` with the MPC `s` through `flow` (a clone
-/// of it, whose data window the loop advances). `progress(done, total)` is called after every
-/// step.
+/// of it, whose data window the loop advances): the plant drifts in the flow it plans in.
+/// `progress(done, total)` is called after every step.
 pub fn simulate<F: FlowField + Clone>(
     flow: &F,
+    s: &MpcSettings,
+    sc: &Scenario,
+    clock: &dyn Clock,
+    keep_predictions: bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Run {
+    simulate_in(flow, None::<&F>, s, sc, clock, keep_predictions, progress)
+}
+
+/// [`simulate`] with the plant drifting in `truth` (`None`: in `flow`, the forecast). Each
+/// record then holds the forecast's velocity beside the truth's.
+pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
+    flow: &F,
+    truth: Option<&P>,
     s: &MpcSettings,
     sc: &Scenario,
     clock: &dyn Clock,
@@ -337,6 +368,8 @@ pub fn simulate<F: FlowField + Clone>(
     let m_total = sc.steps(s.dt);
     let mut flow = flow.clone();
     let flow = &mut flow;
+    let mut truth = truth.cloned();
+    let mut estimator = BiasEstimator::new(&s.correction);
     let mut end = RunEnd::Completed;
     let reach = s.intervals() as f64 * s.dt;
     let mut ctl = Controller::new(s, sc.goal);
@@ -351,14 +384,21 @@ pub fn simulate<F: FlowField + Clone>(
     let (mut shortcuts, mut qps) = (0u64, 0u64);
     for m in 0..m_total {
         let t = sc.t0 + m as f64 * s.dt;
-        if let Some(stop) = stop_reason(flow, x, t, reach) {
+        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, reach, s.dt) {
             end = stop;
             break;
         }
         let flow = &*flow;
-        let plan: Plan = ctl.plan(flow, told, t, clock);
+        let plan: Plan = if estimator.is_on() {
+            ctl.plan(&estimator.model(flow, told, t), told, t, clock)
+        } else {
+            ctl.plan(flow, told, t, clock)
+        };
         let u = plan.first_control();
-        let v = flow.velocity(x, t);
+        let (v, forecast) = match &truth {
+            Some(p) => (p.velocity(x, t), Some(flow.velocity(x, t))),
+            None => (flow.velocity(x, t), None),
+        };
         samples.push(Sample::held(x, sc.goal, u, s.dt));
         match plan.status {
             PlanStatus::Fallback(_) => fallbacks += 1,
@@ -378,13 +418,23 @@ pub fn simulate<F: FlowField + Clone>(
             uy: u[1],
             vx: v[0],
             vy: v[1],
+            forecast,
+            correction: estimator.is_on().then(|| estimator.bias()),
             iterations: plan.iterations,
             solve_ms: plan.solve_time_s * 1e3,
             status: StepStatus::from(&plan.status),
             predicted: keep_predictions.then(|| plan.x.clone()),
             predicted_controls: keep_predictions.then(|| plan.u.clone()),
         });
-        x = step(flow, x, u, t, s.dt, sc.plant_substeps);
+        let was = x;
+        x = match &truth {
+            Some(p) => step(p, x, u, t, s.dt, sc.plant_substeps),
+            None => step(flow, x, u, t, s.dt, sc.plant_substeps),
+        };
+        if estimator.is_on() {
+            let predicted = step(&estimator.uniform(flow), was, u, t, s.dt, sc.plant_substeps);
+            estimator.observe(predicted, x, s.dt);
+        }
         told = match (sc.feedback, plan.x.get(1)) {
             (Feedback::Prediction, Some(p)) if p[0].is_finite() && p[1].is_finite() => *p,
             _ => x,
@@ -393,7 +443,7 @@ pub fn simulate<F: FlowField + Clone>(
     }
     if end.is_completed() {
         let t = sc.t0 + m_total as f64 * s.dt;
-        if let Some(stop) = stop_reason(flow, x, t, 0.0) {
+        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, 0.0, 0.0) {
             end = stop;
         }
     }
@@ -410,6 +460,7 @@ pub fn simulate<F: FlowField + Clone>(
         qp_iterations_total: qp_total,
         qp_shortcuts_total: shortcuts,
         qps_total: qps,
+        correction: estimator.is_on().then(|| estimator.report()),
         ..Summary::of_metrics(&met, records.len(), x)
     };
     Run {
@@ -419,9 +470,21 @@ pub fn simulate<F: FlowField + Clone>(
     }
 }
 
-/// Why the step at `(x, t)` cannot run: off the water, or no data for `[t, t + reach]`.
-fn stop_reason<F: FlowField>(flow: &mut F, x: Vec2, t: f64, reach: f64) -> Option<RunEnd> {
-    match flow.place(x) {
+/// Why the step at `(x, t)` cannot run: off the truth's water, or no forecast for
+/// `[t, t + reach]`, or no truth for the step `[t, t + dt]`.
+fn stop_reason<F: FlowField, P: FlowField>(
+    flow: &mut F,
+    truth: Option<&mut P>,
+    x: Vec2,
+    t: f64,
+    reach: f64,
+    dt: f64,
+) -> Option<RunEnd> {
+    let place = match &truth {
+        Some(p) => p.place(x),
+        None => flow.place(x),
+    };
+    match place {
         Place::Land => {
             return Some(RunEnd::Aground {
                 t,
@@ -438,7 +501,10 @@ fn stop_reason<F: FlowField>(flow: &mut F, x: Vec2, t: f64, reach: f64) -> Optio
         }
         Place::Water => {}
     }
-    flow.cover(t, t + reach).err().map(|e| RunEnd::DataEnded {
+    let covered = flow
+        .cover(t, t + reach)
+        .and_then(|()| truth.map_or(Ok(()), |p| p.cover(t, t + dt)));
+    covered.err().map(|e| RunEnd::DataEnded {
         t,
         reason: e.to_string(),
     })

@@ -66,6 +66,7 @@ impl<F: FlowField + Clone> Guidance<F> {
                 let changed = params::on_message(&mut self.cfg, msg, out);
                 if changed {
                     self.schedule.config_changed();
+                    self.correction.configure(&self.cfg.mpc.correction);
                 }
             }
             msg @ (MavMessage::MISSION_COUNT(_)

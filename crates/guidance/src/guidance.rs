@@ -27,6 +27,7 @@ use flowguide_mavlink::out::statustext;
 
 use crate::boot::Boot;
 use crate::config::GuidanceConfig;
+use crate::correct::Correction;
 use crate::effect::{Effect, Push, StateChange};
 use crate::health::Health;
 use crate::ids::{MODE_AUTO, MODE_GUIDED, VEHICLE_SYS};
@@ -63,6 +64,8 @@ pub struct Guidance<F: FlowField> {
     pub(crate) rates: Rates,
     /// The vehicle's boot instant.
     pub(crate) boot: Boot,
+    /// The forecast's on-line correction.
+    pub(crate) correction: Correction,
 }
 
 impl<F: FlowField + Clone> Guidance<F> {
@@ -80,6 +83,7 @@ impl<F: FlowField + Clone> Guidance<F> {
             phase: Phase::Idle(IdleReason::WaitingForVehicle),
             last_current_report_s: f64::NEG_INFINITY,
             stats: GuidanceStats::default(),
+            correction: Correction::new(&cfg.mpc.correction),
             sys: VEHICLE_SYS,
             mirror: Mirror::new(VEHICLE_SYS),
             targets: Targets::default(),
@@ -131,7 +135,10 @@ impl<F: FlowField + Clone> Guidance<F> {
 
     /// Counters so far.
     pub fn stats(&self) -> GuidanceStats {
-        self.stats
+        GuidanceStats {
+            correction: self.correction.report(),
+            ..self.stats
+        }
     }
 
     /// The HEARTBEAT this component sends once a second.
@@ -279,12 +286,18 @@ impl<F: FlowField + Clone> Guidance<F> {
             }
             if phase != Phase::Streaming {
                 self.schedule.reset();
+                self.correction.forget();
             }
             self.phase = phase;
         }
         let Some(goal) = goal.filter(|_| self.phase == Phase::Streaming) else {
             return;
         };
+        // The thrust held since the last report: the setpoint in force before this one's solve.
+        let held = self.schedule.setpoint().map_or([0.0, 0.0], |s| s.u);
+        let model_t = self.cfg.frames.model_time(tau);
+        self.correction
+            .on_report(&self.flow, &self.cfg.mpc, pos, model_t, held);
         let job = self.schedule.due(
             &self.cfg,
             &mut self.flow,
@@ -293,6 +306,7 @@ impl<F: FlowField + Clone> Guidance<F> {
             time_boot_ms,
             &mut self.stats,
         );
+        let job = job.map(|j| j.corrected(self.correction.bias(), &self.cfg.mpc.correction));
         if let Some(sp) = self.schedule.setpoint() {
             self.stats.setpoints_sent += 1;
             out.send(sp.message(&self.cfg.frames, self.sys));

@@ -22,6 +22,7 @@
 //! | [`command`] | the commands it owns: MISSION_START, DO_REPOSITION |
 //! | [`mission`] | its own mission's items, their frames and their progress |
 //! | [`schedule`] | the MPC step schedule: due steps, deadlines, solve jobs, the setpoint |
+//! | [`correct`] | the on-line correction of the forecast from each position report |
 //! | [`health`] | the vehicle as heard: heartbeat loss, armed / mode, reboots (clock going back) |
 //! | [`phase`] | idle (and why) or streaming |
 //! | [`stats`] | the counters a run reports |
@@ -34,6 +35,7 @@ pub mod authorize;
 pub mod boot;
 pub mod command;
 pub mod config;
+pub mod correct;
 pub mod dispatch;
 pub mod effect;
 pub mod guidance;

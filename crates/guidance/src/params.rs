@@ -9,6 +9,8 @@
 //! | `MPC_UMAX` | thrust bound per axis | model velocity (x `FG_LEN_SCALE / FG_TIME_SCALE` for m/s) |
 //! | `MPC_MODE` | 0 = SQP to convergence, 1 = real-time iteration | - |
 //! | `MPC_MAX_ITER` | SQP iteration cap | - |
+//! | `MPC_CORR` | on-line correction of the forecast: 0 = off, 1 = filtered local bias | - |
+//! | `MPC_CORR_TAU` | the correction's time constant | model time |
 //! | `FG_WP_RADIUS` | default waypoint acceptance radius | m |
 //! | `FG_LEN_SCALE` | metres per model length unit (read-only) | m |
 //! | `FG_TIME_SCALE` | vehicle seconds per model time unit (read-only) | s |
@@ -20,6 +22,7 @@
 //! this table; a change is persisted ([`StateChange::Params`]) and applies at the next MPC
 //! step.
 
+use flowguide_core::estimate::CorrectionMode;
 use flowguide_core::mpc::Mode;
 use flowguide_mavlink::dialect::{MavMessage, MavSeverity};
 use flowguide_mavlink::out::statustext;
@@ -37,6 +40,8 @@ pub const NAMES: &[&str] = &[
     "MPC_UMAX",
     "MPC_MODE",
     "MPC_MAX_ITER",
+    "MPC_CORR",
+    "MPC_CORR_TAU",
     "FG_WP_RADIUS",
     "FG_LEN_SCALE",
     "FG_TIME_SCALE",
@@ -60,6 +65,11 @@ pub fn get(cfg: &Config, i: usize) -> f64 {
             Mode::Rti => 1.0,
         },
         "MPC_MAX_ITER" => cfg.mpc.max_iterations as f64,
+        "MPC_CORR" => match cfg.mpc.correction.mode {
+            CorrectionMode::Off => 0.0,
+            CorrectionMode::Bias => 1.0,
+        },
+        "MPC_CORR_TAU" => cfg.mpc.correction.time_constant,
         "FG_WP_RADIUS" => cfg.guidance.waypoint_radius_m,
         "FG_LEN_SCALE" => cfg.frames.len_scale_m,
         "FG_TIME_SCALE" => cfg.frames.time_scale_s,
@@ -97,6 +107,14 @@ pub fn set(cfg: &Config, i: usize, value: f64) -> Result<Config, String> {
             }
         }
         "MPC_MAX_ITER" => c.mpc.max_iterations = whole(value)?,
+        "MPC_CORR" => {
+            c.mpc.correction.mode = match whole(value)? {
+                0 => CorrectionMode::Off,
+                1 => CorrectionMode::Bias,
+                _ => return Err("MPC_CORR must be 0 (off) or 1 (bias)".into()),
+            }
+        }
+        "MPC_CORR_TAU" => c.mpc.correction.time_constant = value,
         "FG_WP_RADIUS" => c.guidance.waypoint_radius_m = value,
         other => unreachable!("parameter table and setter disagree on {other}"),
     }

@@ -15,6 +15,7 @@
 //! Deadlines: a step whose report comes a whole step (or more) after it was due misses that
 //! many; an answer that comes back after the next step was due misses one.
 
+use flowguide_core::estimate::{Corrected, CorrectionSettings, Fade};
 use flowguide_core::flow::{FlowField, Vec2};
 use flowguide_core::frames::ModelFrame;
 use flowguide_core::mpc::{Clock, Controller, Plan, PlanStatus};
@@ -37,6 +38,8 @@ pub struct SolveJob<F> {
     t: f64,
     planned_at_ms: u32,
     goal: Vec2,
+    /// The forecast's correction to plan with and how it fades, if correction is on.
+    correction: Option<(Vec2, Fade)>,
 }
 
 /// A finished [`SolveJob`].
@@ -45,17 +48,44 @@ pub struct Solved {
     plan: Plan,
     planned_at_ms: u32,
     goal: Vec2,
+    bias: Option<Vec2>,
 }
 
 impl<F: FlowField> SolveJob<F> {
+    /// Plans in the forecast plus `bias` (if given), faded as `c` says about the job's state
+    /// and time.
+    pub fn corrected(mut self, bias: Option<Vec2>, c: &CorrectionSettings) -> Self {
+        self.correction = bias.map(|b| {
+            let fade = Fade {
+                at: self.x0,
+                t: self.t,
+                length: c.length,
+                decay: c.horizon_decay,
+            };
+            (b, fade)
+        });
+        self
+    }
+
     /// Solves (the only expensive call of the guidance).
     pub fn run(mut self, clock: &dyn Clock) -> Solved {
-        let plan = self.ctl.plan(&self.flow, self.x0, self.t, clock);
+        let plan = match self.correction {
+            Some((bias, fade)) => {
+                let model = Corrected {
+                    forecast: &self.flow,
+                    bias,
+                    fade,
+                };
+                self.ctl.plan(&model, self.x0, self.t, clock)
+            }
+            None => self.ctl.plan(&self.flow, self.x0, self.t, clock),
+        };
         Solved {
             ctl: self.ctl,
             plan,
             planned_at_ms: self.planned_at_ms,
             goal: self.goal,
+            bias: self.correction.map(|(b, _)| b),
         }
     }
 }
@@ -138,7 +168,7 @@ impl Schedule {
     }
 
     /// The solve due at the report of vehicle `pos` (model) at `time_boot_ms`, if any (and if
-    /// the controller is not busy with one).
+    /// the controller is not busy with one), planning in the forecast.
     pub fn due<F: FlowField + Clone>(
         &mut self,
         cfg: &GuidanceConfig,
@@ -195,12 +225,13 @@ impl Schedule {
             t: model_t,
             planned_at_ms: time_boot_ms,
             goal,
+            correction: None,
         })
     }
 
     /// Takes the controller back from a finished job, counts the solve, and, if `streaming`,
     /// makes its first control the setpoint: the plan's report (NAMED_VALUE_FLOAT MPC_MS,
-    /// MPC_J, GOAL_DIST, MPC_MISS) then the setpoint to vehicle `sys`. `tau_s` is the latest
+    /// MPC_J, GOAL_DIST, MPC_MISS, and CORR_N / CORR_E when correcting) then the setpoint to vehicle `sys`. `tau_s` is the latest
     /// vehicle time heard.
     pub fn on_solved(
         &mut self,
@@ -243,12 +274,18 @@ impl Schedule {
         let dist = cfg.frames.len_scale_m * (x[0] - s.goal[0]).hypot(x[1] - s.goal[1]);
         let ms_boot = s.planned_at_ms;
         stats.setpoints_sent += 1;
-        vec![
+        let mut out = vec![
             named_value(ms_boot, "MPC_MS", ms),
             named_value(ms_boot, "MPC_J", plan.cost),
             named_value(ms_boot, "GOAL_DIST", dist),
             named_value(ms_boot, "MPC_MISS", stats.missed_deadlines as f64),
-            sp.message(&cfg.frames, sys),
-        ]
+        ];
+        if let Some(b) = s.bias {
+            let v = cfg.frames.model_velocity_to_ned(b);
+            out.push(named_value(ms_boot, "CORR_N", v.north));
+            out.push(named_value(ms_boot, "CORR_E", v.east));
+        }
+        out.push(sp.message(&cfg.frames, sys));
+        out
     }
 }

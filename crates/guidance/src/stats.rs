@@ -20,4 +20,7 @@ pub struct GuidanceStats {
     /// Messages addressed to this component that it neither reads nor obeys, refused although
     /// their sender may write (a stranger's count as `untrusted_refused`).
     pub unlisted_refused: u64,
+    /// The on-line correction's estimate (model velocity) and counts, when it is on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub correction: Option<flowguide_core::estimate::CorrectionReport>,
 }

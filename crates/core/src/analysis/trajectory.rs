@@ -104,6 +104,8 @@ pub(crate) fn record(t: f64, p: [f64; 2], u: [f64; 2], v: [f64; 2]) -> StepRecor
         uy: u[1],
         vx: v[0],
         vy: v[1],
+        forecast: None,
+        correction: None,
         iterations: 0,
         solve_ms: 0.0,
         status: crate::sim::StepStatus::Converged,

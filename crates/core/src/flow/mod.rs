@@ -12,6 +12,8 @@
 //! |---|---|
 //! | [`double_gyre`] | the periodically forced double gyre of the seed paper (analytic) |
 //! | [`gridded`] | a current on a grid (model output read from a file at the edge), interpolated |
+//! | [`eddies`] | a seeded random divergence-free eddy field (the part a forecast misses) |
+//! | [`perturbed`] | a base flow shifted in time with eddies added: the truth beside a forecast |
 //!
 //! [`Flow`] is the one seam: every command takes its flow as a `Flow`, chosen by the config's
 //! `[flow] kind` (default `double_gyre`). Adding a flow is one file here, one arm of [`Flow`]
@@ -24,10 +26,13 @@
 //! keep the defaults: everywhere water, always covered, nothing to keep out of.
 
 pub mod double_gyre;
+pub mod eddies;
 pub mod gridded;
+pub mod perturbed;
 
 pub use double_gyre::DoubleGyre;
 pub use gridded::GriddedFlow;
+pub use perturbed::{Perturbation, Perturbed};
 
 use serde::{Deserialize, Serialize};
 

@@ -45,6 +45,7 @@ pub mod sqp;
 
 use serde::{Deserialize, Serialize};
 
+use crate::estimate::CorrectionSettings;
 use crate::flow::{FlowField, Vec2};
 use crate::validate::{check_min, invalid, variant_from_str, InvalidField};
 
@@ -145,6 +146,10 @@ pub struct MpcSettings {
     /// `false`: every solve starts cold from the drift trajectory, as the first one does (the
     /// seed's appendix compares both at T_H = 12). Default true.
     pub warm_start: bool,
+    /// On-line correction of the forecast (`[mpc.correction]`). Default off; serialised only
+    /// when not the defaults.
+    #[serde(skip_serializing_if = "CorrectionSettings::is_default")]
+    pub correction: CorrectionSettings,
 }
 
 impl Default for MpcSettings {
@@ -165,6 +170,7 @@ impl Default for MpcSettings {
             kkt_tol: 1e-6,
             qp: QpSettings::default(),
             warm_start: true,
+            correction: CorrectionSettings::default(),
         }
     }
 }
@@ -217,6 +223,7 @@ impl MpcSettings {
             return Err(invalid("mpc.max_iterations", "must be >= 1"));
         }
         check_min("mpc.kkt_tol", self.kkt_tol, 0.0, true)?;
+        self.correction.validate()?;
         self.qp.validate()
     }
 }

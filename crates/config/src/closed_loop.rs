@@ -1,0 +1,49 @@
+//! One closed-loop run of a config: the forecast `[flow]` loaded, the truth `[plant_flow]`
+//! beside it, and who plans in which.
+//!
+//! | `[plant_flow]` | the planner plans in | the plant drifts in |
+//! |---|---|---|
+//! | absent | `[flow]` | `[flow]` (today's runs, bitwise) |
+//! | set | `[flow]` (plus the on-line correction if `mpc.correction.mode = "bias"`) | the truth |
+//! | set, `known = true` | the truth (the perfect-forecast baseline) | the truth |
+
+use flowguide_core::flow::Flow;
+use flowguide_core::mpc::Clock;
+use flowguide_core::sim::{simulate, simulate_in, Run};
+
+use crate::{Config, ConfigError};
+
+/// A run and the flow its figures are drawn over (the forecast `[flow]`).
+pub struct ClosedLoop {
+    pub run: Run,
+    pub flow: Flow,
+}
+
+impl Config {
+    /// Runs the validated config's closed loop (see the [module](self)'s table);
+    /// `progress(done, total)` after every step.
+    pub fn run_closed_loop(
+        &mut self,
+        clock: &dyn Clock,
+        keep_predictions: bool,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<ClosedLoop, ConfigError> {
+        let flow = self.load_flow()?.flow;
+        let truth = self.load_plant_flow(&flow)?;
+        let known = self.plant_flow.as_ref().is_some_and(|p| p.known);
+        let (m, sc) = (&self.mpc, &self.scenario);
+        let run = match &truth {
+            Some(t) if known => simulate(t, m, sc, clock, keep_predictions, progress),
+            _ => simulate_in(
+                &flow,
+                truth.as_ref(),
+                m,
+                sc,
+                clock,
+                keep_predictions,
+                progress,
+            ),
+        };
+        Ok(ClosedLoop { run, flow })
+    }
+}
