@@ -144,7 +144,9 @@ def test_mavproxy_loads_a_waypoint_file_flies_it_in_auto_goes_guided_and_sets_a_
     wait_near(mp, goal)
 
     mp.until("vehicle 1:191", r"Set vehicle 1:191")
-    mp.until(None, r"Received 10 parameters")
+    mp.until(None, r"Received \d+ parameters")
+    # The guidance's own list (MPC_CORR is no vehicle parameter).
+    mp.until("param show MPC_CORR", r"MPC_CORR\s+0\.0\b")
     # A set's success is silent: the set and the show are typed again together until it shows.
     mp.until("param set MPC_R_OVER_Q 3\nparam show MPC_R_OVER_Q", r"MPC_R_OVER_Q\s+3\.0\b")
     mp.until("vehicle 1:1", r"Set vehicle 1:1")
