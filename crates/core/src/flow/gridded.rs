@@ -51,7 +51,7 @@
 //! the vehicle cover `[t, t + T_H]` before they plan or step; batch advection
 //! ([`FlowField::advect`], the FTLE fields) advances all drifters together through time,
 //! [`ADVECT_SEGMENT_FRAMES`] frame intervals at a time, so at most that many frames plus
-//! three are read for it at once. One frame is `(nx + 2) (ny + 2)` pairs of f32.
+//! five are read for it at once (the cubic stencil's three and one of slack at each end). One frame is `(nx + 2) (ny + 2)` pairs of f32.
 
 use std::sync::{Arc, Mutex, Weak};
 
@@ -61,7 +61,7 @@ use super::{DataEnd, Domain, FlowField, Hess2, Mat2, Place, Vec2};
 use crate::integrate::{rk4_step, rk4_steps};
 use crate::validate::{check_min, invalid, InvalidField};
 
-/// Frame intervals one segment of batch advection spans (frames read per segment: this + 3).
+/// Frame intervals one segment of batch advection spans (frames read per segment: this + 5).
 pub const ADVECT_SEGMENT_FRAMES: usize = 4;
 /// How far (in steps) outside its ends a coordinate still counts as on the axis.
 const AXIS_SLACK: f64 = 1e-9;
@@ -409,7 +409,10 @@ impl GriddedFlow {
         self.window.first..self.window.first + self.window.frames.len()
     }
 
-    /// The frames a time span needs, `first..=last`.
+    /// The frames a time span needs, `first..=last`, with one frame more on each side where
+    /// the data have one: an RK4 stage time computed as `t + s h` may round across a frame
+    /// boundary that the span's end `t + m h` did not (a drifter step of 0.1 over frames 0.05
+    /// apart ends every segment on a boundary).
     fn frames_for(&self, t_from: f64, t_to: f64) -> Result<(usize, usize), DataEnd> {
         let a = &self.shared.layout.t;
         let (lo, hi) = (t_from.min(t_to), t_from.max(t_to));
@@ -423,7 +426,7 @@ impl GriddedFlow {
         }
         let (first, _) = time_stencil(a, lo).expect("inside the span");
         let (last, _) = time_stencil(a, hi).expect("inside the span");
-        Ok((first, last + 3))
+        Ok((first.saturating_sub(1), (last + 4).min(a.len - 1)))
     }
 
     /// A window of frames `first..=last`, reusing those of `keep` and those alive elsewhere.
@@ -865,10 +868,11 @@ mod tests {
             matches!(e, DataEnd::OutsideSpan { end, .. } if end == 2.5),
             "{e:?}"
         );
-        // A narrower window: frames outside it are not resident.
+        // A narrower window: frames outside it are not resident (the stencil 0..4 and one
+        // frame of slack).
         g.window = Window::default();
         g.cover(0.0, 0.4).unwrap();
-        assert_eq!(g.resident(), 0..4);
+        assert_eq!(g.resident(), 0..5);
         assert!(g.velocity([0.0, 0.5], 2.2)[0].is_nan());
         assert!((g.velocity([0.0, 0.5], 0.2)[0] - 1.0).abs() < F32_TOL);
     }
