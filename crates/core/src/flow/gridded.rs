@@ -58,7 +58,7 @@ use std::sync::{Arc, Mutex, Weak};
 use rayon::prelude::*;
 
 use super::{DataEnd, Domain, FlowField, Hess2, Mat2, Place, Vec2};
-use crate::integrate::{rk4_step, rk4_steps};
+use crate::integrate::{rk4_step, rk4_steps, Stage};
 use crate::validate::{check_min, invalid, InvalidField};
 
 /// Frame intervals one segment of batch advection spans (frames read per segment: this + 5).
@@ -516,28 +516,87 @@ impl GriddedFlow {
         Some(v >= 0.5)
     }
 
+    /// The window's four frames blended in time at `t`, node by node (the sums [`Self::eval`]
+    /// forms for one point), into `out`; false if `t` is outside the window.
+    fn blend_into(&self, w: &Window, t: f64, out: &mut Vec<[f64; 2]>) -> bool {
+        let Some((k0, tw)) = time_stencil(&self.shared.layout.t, t) else {
+            return false;
+        };
+        let Some(fr) = four(w, k0) else {
+            return false;
+        };
+        out.clear();
+        out.extend((0..fr[0].uv.len()).map(|n| {
+            let (mut a, mut b) = (0.0, 0.0);
+            for (f, wt) in fr.iter().zip(tw) {
+                let x = f.uv[n];
+                a += wt * x[0] as f64;
+                b += wt * x[1] as f64;
+            }
+            [a, b]
+        }));
+        true
+    }
+
+    /// The velocity at `p` in a frame blended by [`Self::blend_into`]: bitwise what
+    /// [`Self::eval`] gives at the blend's time.
+    #[inline(always)]
+    fn velocity_in(&self, blended: &[[f64; 2]], p: Vec2) -> Vec2 {
+        let l = &self.shared.layout;
+        let (Some((i, fx)), Some((j, fy))) = (l.x.locate(p[0]), l.y.locate(p[1])) else {
+            return [f64::NAN; 2];
+        };
+        let s = stride(l);
+        let mut g = [[[0.0; 2]; 4]; 4];
+        for (r, row) in g.iter_mut().enumerate() {
+            let base = (j + r) * s + i;
+            row.copy_from_slice(&blended[base..base + 4]);
+        }
+        patch::<0>(&g, fx, fy, l.x.step, l.y.step).0
+    }
+
     /// Advances drifters by `n` RK4 steps of `h` from `t` through window `w`; a drifter that
-    /// reaches land or leaves the grid or the window becomes NaN.
+    /// reaches land or leaves the grid or the window becomes NaN. Step by step: the frames are
+    /// blended in time once per RK4 stage time for all drifters (three blends a step), and
+    /// each drifter then reads one blended frame, not four.
     fn advect_window(&self, w: &Window, xs: &mut [f64], ys: &mut [f64], t: f64, h: f64, n: usize) {
-        xs.par_chunks_mut(ADVECT_CHUNK)
-            .zip(ys.par_chunks_mut(ADVECT_CHUNK))
-            .for_each(|(cx, cy)| {
-                for (x, y) in cx.iter_mut().zip(cy.iter_mut()) {
-                    let mut p = [*x, *y];
-                    for s in 0..n {
-                        if !p[0].is_finite() {
-                            break;
+        let mut stages: [Vec<[f64; 2]>; 3] = Default::default();
+        for s in 0..n {
+            let ts = t + s as f64 * h;
+            let mut inside = true;
+            for (b, st) in stages
+                .iter_mut()
+                .zip([Stage::Start, Stage::Mid, Stage::End])
+            {
+                inside &= self.blend_into(w, st.time(ts, h), b);
+            }
+            let [start, mid, end] = &stages;
+            xs.par_chunks_mut(ADVECT_CHUNK)
+                .zip(ys.par_chunks_mut(ADVECT_CHUNK))
+                .for_each(|(cx, cy)| {
+                    for (x, y) in cx.iter_mut().zip(cy.iter_mut()) {
+                        if !x.is_finite() {
+                            continue;
                         }
-                        let ts = t + s as f64 * h;
-                        p = rk4_step(p, h, |q, st| self.eval::<0>(w, *q, st.time(ts, h)).0);
+                        let mut p = [f64::NAN; 2];
+                        if inside {
+                            p = rk4_step([*x, *y], h, |q, st| {
+                                let b = match st {
+                                    Stage::Start => start,
+                                    Stage::Mid => mid,
+                                    Stage::End => end,
+                                };
+                                self.velocity_in(b, *q)
+                            });
+                        }
                         if self.land_at(p) != Some(false) {
                             p = [f64::NAN; 2];
                         }
+                        *x = p[0];
+                        *y = p[1];
                     }
-                    *x = p[0];
-                    *y = p[1];
-                }
-            });
+                });
+        }
     }
 }
 
