@@ -79,9 +79,11 @@ def eddies(path, perfect_path, png):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(figsize=(7, 4.5))
+        colour = {case: f"C{i}" for i, case in enumerate(cases)}
         for (th, rq, mode), pts in sorted(curves.items()):
             xs, ys = zip(*pts)
-            ax.plot(xs, ys, marker="o", linestyle="-" if mode == "bias" else "--",
+            ax.plot(xs, ys, marker="o", color=colour[(th, rq)],
+                    linestyle="-" if mode == "bias" else "--",
                     label=f"T_H={th:g}, R/Q={rq:g}, correction {mode}")
         ax.axhline(1.1, color="grey", linewidth=0.8, linestyle=":")
         ax.set_xlabel("eddy RMS speed, % of the gyre's peak speed")
