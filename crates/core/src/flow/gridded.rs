@@ -307,6 +307,18 @@ fn time_stencil(a: &Axis, t: f64) -> Option<(usize, [f64; 4])> {
     })
 }
 
+/// Node `n` of four frames blended in time with the weights `tw`.
+#[inline(always)]
+fn blend_node(fr: &[&Frame; 4], tw: &[f64; 4], n: usize) -> [f64; 2] {
+    let (mut a, mut b) = (0.0, 0.0);
+    for (f, wt) in fr.iter().zip(tw) {
+        let x = f.uv[n];
+        a += wt * x[0] as f64;
+        b += wt * x[1] as f64;
+    }
+    [a, b]
+}
+
 /// The frames `first..first + 4` of a window, if resident.
 #[inline(always)]
 fn four(w: &Window, first: usize) -> Option<[&Frame; 4]> {
@@ -476,13 +488,7 @@ impl GriddedFlow {
         for (r, row) in g.iter_mut().enumerate() {
             let base = (j + r) * s + i;
             for (q, cell) in row.iter_mut().enumerate() {
-                let (mut a, mut b) = (0.0, 0.0);
-                for (f, wt) in fr.iter().zip(tw) {
-                    let x = f.uv[base + q];
-                    a += wt * x[0] as f64;
-                    b += wt * x[1] as f64;
-                }
-                *cell = [a, b];
+                *cell = blend_node(&fr, &tw, base + q);
             }
         }
         patch::<ORDER>(&g, fx, fy, l.x.step, l.y.step)
@@ -516,8 +522,9 @@ impl GriddedFlow {
         Some(v >= 0.5)
     }
 
-    /// The window's four frames blended in time at `t`, node by node (the sums [`Self::eval`]
-    /// forms for one point), into `out`; false if `t` is outside the window.
+    /// The window's four frames blended in time at `t`, node by node ([`blend_node`], as
+    /// [`Self::eval`] blends them for one point), into `out`; false if `t` is outside the
+    /// window.
     fn blend_into(&self, w: &Window, t: f64, out: &mut Vec<[f64; 2]>) -> bool {
         let Some((k0, tw)) = time_stencil(&self.shared.layout.t, t) else {
             return false;
@@ -526,15 +533,7 @@ impl GriddedFlow {
             return false;
         };
         out.clear();
-        out.extend((0..fr[0].uv.len()).map(|n| {
-            let (mut a, mut b) = (0.0, 0.0);
-            for (f, wt) in fr.iter().zip(tw) {
-                let x = f.uv[n];
-                a += wt * x[0] as f64;
-                b += wt * x[1] as f64;
-            }
-            [a, b]
-        }));
+        out.extend((0..fr[0].uv.len()).map(|n| blend_node(&fr, &tw, n)));
         true
     }
 
