@@ -11,7 +11,6 @@
 use std::path::PathBuf;
 
 use clap::Parser;
-use flowguide_core::flow::{Perturbation, Perturbed};
 use flowguide_mavlink::tlog::TlogWriter;
 use flowguide_mavlink::udp::{Endpoint, UdpLink};
 use flowguide_sitl::args;
@@ -84,9 +83,8 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
     // The vehicle drifts in the truth: `[plant_flow]`, or the `[flow]` itself.
     let flow = cfg
         .clone()
-        .load_plant_flow(&forecast)
-        .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?
-        .unwrap_or_else(|| Perturbed::new(forecast, &Perturbation::default()));
+        .load_vehicle_flow(&forecast)
+        .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?;
     let gcs = args::gcs_endpoints(&args.gcs).map_err(input)?;
     let faults = args.faults.settings().map_err(|e| input(e.to_string()))?;
     let companion: Endpoint = args

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use flowguide_config::Config;
-use flowguide_core::flow::{Flow, FlowField, Perturbation, Perturbed, Vec2};
+use flowguide_core::flow::{Flow, FlowField, Perturbed, Vec2};
 use flowguide_core::frames::Ned;
 use flowguide_core::metrics::{metrics, Sample};
 use flowguide_core::mpc::NoClock;
@@ -800,11 +800,9 @@ pub fn load_flow(cfg: &Config) -> Result<Flow, RunError> {
 /// The current the vehicle drifts in: `[plant_flow]` beside the forecast `flow`, or the
 /// forecast itself (bitwise) when the config has none.
 pub fn load_plant(cfg: &Config, flow: &Flow) -> Result<Perturbed<Flow>, RunError> {
-    let truth = cfg
-        .clone()
-        .load_plant_flow(flow)
-        .map_err(|e| RunError::Other(e.to_string()))?;
-    Ok(truth.unwrap_or_else(|| Perturbed::new(flow.clone(), &Perturbation::default())))
+    cfg.clone()
+        .load_vehicle_flow(flow)
+        .map_err(|e| RunError::Other(e.to_string()))
 }
 
 /// Flies `mission` with `cfg` (validated) and writes the outputs into `opts.out_dir`.

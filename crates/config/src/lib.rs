@@ -180,6 +180,14 @@ impl Config {
         Ok(Some(truth))
     }
 
+    /// The current a vehicle drifts in: [`Config::load_plant_flow`]'s truth, or the `forecast`
+    /// itself (bitwise: unperturbed) when `[plant_flow]` is not set.
+    pub fn load_vehicle_flow(&mut self, forecast: &Flow) -> Result<Perturbed<Flow>, ConfigError> {
+        Ok(self
+            .load_plant_flow(forecast)?
+            .unwrap_or_else(|| Perturbed::new(forecast.clone(), &Default::default())))
+    }
+
     /// What the guidance runs on.
     pub fn guidance_config(&self) -> GuidanceConfig {
         GuidanceConfig {

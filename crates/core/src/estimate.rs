@@ -307,7 +307,15 @@ impl<F: FlowField + ?Sized> FlowField for Corrected<'_, F> {
         [v[0] + self.bias[0] * w, v[1] + self.bias[1] * w]
     }
     fn velocity_jacobian(&self, p: Vec2, t: f64) -> (Vec2, Mat2) {
-        let (v, j, _) = self.velocity_jacobian_hessian(p, t);
+        // Without the forecast's second derivatives (the expensive part of a gridded flow).
+        let (mut v, mut j) = self.forecast.velocity_jacobian(p, t);
+        let (w, g, _) = self.fade.weight(p, t);
+        for i in 0..2 {
+            v[i] += self.bias[i] * w;
+            for a in 0..2 {
+                j[i][a] += self.bias[i] * g[a];
+            }
+        }
         (v, j)
     }
     fn velocity_jacobian_hessian(&self, p: Vec2, t: f64) -> (Vec2, Mat2, Hess2) {

@@ -395,10 +395,13 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
             ctl.plan(flow, told, t, clock)
         };
         let u = plan.first_control();
-        let (v, forecast) = match &truth {
-            Some(p) => (p.velocity(x, t), Some(flow.velocity(x, t))),
-            None => (flow.velocity(x, t), None),
+        // The flow the vehicle drifts in: the truth, or the forecast itself.
+        let plant: &dyn FlowField = match &truth {
+            Some(p) => p,
+            None => flow,
         };
+        let v = plant.velocity(x, t);
+        let forecast = truth.is_some().then(|| flow.velocity(x, t));
         samples.push(Sample::held(x, sc.goal, u, s.dt));
         match plan.status {
             PlanStatus::Fallback(_) => fallbacks += 1,
@@ -427,10 +430,7 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
             predicted_controls: keep_predictions.then(|| plan.u.clone()),
         });
         let was = x;
-        x = match &truth {
-            Some(p) => step(p, x, u, t, s.dt, sc.plant_substeps),
-            None => step(flow, x, u, t, s.dt, sc.plant_substeps),
-        };
+        x = step(plant, x, u, t, s.dt, sc.plant_substeps);
         if estimator.is_on() {
             let predicted = step(&estimator.uniform(flow), was, u, t, s.dt, sc.plant_substeps);
             estimator.observe(predicted, x, s.dt);
