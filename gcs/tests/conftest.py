@@ -115,6 +115,10 @@ def gcs(sitl):
 # time; a nearly still current and a 1 m/s thrust limit (umax 0.8 L / T_s) make each leg a few
 # seconds long.
 CLIENT_SPEEDUP = 2
+# The limit (wall s) for the guidance's goto in the client tests: the MPC spreads its energy
+# over its horizon, so the 8 m of each test's goto take about 100 s of vehicle time (measured in
+# the MAVSDK test: 50 s of wall time at CLIENT_SPEEDUP, where the other waits allow 60).
+GOTO_TIMEOUT_S = 120.0
 CLIENT_CONFIG = "[flow]\namplitude = 0.001\n" + TEST_CONFIG.replace("[mpc]\n", "[mpc]\numax = 0.8\n")
 EARTH_RADIUS_M = 6371000.0
 ORIGIN_LAT, ORIGIN_LON = -35.363261, 149.165230

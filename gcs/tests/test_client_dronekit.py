@@ -9,7 +9,7 @@ import time
 from dronekit import Command, LocationGlobalRelative, VehicleMode, connect
 from pymavlink import mavutil
 
-from conftest import START_EAST_M, START_NORTH_M, distance_m, lat_lon
+from conftest import GOTO_TIMEOUT_S, START_EAST_M, START_NORTH_M, distance_m, lat_lon
 
 mav = mavutil.mavlink
 # Every wait polls a state until it holds; this is its generous overall limit (wall seconds).
@@ -110,7 +110,7 @@ def test_dronekit_connects_uploads_commands_flies_auto_and_simple_goto(client_si
 
         set_mode(vehicle, "GUIDED")
         goal = lat_lon(START_EAST_M, START_NORTH_M + 8.0)
-        deadline = time.time() + TIMEOUT_S
+        deadline = time.time() + GOTO_TIMEOUT_S
         while not near(vehicle, goal):
             assert time.time() < deadline, "simple_goto never arrived"
             vehicle.simple_goto(LocationGlobalRelative(*goal, 0))

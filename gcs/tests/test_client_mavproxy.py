@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import START_EAST_M, START_NORTH_M, distance_m, lat_lon
+from conftest import GOTO_TIMEOUT_S, START_EAST_M, START_NORTH_M, distance_m, lat_lon
 
 # Installed into the test venv by scripts/test (gcs/requirements-mavproxy.txt).
 MAVPROXY = Path(sys.executable).parent / "mavproxy.py"
@@ -104,8 +104,8 @@ def position(mp):
     return int(m.group(1)) / 1e7, int(m.group(2)) / 1e7
 
 
-def wait_near(mp, point):
-    deadline = time.time() + TIMEOUT_S
+def wait_near(mp, point, timeout_s=TIMEOUT_S):
+    deadline = time.time() + timeout_s
     while distance_m(*position(mp), *point) >= ARRIVED_M:
         assert time.time() < deadline, f"never within {ARRIVED_M} m of {point}"
         time.sleep(0.5)
@@ -141,7 +141,7 @@ def test_mavproxy_loads_a_waypoint_file_flies_it_in_auto_goes_guided_and_sets_a_
     mp.until("mode GUIDED", r"Mode GUIDED")
     goal = lat_lon(START_EAST_M, START_NORTH_M + 8.0)
     mp.until(f"guided {goal[0]:.8f} {goal[1]:.8f} 0", r"Got COMMAND_ACK: DO_REPOSITION: ACCEPTED")
-    wait_near(mp, goal)
+    wait_near(mp, goal, GOTO_TIMEOUT_S)
 
     mp.until("vehicle 1:191", r"Set vehicle 1:191")
     mp.until(None, r"Received \d+ parameters")

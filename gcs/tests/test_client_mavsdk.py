@@ -13,8 +13,10 @@ from mavsdk_grpc import System
 from mavsdk_grpc.info import InfoError
 from mavsdk_grpc.mission_raw import MissionItem
 from mavsdk_grpc.telemetry import FixType, FlightMode
+import pytest
 
-from conftest import START_EAST_M, START_NORTH_M, distance_m, lat_lon
+from conftest import (CLIENT_CONFIG, CLIENT_SPEEDUP, GOTO_TIMEOUT_S, START_EAST_M, START_NORTH_M,
+                      Sitl, distance_m, lat_lon, wait_until)
 
 SERVER = Path(mavsdk_grpc.__file__).parent / "bin" / "mavsdk_server"
 # Every wait polls a state until it holds; this is its generous overall limit (wall seconds).
@@ -38,13 +40,13 @@ def item(seq, lat, lon, frame=FRAME_GLOBAL_RELATIVE_ALT_INT, current=0):
                        int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0, 0)
 
 
-async def first(stream, cond=lambda x: True):
+async def first(stream, cond=lambda x: True, timeout_s=TIMEOUT_S):
     """The first value of a telemetry stream for which `cond` holds."""
     async def go():
         async for v in stream:
             if cond(v):
                 return v
-    return await asyncio.wait_for(go(), TIMEOUT_S)
+    return await asyncio.wait_for(go(), timeout_s)
 
 
 async def fly(drone, out):
@@ -110,19 +112,43 @@ async def fly(drone, out):
     mode = await first(drone.telemetry.flight_mode(), lambda m: m == FlightMode.OFFBOARD)
     out(f"action.goto_location -> flight_mode {mode}")
     here = await first(drone.telemetry.position(),
-                       lambda p: distance_m(p.latitude_deg, p.longitude_deg, *goal) < ARRIVED_M)
+                       lambda p: distance_m(p.latitude_deg, p.longitude_deg, *goal) < ARRIVED_M,
+                       GOTO_TIMEOUT_S)
     out(f"position at the goto point {here}")
     await drone.action.disarm()
     await first(drone.telemetry.armed(), lambda a: not a)
     out("disarmed")
 
 
-def test_mavsdk_connects_uploads_flies_the_mission_and_goes_to_a_point(client_sitl):
+def wait_for_log(path, line, timeout_s):
+    """Waits until the text file `path` contains `line`; fails with the file's text."""
+    if not wait_until(lambda: line in path.read_text(errors="replace"), timeout_s, step=0.1):
+        raise AssertionError(f"{path.name} never said {line!r}:\n{path.read_text(errors='replace')}")
+
+
+@pytest.fixture
+def vehicle_first(tmp_path):
+    """The vehicle alone at CLIENT_SPEEDUP; the test starts the guidance when it is ready."""
+    s = Sitl(tmp_path, speedup=CLIENT_SPEEDUP, base_config=CLIENT_CONFIG, guidance=False)
+    yield s
+    s.close()
+
+
+def test_mavsdk_connects_uploads_flies_the_mission_and_goes_to_a_point(vehicle_first):
+    # mavsdk_server 4.0.5 opens its gRPC port once it has discovered an autopilot, and never
+    # does if the first heartbeat of the system it hears is another component's (the
+    # guidance's, 191): its log stops at "Discovered component Companion Computer". So the
+    # server is started against the vehicle alone, and the guidance once the server says the
+    # system is discovered (docs/mavlink.md, MAVSDK).
+    sitl = vehicle_first
     port = free_tcp_port()
-    log = open(client_sitl.tmp / "mavsdk_server.log", "w")
-    server = subprocess.Popen([str(SERVER), "-p", str(port), f"udpin://127.0.0.1:{client_sitl.gcs_port}"],
+    log_path = sitl.tmp / "mavsdk_server.log"
+    log = open(log_path, "w")
+    server = subprocess.Popen([str(SERVER), "-p", str(port), f"udpin://127.0.0.1:{sitl.gcs_port}"],
                               stdout=log, stderr=subprocess.STDOUT)
     try:
+        wait_for_log(log_path, "System discovered", TIMEOUT_S)
+        sitl.start_guidance()
         asyncio.run(fly(System(mavsdk_server_address="127.0.0.1", port=port),
                         lambda line: print("mavsdk:", line)))
     finally:

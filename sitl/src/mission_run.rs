@@ -5,10 +5,11 @@
 //!    QGroundControl / MAVProxy / pymavlink can watch, plus the runner's own) and a companion
 //!    link; the guidance connects to the companion link with a fresh state directory.
 //! 2. The runner (system 255, component 190) waits for the heartbeats and flies the mission
-//!    with its [`Pilot`]: with the guidance it uploads the mission to the guidance (mission
-//!    protocol, with resends), sets GUIDED, arms and sends MAV_CMD_MISSION_START; in AUTO (the
-//!    baseline, no guidance started) it uploads the mission to the vehicle (home at item 0),
-//!    sets AUTO and arms. Then it watches for `duration` model time units of vehicle time.
+//!    as a ground station does: it uploads it to the vehicle (component 1, home at item 0,
+//!    the mission protocol with resends), sets its [`Pilot`]'s mode and arms. In GUIDED the
+//!    guidance mirrors the vehicle's mission and flies it (the run's clock starts at its first
+//!    plan); in AUTO (the baseline, no guidance started) the vehicle flies it by itself. Then
+//!    it watches for `duration` model time units of vehicle time.
 //! 3. It stops both, reads the vehicle's `.tlog` and scores the run exactly as
 //!    `flowguide simulate` scores its own (see [`score`]), with each item's arrival; [`run`]
 //!    runs `flowguide simulate` from the same start state and model time for the reference,
@@ -44,6 +45,8 @@ use tokio::sync::{mpsc, watch};
 /// Ground-station identity of the runner.
 pub const GCS_SYS: u8 = 255;
 pub const GCS_COMP: u8 = 190;
+/// The vehicle's sequence number of a mission file's first item (item 0 is home).
+const FIRST_SEQ: u16 = 1;
 
 /// One mission item as written in a mission file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -146,28 +149,26 @@ impl MissionFile {
         }
     }
 
-    /// The mission as `pilot`'s component takes it: MISSION_ITEM_INTs (local NED unless given
-    /// as lat/lon), after home at 0 for the vehicle.
-    pub fn wire(&self, cfg: &Config, pilot: Pilot) -> Vec<MISSION_ITEM_INT_DATA> {
-        let home = (pilot.mission_comp() == node::COMP).then(|| {
-            let (lat, lon) = cfg.frames.model_to_global(cfg.scenario.start);
-            MISSION_ITEM_INT_DATA {
-                x: (lat * 1e7).round() as i32,
-                y: (lon * 1e7).round() as i32,
-                command: MavCmd::MAV_CMD_NAV_WAYPOINT,
-                target_system: 1,
-                target_component: node::COMP,
-                frame: global_int_frame(),
-                mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-                ..Default::default()
-            }
-        });
-        let first = home.is_some() as u16;
-        home.into_iter()
+    /// The mission as a ground station uploads it to the vehicle: home (`scenario.start`) at
+    /// item 0, as ArduPilot stores it, then the file's items as MISSION_ITEM_INTs (local NED
+    /// unless given as lat/lon) from 1.
+    pub fn wire(&self, cfg: &Config) -> Vec<MISSION_ITEM_INT_DATA> {
+        let (lat, lon) = cfg.frames.model_to_global(cfg.scenario.start);
+        let home = MISSION_ITEM_INT_DATA {
+            x: (lat * 1e7).round() as i32,
+            y: (lon * 1e7).round() as i32,
+            command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+            target_system: 1,
+            target_component: node::COMP,
+            frame: global_int_frame(),
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            current: 1,
+            ..Default::default()
+        };
+        std::iter::once(home)
             .chain((0..self.item.len()).map(|i| MISSION_ITEM_INT_DATA {
-                seq: first + i as u16,
-                target_component: pilot.mission_comp(),
-                current: (first + i as u16 == 0) as u8,
+                seq: FIRST_SEQ + i as u16,
+                target_component: node::COMP,
                 ..self.item_wire(i, cfg)
             }))
             .collect()
@@ -246,10 +247,10 @@ pub enum Pilot {
     /// uploads it, the vehicle armed in AUTO: its own navigation, straight at each point at
     /// WP_SPEED, ignoring the current. No guidance runs.
     Auto,
-    /// The mission uploaded to the guidance (component 191), the vehicle armed in GUIDED,
-    /// MISSION_START: the MPC steers with velocity setpoints. (A guidance that mirrors the
-    /// vehicle's mission takes it from component 1: then [`Pilot::mission_comp`] and
-    /// [`Pilot::first_seq`] are the vehicle's, and no MISSION_START is sent.)
+    /// The same upload to the vehicle (component 1), the vehicle armed in GUIDED: the guidance
+    /// mirrors the vehicle's mission (downloads it from component 1), flies it with velocity
+    /// setpoints and keeps the vehicle's current item in step, as it does for any ground
+    /// station's mission.
     Guidance,
 }
 
@@ -259,22 +260,6 @@ impl Pilot {
         match self {
             Pilot::Auto => "auto",
             Pilot::Guidance => "guidance",
-        }
-    }
-
-    /// The component that holds the mission and reports its progress.
-    pub fn mission_comp(self) -> u8 {
-        match self {
-            Pilot::Auto => node::COMP,
-            Pilot::Guidance => GUIDANCE_COMP,
-        }
-    }
-
-    /// The wire sequence number of the mission file's first item (the vehicle's item 0 is home).
-    pub fn first_seq(self) -> u16 {
-        match self {
-            Pilot::Auto => 1,
-            Pilot::Guidance => 0,
         }
     }
 
@@ -462,10 +447,8 @@ pub fn score(
             MavMessage::NAMED_VALUE_FLOAT(v) if vehicle && text_of(&v.name[..]) == "ENERGY" => {
                 energy.insert(v.time_boot_ms, v.value as f64);
             }
-            MavMessage::MISSION_CURRENT(c)
-                if f.sys() == node::SYS && f.comp() == pilot.mission_comp() =>
-            {
-                current = c.seq.saturating_sub(pilot.first_seq()) as usize;
+            MavMessage::MISSION_CURRENT(c) if f.sys() == node::SYS && f.comp() == node::COMP => {
+                current = c.seq.saturating_sub(FIRST_SEQ) as usize;
                 goal_at.insert(last_ms, current);
             }
             MavMessage::NAMED_VALUE_FLOAT(v)
@@ -618,8 +601,6 @@ struct Gcs {
     current: Option<MissionProgress>,
     statustext: Vec<String>,
     tau_s: f64,
-    /// The component whose mission is flown (its progress is noted).
-    mission_comp: u8,
 }
 
 impl Gcs {
@@ -636,10 +617,11 @@ impl Gcs {
                 tracing::info!(text = %t, "statustext");
                 self.statustext.push(t);
             }
-            MavMessage::MISSION_ITEM_REACHED(r) if f.comp() == self.mission_comp => {
+            // From the vehicle in AUTO, from the guidance flying the vehicle's mission in GUIDED.
+            MavMessage::MISSION_ITEM_REACHED(r) if f.sys() == node::SYS => {
                 self.reached.push((r.seq, self.tau_s))
             }
-            MavMessage::MISSION_CURRENT(c) if f.comp() == self.mission_comp => {
+            MavMessage::MISSION_CURRENT(c) if f.sys() == node::SYS && f.comp() == node::COMP => {
                 self.current = Some(MissionProgress {
                     seq: c.seq,
                     total: c.total,
@@ -969,7 +951,6 @@ pub async fn fly_mission(
         current: None,
         statustext: Vec::new(),
         tau_s: 0.0,
-        mission_comp: pilot.mission_comp(),
     };
     let flown = fly(&mut gcs, cfg, mission, opts.progress, pilot, label).await;
     let _ = stop_tx.send(true);
@@ -1020,9 +1001,9 @@ pub(crate) fn write(path: &Path, bytes: &[u8]) -> Result<(), RunError> {
         .map_err(io(format!("cannot write {}", path.display())))
 }
 
-/// The ground station's part: waits for the heartbeats, uploads the mission to the pilot's
-/// component, sets the pilot's mode, arms (and starts the guidance's mission), then watches
-/// for the mission's duration of vehicle time.
+/// The ground station's part: waits for the heartbeats, uploads the mission to the vehicle,
+/// sets the pilot's mode, arms (and waits for the guidance to fly the mission it mirrored),
+/// then watches for the mission's duration of vehicle time.
 async fn fly(
     gcs: &mut Gcs,
     cfg: &Config,
@@ -1042,7 +1023,7 @@ async fn fly(
         })
         .await?;
     }
-    gcs.upload(&mission.wire(cfg, pilot)).await?;
+    gcs.upload(&mission.wire(cfg)).await?;
     let custom = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;
     gcs.command(
         node::COMP,
@@ -1057,8 +1038,22 @@ async fn fly(
     )
     .await?;
     if pilot == Pilot::Guidance {
-        gcs.command(GUIDANCE_COMP, MavCmd::MAV_CMD_MISSION_START, [0.; 7])
-            .await?;
+        // The guidance reads the new plan from the vehicle, then streams: its first plan's
+        // report (sent with every solve, so a lost one is made good by the next) starts the
+        // clock. A lossy companion link can cost it several of the mirror's 1 s resends.
+        gcs.wait(
+            Duration::from_secs(60),
+            "the guidance's first plan (it mirrors the vehicle's mission)",
+            |f| match &f.msg {
+                MavMessage::NAMED_VALUE_FLOAT(v)
+                    if f.comp() == GUIDANCE_COMP && text_of(&v.name[..]) == "MPC_MS" =>
+                {
+                    Some(())
+                }
+                _ => None,
+            },
+        )
+        .await?;
     }
     let start_s = gcs.tau_s;
     let span_s = cfg.frames.vehicle_time(cfg.frames.t0 + mission.duration);

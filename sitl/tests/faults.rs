@@ -37,11 +37,12 @@ fn a_lossy_late_link_still_reaches_the_goal_and_keeps_station() {
     );
     let f = s.vehicle.faults;
     assert!(f.lost_in > 0 && f.lost_out > 0 && f.delayed > 0, "{f:?}");
-    // The waypoint was reached: the mission moved on to its loiter item, as a ground station
-    // reads progress (MISSION_CURRENT repeats, so one lost on the faulty link is made good by
-    // the next; a single MISSION_ITEM_REACHED can be lost for good).
+    // The waypoint was reached: the vehicle's mission (home, the waypoint, the loiter: a total
+    // of 2, which leaves home out as ArduPilot counts) moved on to its loiter item, as a ground station reads progress (the guidance's
+    // MISSION_SET_CURRENT is re-sent until MISSION_CURRENT shows it, and MISSION_CURRENT
+    // repeats; a single MISSION_ITEM_REACHED can be lost for good).
     let progress = s.mission_current.expect("MISSION_CURRENT heard");
-    assert_eq!((progress.seq, progress.total), (1, 2), "{s:#?}");
+    assert_eq!((progress.seq, progress.total), (2, 2), "{s:#?}");
     let reference = s.reference.as_ref().expect("one goal, so a reference");
     assert!(
         s.mission.summary.final_error < reference.final_error + FINAL_ERROR_TOL,

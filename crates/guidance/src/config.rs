@@ -52,6 +52,11 @@ pub struct GuidanceSettings {
     /// LOCAL_POSITION_NED rate the guidance asks the vehicle for on its own link (Hz, vehicle
     /// time; also POSITION_TARGET_GLOBAL_INT's). Default 5.
     pub report_rate_hz: f64,
+    /// How long (vehicle s) past the last position report the guidance keeps planning from
+    /// predicted states when reports come slowly ([`crate::pace`]); after that it stops the
+    /// thrust until a report comes. 0 turns predictions off. Default 60 (7.5 MPC steps at the
+    /// default frames).
+    pub predict_max_s: f64,
     /// MAVLink 2 signing on the guidance's link. Default: off (no table).
     pub signing: Option<SigningSettings>,
 }
@@ -83,6 +88,7 @@ impl Default for GuidanceSettings {
             state_dir: "flowguide-state".into(),
             trusted_gcs: DEFAULT_TRUSTED_GCS.to_vec(),
             report_rate_hz: 5.0,
+            predict_max_s: 60.0,
             signing: None,
         }
     }
@@ -100,6 +106,7 @@ impl GuidanceSettings {
         if !(self.report_rate_hz > 0.0 && self.report_rate_hz <= 50.0) {
             return Err(invalid("guidance.report_rate_hz", "must be in (0, 50] Hz"));
         }
+        check_min("guidance.predict_max_s", self.predict_max_s, 0.0, false)?;
         if self.state_dir.is_empty() {
             return Err(invalid("guidance.state_dir", "must not be empty"));
         }

@@ -68,6 +68,22 @@ impl Correction {
         self.est.is_on().then(|| self.est.report())
     }
 
+    /// Where the vehicle at `x` (model) at model time `t0` is at `t1`, thrusting `u`, in the
+    /// forecast plus the estimate (none when correction is off): the core's one step with the
+    /// MPC's substeps.
+    pub fn predict<F: FlowField + ?Sized>(
+        &self,
+        forecast: &F,
+        mpc: &MpcSettings,
+        x: Vec2,
+        t0: f64,
+        u: Vec2,
+        t1: f64,
+    ) -> Vec2 {
+        let model = self.est.uniform(forecast);
+        step(&model, x, u, t0, t1 - t0, mpc.model_substeps)
+    }
+
     /// The report of the vehicle at `pos` (model) at model time `t`, with the thrust `u`
     /// (model velocity) in force until now. Returns what became of the observation the
     /// report made, if it made one (a report less than `mpc.dt` after the anchor makes
@@ -95,8 +111,7 @@ impl Correction {
             }
         }
         let seen = self.last.filter(|l| t > l.t).map(|l| {
-            let model = self.est.uniform(forecast);
-            let predicted = step(&model, l.pos, u, l.t, t - l.t, mpc.model_substeps);
+            let predicted = self.predict(forecast, mpc, l.pos, l.t, u, t);
             self.est.observe(predicted, pos, t - l.t)
         });
         // The next observation starts here, accepted or not (a real jump costs one

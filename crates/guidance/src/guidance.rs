@@ -33,9 +33,10 @@ use crate::health::Health;
 use crate::ids::{MODE_AUTO, MODE_GUIDED, VEHICLE_SYS};
 use crate::mirror::Mirror;
 use crate::mission::MissionState;
+use crate::pace::{Anchor, Pace, Tick};
 use crate::phase::{IdleReason, Phase};
 use crate::rates::Rates;
-use crate::schedule::{Schedule, Setpoint, Solved};
+use crate::schedule::{Schedule, Setpoint, SolveJob, Solved};
 use crate::stats::GuidanceStats;
 use crate::targets::Targets;
 use crate::upload::Upload;
@@ -66,6 +67,8 @@ pub struct Guidance<F: FlowField> {
     pub(crate) boot: Boot,
     /// The forecast's on-line correction.
     pub(crate) correction: Correction,
+    /// The vehicle's clock between reports, for steps planned without their report.
+    pub(crate) pace: Pace,
 }
 
 impl<F: FlowField + Clone> Guidance<F> {
@@ -89,6 +92,7 @@ impl<F: FlowField + Clone> Guidance<F> {
             targets: Targets::default(),
             rates: Rates::new(VEHICLE_SYS, cfg.guidance.report_rate_hz),
             boot: Boot::default(),
+            pace: Pace::default(),
         }
     }
 
@@ -167,7 +171,83 @@ impl<F: FlowField + Clone> Guidance<F> {
         self.mirror.on_timer(now, &mut msgs);
         self.rates.on_timer(now, &mut msgs);
         msgs.into_iter().for_each(|m| out.send(m));
+        if self.phase == Phase::Streaming
+            && !self.health.lost()
+            && self.cfg.guidance.predict_max_s > 0.0
+        {
+            self.on_pace(now, &mut out);
+        }
         out
+    }
+
+    /// Between position reports, while streaming ([`crate::pace`]): re-sends the setpoint,
+    /// plans a step whose report is late from a predicted state, or stops the thrust when
+    /// predictions ran out.
+    fn on_pace(&mut self, now: f64, out: &mut Vec<Effect<F>>) {
+        let g = &self.cfg.guidance;
+        let due = self.schedule.free_due();
+        let ms = |tau: f64| (tau * 1e3).round().clamp(0.0, u32::MAX as f64) as u32;
+        match self
+            .pace
+            .on_timer(now, due, g.report_rate_hz, g.predict_max_s)
+        {
+            Tick::Wait => {}
+            Tick::Resend { tau } => self.stream(None, tau, out),
+            Tick::Stop { tau } => {
+                self.stats.report_stops += 1;
+                let text = format!(
+                    "no position report for {:.0} s: thrust stopped",
+                    self.cfg.guidance.predict_max_s
+                );
+                tracing::warn!(tau, "{text}");
+                out.send(statustext(MavSeverity::MAV_SEVERITY_WARNING, &text));
+                let sp = self.schedule.stop(ms(tau));
+                out.send(sp.message(&self.cfg.frames, self.sys));
+                self.pace.sent(tau);
+            }
+            Tick::Predict { tau, anchor } => {
+                let Ok(goal) = self.goal() else { return };
+                let fr = &self.cfg.frames;
+                let (t0, t1) = (fr.model_time(anchor.tau), fr.model_time(tau));
+                if self.flow.cover(t0, t1).is_err() {
+                    return;
+                }
+                let held = self.schedule.setpoint().map_or([0.0, 0.0], |s| s.u);
+                let x =
+                    self.correction
+                        .predict(&self.flow, &self.cfg.mpc, anchor.pos, t0, held, t1);
+                if !x.iter().all(|v| v.is_finite()) {
+                    return;
+                }
+                let job =
+                    self.schedule
+                        .due(&self.cfg, &mut self.flow, x, goal, ms(tau), &mut self.stats);
+                self.pace.planned_from(Anchor { pos: x, tau });
+                // The thrust changes within the span of the correction's observation: it
+                // starts afresh at the next report rather than take one thrust for the span.
+                self.correction.forget();
+                if job.is_some() {
+                    self.stats.predicted_steps += 1;
+                    tracing::debug!(tau, from = anchor.tau, "step planned from a prediction");
+                }
+                self.stream(job, tau, out);
+            }
+        }
+    }
+
+    /// Sends the setpoint in force (stamped as planned; `tau` is the vehicle time now), then
+    /// hands `job` (planning in the forecast plus the correction) to the runner. Last: a
+    /// runner that solves at once hands the answer back after these messages.
+    fn stream(&mut self, job: Option<SolveJob<F>>, tau: f64, out: &mut Vec<Effect<F>>) {
+        let job = job.map(|j| j.corrected(self.correction.bias(), &self.cfg.mpc.correction));
+        if let Some(sp) = self.schedule.setpoint() {
+            self.stats.setpoints_sent += 1;
+            out.send(sp.message(&self.cfg.frames, self.sys));
+            self.pace.sent(tau);
+        }
+        if let Some(job) = job {
+            out.push(Effect::Solve(Box::new(job)));
+        }
     }
 
     /// Takes back the controller from a finished solve and streams its plan.
@@ -253,6 +333,7 @@ impl<F: FlowField + Clone> Guidance<F> {
             self.resync(now, out);
         }
         self.rates.on_report(tau);
+        self.pace.on_report(pos, tau, now);
         if self.flies_mirror() {
             let mut msgs = Vec::new();
             let radius = self.cfg.guidance.waypoint_radius_m;
@@ -306,14 +387,6 @@ impl<F: FlowField + Clone> Guidance<F> {
             time_boot_ms,
             &mut self.stats,
         );
-        let job = job.map(|j| j.corrected(self.correction.bias(), &self.cfg.mpc.correction));
-        if let Some(sp) = self.schedule.setpoint() {
-            self.stats.setpoints_sent += 1;
-            out.send(sp.message(&self.cfg.frames, self.sys));
-        }
-        // Last: a runner that solves at once hands the answer back after this report's messages.
-        if let Some(job) = job {
-            out.push(Effect::Solve(Box::new(job)));
-        }
+        self.stream(job, tau, out);
     }
 }

@@ -115,6 +115,11 @@ impl Health {
         self.armed
     }
 
+    /// Whether the link counts as lost (no heartbeat for [`VEHICLE_LOST_S`]).
+    pub fn lost(&self) -> bool {
+        self.lost
+    }
+
     /// Whether a heartbeat has been heard.
     pub fn heard(&self) -> bool {
         self.last_heartbeat.is_some()

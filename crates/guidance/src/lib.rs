@@ -23,6 +23,7 @@
 //! | [`mission`] | its own mission's items, their frames and their progress |
 //! | [`schedule`] | the MPC step schedule: due steps, deadlines, solve jobs, the setpoint |
 //! | [`correct`] | the on-line correction of the forecast from each position report |
+//! | [`pace`] | its own schedule when position reports come slowly: the vehicle's clock between reports, predicted states |
 //! | [`health`] | the vehicle as heard: heartbeat loss, armed / mode, reboots (clock going back) |
 //! | [`phase`] | idle (and why) or streaming |
 //! | [`stats`] | the counters a run reports |
@@ -44,6 +45,7 @@ pub mod ids;
 pub mod inline;
 pub mod mirror;
 pub mod mission;
+pub mod pace;
 pub mod params;
 pub mod phase;
 pub mod rates;

@@ -113,6 +113,7 @@ impl<F: FlowField + Clone> Guidance<F> {
         self.boot = Boot::default();
         self.schedule.reset();
         self.correction.forget();
+        self.pace.forget();
         self.last_current_report_s = f64::NEG_INFINITY;
         self.mission.arrived_at = None;
         self.targets = Targets::default();

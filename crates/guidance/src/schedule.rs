@@ -167,6 +167,19 @@ impl Schedule {
         self.setpoint
     }
 
+    /// Vehicle time (s) the next step is due, if one is scheduled and the controller is free
+    /// to solve it.
+    pub fn free_due(&self) -> Option<f64> {
+        self.next_due_s.filter(|_| self.ctl.is_some())
+    }
+
+    /// No thrust from now (vehicle `time_boot_ms`) until the next plan.
+    pub fn stop(&mut self, time_boot_ms: u32) -> Setpoint {
+        let sp = Setpoint::stop(time_boot_ms);
+        self.setpoint = Some(sp);
+        sp
+    }
+
     /// The solve due at the report of vehicle `pos` (model) at `time_boot_ms`, if any (and if
     /// the controller is not busy with one), planning in the forecast.
     pub fn due<F: FlowField + Clone>(

@@ -20,6 +20,12 @@ pub struct GuidanceStats {
     /// Messages addressed to this component that it neither reads nor obeys, refused although
     /// their sender may write (a stranger's count as `untrusted_refused`).
     pub unlisted_refused: u64,
+    /// MPC steps planned from a predicted state because no position report came for them
+    /// ([`crate::pace`]).
+    pub predicted_steps: u64,
+    /// Times predictions ran out (`guidance.predict_max_s` without a position report) and
+    /// the thrust was stopped.
+    pub report_stops: u64,
     /// The on-line correction's estimate (model velocity) and counts, when it is on.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub correction: Option<flowguide_core::estimate::CorrectionReport>,
