@@ -232,8 +232,9 @@ def _s10():
         qs = sorted(set(warm) & set(cold))
         for m in METRICS:
             d = [abs(costs(cold[q]["summary"], m)[2] - costs(warm[q]["summary"], m)[2]) / costs(warm[q]["summary"], m)[2] for q in qs]
+            higher = sum(costs(cold[q]["summary"], m)[2] > costs(warm[q]["summary"], m)[2] for q in qs)
             print(f"  {m:7s}: {len(qs)} R/Q; |J_cold - J_warm| / J_warm median {sorted(d)[len(d) // 2]:.2e}, max {max(d):.2e}; "
-                  f"{sum(x > 0.01 for x in d)} differ by more than 1%")
+                  f"{sum(x > 0.01 for x in d)} differ by more than 1%; J_cold > J_warm at {higher}")
         print(f"  class differs at {sum(warm[q]['features']['approach']['class'] != cold[q]['features']['approach']['class'] for q in qs)} R/Q; "
               f"SQP iterations (median of per-run medians) warm {sorted(warm[q]['summary']['sqp_iterations']['median'] for q in qs)[len(qs) // 2]}, "
               f"cold {sorted(cold[q]['summary']['sqp_iterations']['median'] for q in qs)[len(qs) // 2]}")

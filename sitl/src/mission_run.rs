@@ -316,7 +316,8 @@ pub struct MissionSummary {
     pub j_total_ratio: Option<f64>,
     pub guidance: GuidanceStats,
     pub vehicle: VehicleReport,
-    /// (item, vehicle time s) of each MISSION_ITEM_REACHED heard (one datagram each: a lossy
+    /// (the vehicle's item seq, home being 0; vehicle time s) of each MISSION_ITEM_REACHED
+    /// heard, from the vehicle in AUTO or the guidance in GUIDED (one datagram each: a lossy
     /// link can lose one).
     pub reached: Vec<(u16, f64)>,
     /// The mission's progress as a ground station reads it: the last MISSION_CURRENT heard
@@ -749,7 +750,8 @@ pub struct Flight {
     pub vehicle: VehicleReport,
     /// The guidance's counters (none in AUTO: no guidance runs).
     pub guidance: Option<GuidanceStats>,
-    /// (item, vehicle time s) of each MISSION_ITEM_REACHED of the pilot's component heard.
+    /// (the vehicle's item seq, home being 0; vehicle time s) of each MISSION_ITEM_REACHED
+    /// heard, from the vehicle or the guidance.
     pub reached: Vec<(u16, f64)>,
     /// The last MISSION_CURRENT of the pilot's component heard.
     pub mission_current: Option<MissionProgress>,
