@@ -7,6 +7,7 @@ mod common;
 
 use common::{
     from_gcs, from_vehicle, heartbeat_armed_guided, loiter_item, mission_count, param_set,
+    position_report,
 };
 use flowguide_config::Config;
 use flowguide_core::dynamics::step;
@@ -32,16 +33,6 @@ const REPORT_REL_TOL: f64 = 0.05;
 const REPORT_HZ: u32 = 5;
 
 type G = Inline<Flow>;
-
-fn position(cfg: &Config, p: Vec2, time_boot_ms: u32) -> MavMessage {
-    let n = cfg.frames.model_to_ned(p);
-    MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
-        time_boot_ms,
-        x: n.north as f32,
-        y: n.east as f32,
-        ..Default::default()
-    })
-}
 
 /// A guidance keeping station at model (0.5, 0.5) with correction switched on over MAVLink.
 fn guidance(cfg: &Config) -> G {
@@ -82,7 +73,7 @@ fn fly(g: &mut G, cfg: &Config, p: &mut Vec2, ms: &mut u32, seconds: u32) -> Vec
     let mut u = [0.0, 0.0];
     let mut all = Vec::new();
     for _ in 0..seconds * REPORT_HZ {
-        let out = g.on_frame(&from_vehicle(position(cfg, *p, *ms)), 0.0);
+        let out = g.on_frame(&from_vehicle(position_report(&cfg.frames, *p, *ms)), 0.0);
         for m in &out {
             if let MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) = m {
                 u = cfg.frames.ned_velocity_to_model(Ned {
@@ -137,11 +128,17 @@ fn the_guidance_learns_a_missed_current_from_position_reports() {
     // A NaN report and a teleport are rejected; the estimate stays. (An observation spans a
     // control step, dt T_s = 8 s: the teleport is reported a step after the anchor.)
     let before = g.stats().correction.unwrap();
-    g.on_frame(&from_vehicle(position(&cfg, [f64::NAN, 0.5], ms)), 0.0);
+    g.on_frame(
+        &from_vehicle(position_report(&cfg.frames, [f64::NAN, 0.5], ms)),
+        0.0,
+    );
     ms += 200;
-    g.on_frame(&from_vehicle(position(&cfg, p, ms)), 0.0);
+    g.on_frame(&from_vehicle(position_report(&cfg.frames, p, ms)), 0.0);
     ms += 8000;
-    g.on_frame(&from_vehicle(position(&cfg, [p[0] + 1.0, p[1]], ms)), 0.0);
+    g.on_frame(
+        &from_vehicle(position_report(&cfg.frames, [p[0] + 1.0, p[1]], ms)),
+        0.0,
+    );
     let after = g.stats().correction.unwrap();
     assert_eq!(after.bias, before.bias);
     assert_eq!(after.rejected, before.rejected + 2);

@@ -9,7 +9,9 @@
 
 mod common;
 
-use common::{from_gcs, from_vehicle, heartbeat_armed_guided, loiter_item, mission_count};
+use common::{
+    from_gcs, from_vehicle, heartbeat_armed_guided, loiter_item, mission_count, position_report,
+};
 use flowguide_config::Config;
 use flowguide_core::dynamics::step;
 use flowguide_core::flow::Vec2;
@@ -35,16 +37,6 @@ const SETPOINT_TIMEOUT_S: f64 = 3.0;
 const PREDICT_TOL_M: f64 = 1e-3;
 
 type G = Inline<flowguide_core::flow::Flow>;
-
-fn position(cfg: &Config, p: Vec2, time_boot_ms: u32) -> MavMessage {
-    let n = cfg.frames.model_to_ned(p);
-    MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
-        time_boot_ms,
-        x: n.north as f32,
-        y: n.east as f32,
-        ..Default::default()
-    })
-}
 
 /// What the vehicle side saw: every message the guidance sent, with its vehicle time (s).
 struct Flight {
@@ -89,7 +81,7 @@ fn fly(cfg: &Config, ticks: u32, report: impl Fn(u32) -> bool) -> Flight {
             out.extend(f.g.on_frame(&from_vehicle(heartbeat_armed_guided()), now));
         }
         if report(k) {
-            out.extend(f.g.on_frame(&from_vehicle(position(cfg, p, ms)), now));
+            out.extend(f.g.on_frame(&from_vehicle(position_report(&cfg.frames, p, ms)), now));
         }
         out.extend(f.g.on_timer(now));
         for m in out {

@@ -19,6 +19,23 @@ pub fn frame(sys: u8, comp: u8, msg: MavMessage) -> Frame {
     decode(&bytes, &mut DecodeStats::default()).remove(0)
 }
 
+/// The vehicle's LOCAL_POSITION_NED at model point `p` (through `frames`), stamped
+/// `time_boot_ms`.
+pub fn position_report(
+    frames: &flowguide_core::frames::ModelFrame,
+    p: [f64; 2],
+    time_boot_ms: u32,
+) -> MavMessage {
+    use flowguide_mavlink::dialect::*;
+    let n = frames.model_to_ned(p);
+    MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+        time_boot_ms,
+        x: n.north as f32,
+        y: n.east as f32,
+        ..Default::default()
+    })
+}
+
 /// A frame from the vehicle (1, 1).
 pub fn from_vehicle(msg: MavMessage) -> Frame {
     frame(1, 1, msg)
