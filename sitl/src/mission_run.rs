@@ -753,7 +753,7 @@ pub struct Flight {
     /// (the vehicle's item seq, home being 0; vehicle time s) of each MISSION_ITEM_REACHED
     /// heard, from the vehicle or the guidance.
     pub reached: Vec<(u16, f64)>,
-    /// The last MISSION_CURRENT of the pilot's component heard.
+    /// The last MISSION_CURRENT of the vehicle heard.
     pub mission_current: Option<MissionProgress>,
     pub statustext: Vec<String>,
 }
