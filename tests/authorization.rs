@@ -8,7 +8,7 @@ mod common;
 
 use std::collections::BTreeSet;
 
-use common::{frame, loiter_item, mission_count};
+use common::{frame, loiter_item, mission_count, mission_start};
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
 use flowguide_guidance::authorize::{READS, VEHICLE_REPORTS, WRITES};
@@ -140,12 +140,7 @@ fn writes() -> Vec<Write> {
         Write {
             setup: || {
                 let mut g = with_mission();
-                let start = MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-                    command: MavCmd::MAV_CMD_MISSION_START,
-                    target_system: 1,
-                    target_component: 191,
-                    ..Default::default()
-                });
+                let start = mission_start();
                 assert!(accepted(&send(&mut g, TRUSTED, start)));
                 g
             },

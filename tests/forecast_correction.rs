@@ -2,8 +2,8 @@
 //! estimate recovers that current, and planning with it does clearly better than without.
 
 use flowguide_config::Config;
-use flowguide_core::estimate::{CorrectionMode, CorrectionSettings};
-use flowguide_core::flow::{DataEnd, Domain, Flow, FlowField, Hess2, Mat2, Vec2};
+use flowguide_core::estimate::{Corrected, CorrectionMode, CorrectionSettings};
+use flowguide_core::flow::Vec2;
 use flowguide_core::mpc::NoClock;
 use flowguide_core::sim::{simulate_in, Run};
 
@@ -15,34 +15,6 @@ const MISSED: Vec2 = [0.02, -0.01];
 /// along slightly different paths within a step; 2 % of the missed current's size.
 const BIAS_TOL: f64 = 5e-4;
 
-/// The forecast's gyre plus a uniform current.
-#[derive(Clone)]
-struct WithCurrent(Flow);
-
-impl FlowField for WithCurrent {
-    fn velocity(&self, p: Vec2, t: f64) -> Vec2 {
-        let v = self.0.velocity(p, t);
-        [v[0] + MISSED[0], v[1] + MISSED[1]]
-    }
-    fn velocity_jacobian(&self, p: Vec2, t: f64) -> (Vec2, Mat2) {
-        let (_, j) = self.0.velocity_jacobian(p, t);
-        (self.velocity(p, t), j)
-    }
-    fn velocity_jacobian_hessian(&self, p: Vec2, t: f64) -> (Vec2, Mat2, Hess2) {
-        let (_, j, h) = self.0.velocity_jacobian_hessian(p, t);
-        (self.velocity(p, t), j, h)
-    }
-    fn domain(&self) -> Domain {
-        self.0.domain()
-    }
-    fn max_speed(&self) -> f64 {
-        self.0.max_speed() + MISSED[0].hypot(MISSED[1])
-    }
-    fn cover(&mut self, _: f64, _: f64) -> Result<(), DataEnd> {
-        Ok(())
-    }
-}
-
 fn run(mode: CorrectionMode) -> Run {
     let mut cfg = Config::default();
     cfg.mpc.correction = CorrectionSettings {
@@ -51,7 +23,8 @@ fn run(mode: CorrectionMode) -> Run {
     };
     cfg.validate().unwrap();
     let flow = cfg.flow.model().unwrap().clone();
-    let truth = WithCurrent(flow.clone());
+    // The truth: the forecast's gyre plus a uniform current.
+    let truth = Corrected::uniform(&flow, MISSED);
     simulate_in(
         &flow,
         Some(&truth),

@@ -1,10 +1,14 @@
 //! `flowguide ftle`: the `.npy` holds the field the library computes, in numpy's format;
 //! bad input exits with code 2 naming the field and writes nothing.
 
+mod common;
+
 use std::process::Command;
 
 use flowguide_core::flow::{DoubleGyre, FlowField};
 use flowguide_core::lcs::ftle::{ftle, Grid};
+
+use common::cli::read_npy;
 
 fn run(args: &[&str], out: &std::path::Path) -> (i32, String) {
     let o = Command::new(env!("CARGO_BIN_EXE_flowguide"))
@@ -18,27 +22,6 @@ fn run(args: &[&str], out: &std::path::Path) -> (i32, String) {
         o.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&o.stderr).to_string(),
     )
-}
-
-/// Parses a `.npy` file: (shape, data).
-fn read_npy(bytes: &[u8]) -> (Vec<usize>, Vec<f64>) {
-    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
-    let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let header = std::str::from_utf8(&bytes[10..10 + hlen]).unwrap();
-    assert!(header.contains("'descr': '<f8'") && header.contains("'fortran_order': False"));
-    let inner = &header[header.find("'shape': (").unwrap() + 10..];
-    let inner = &inner[..inner.find(')').unwrap()];
-    let shape: Vec<usize> = inner
-        .split(',')
-        .filter(|s| !s.trim().is_empty())
-        .map(|s| s.trim().parse().unwrap())
-        .collect();
-    let data: Vec<f64> = bytes[10 + hlen..]
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-        .collect();
-    assert_eq!(shape.iter().product::<usize>(), data.len());
-    (shape, data)
 }
 
 /// Runs `flowguide ftle ARGS --out DIR/NAME`, which must succeed; the file's bytes and its

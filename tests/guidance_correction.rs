@@ -6,8 +6,8 @@
 mod common;
 
 use common::{
-    from_gcs, from_vehicle, heartbeat_armed_guided, loiter_item, mission_count, param_set,
-    position_report,
+    from_gcs, from_vehicle, heartbeat_armed_guided, loiter_item, mission_count, mission_start,
+    param_set, position_report,
 };
 use flowguide_config::Config;
 use flowguide_core::dynamics::step;
@@ -16,7 +16,6 @@ use flowguide_core::flow::{Flow, Vec2};
 use flowguide_core::frames::Ned;
 use flowguide_core::mpc::NoClock;
 use flowguide_guidance::{Guidance, Inline};
-use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::text_of;
 use flowguide_mavlink::MavMessage;
 
@@ -50,15 +49,7 @@ fn guidance(cfg: &Config) -> G {
     );
     send(&mut g, mission_count(1));
     send(&mut g, loiter_item(0, 500_000, 500_000));
-    send(
-        &mut g,
-        MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            command: MavCmd::MAV_CMD_MISSION_START,
-            target_system: 1,
-            target_component: 191,
-            ..Default::default()
-        }),
-    );
+    send(&mut g, mission_start());
     g.on_frame(&from_vehicle(heartbeat_armed_guided()), 0.0);
     g
 }

@@ -10,7 +10,8 @@
 mod common;
 
 use common::{
-    from_gcs, from_vehicle, heartbeat_armed_guided, loiter_item, mission_count, position_report,
+    from_gcs, from_vehicle, heartbeat_armed_guided, loiter_item, mission_count, mission_start,
+    position_report,
 };
 use flowguide_config::Config;
 use flowguide_core::dynamics::step;
@@ -18,7 +19,6 @@ use flowguide_core::flow::Vec2;
 use flowguide_core::frames::Ned;
 use flowguide_core::mpc::NoClock;
 use flowguide_guidance::{Guidance, Inline};
-use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::text_of;
 use flowguide_mavlink::MavMessage;
 
@@ -55,15 +55,7 @@ fn fly(cfg: &Config, ticks: u32, report: impl Fn(u32) -> bool) -> Flight {
     );
     g.on_frame(&from_gcs(mission_count(1)), 0.0);
     g.on_frame(&from_gcs(loiter_item(0, 500_000, 500_000)), 0.0);
-    g.on_frame(
-        &from_gcs(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            command: MavCmd::MAV_CMD_MISSION_START,
-            target_system: 1,
-            target_component: 191,
-            ..Default::default()
-        })),
-        0.0,
-    );
+    g.on_frame(&from_gcs(mission_start()), 0.0);
     let flow = cfg.flow.model().unwrap().clone();
     let h = cfg.frames.model_time(TICK_MS as f64 / 1000.0) - cfg.frames.model_time(0.0);
     let (mut p, mut u) = ([1.0, 0.5], [0.0, 0.0]);
@@ -218,11 +210,15 @@ fn with_predictions_off_steps_wait_for_their_reports() {
     cfg.guidance.predict_max_s = 0.0;
     let f = fly(&cfg, 2400, slow);
     assert_eq!(f.g.stats().predicted_steps, 0);
-    // Past 40 s, plans only at the reports (every 40 s).
-    for (ms, _) in named(&f, "MPC_J") {
-        assert!(
-            ms < 41_000 || ms.is_multiple_of(SLOW_EVERY * TICK_MS),
-            "{ms}"
-        );
+    // Past 40 s, plans only at the reports (every 40 s: at 80, 120, 160 and 200 s), and at
+    // each of them.
+    let late: Vec<u32> = named(&f, "MPC_J")
+        .into_iter()
+        .map(|(ms, _)| ms)
+        .filter(|&ms| ms >= 41_000)
+        .collect();
+    for &ms in &late {
+        assert!(ms.is_multiple_of(SLOW_EVERY * TICK_MS), "{ms}");
     }
+    assert_eq!(late.len() as u32, (2400 - 400) / SLOW_EVERY - 1, "{late:?}");
 }

@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{frame, mission_count};
+use common::{frame, mission_count, mission_start, param_set};
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
 use flowguide_guidance::{Guidance, Inline};
@@ -21,25 +21,6 @@ fn send(g: &mut G, sys: u8, msg: MavMessage) -> Vec<MavMessage> {
     g.on_frame(&frame(sys, 190, msg), 0.0)
 }
 
-fn param_set(v: f32) -> MavMessage {
-    MavMessage::PARAM_SET(PARAM_SET_DATA {
-        param_value: v,
-        target_system: 1,
-        target_component: 191,
-        param_id: "MPC_HORIZON".into(),
-        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
-    })
-}
-
-fn start() -> MavMessage {
-    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-        command: MavCmd::MAV_CMD_MISSION_START,
-        target_system: 1,
-        target_component: 191,
-        ..Default::default()
-    })
-}
-
 #[test]
 fn a_strangers_writes_are_refused_and_counted_and_its_reads_answered() {
     let cfg = Config::default();
@@ -51,7 +32,7 @@ fn a_strangers_writes_are_refused_and_counted_and_its_reads_answered() {
     );
 
     // Parameter write: the unchanged value comes back.
-    let out = send(&mut g, 42, param_set(7.0));
+    let out = send(&mut g, 42, param_set("MPC_HORIZON", 7.0));
     let pv = out.iter().find_map(|m| match m {
         MavMessage::PARAM_VALUE(p) => Some((text_of(&p.param_id[..]), p.param_value)),
         _ => None,
@@ -69,7 +50,7 @@ fn a_strangers_writes_are_refused_and_counted_and_its_reads_answered() {
         .iter()
         .any(|m| matches!(m, MavMessage::MISSION_REQUEST_INT(_))));
     // Command: denied.
-    let out = send(&mut g, 42, start());
+    let out = send(&mut g, 42, mission_start());
     assert!(
         out.iter().any(|m| matches!(m, MavMessage::COMMAND_ACK(a)
         if a.result == MavResult::MAV_RESULT_DENIED)),
@@ -89,7 +70,7 @@ fn a_strangers_writes_are_refused_and_counted_and_its_reads_answered() {
     assert_eq!(g.stats().untrusted_refused, 3);
 
     // The trusted GCS is obeyed.
-    let out = send(&mut g, 255, param_set(7.0));
+    let out = send(&mut g, 255, param_set("MPC_HORIZON", 7.0));
     assert!(out
         .iter()
         .any(|m| matches!(m, MavMessage::PARAM_VALUE(p) if p.param_value == 7.0)));
@@ -109,9 +90,9 @@ fn the_trusted_list_comes_from_the_config() {
         None,
         NoClock,
     );
-    send(&mut g, 255, param_set(7.0));
+    send(&mut g, 255, param_set("MPC_HORIZON", 7.0));
     assert_eq!(g.config().mpc.horizon, 4.0);
-    send(&mut g, 42, param_set(7.0));
+    send(&mut g, 42, param_set("MPC_HORIZON", 7.0));
     assert_eq!(g.config().mpc.horizon, 7.0);
     assert_eq!(g.stats().untrusted_refused, 1);
 }
@@ -135,14 +116,14 @@ fn with_signing_the_key_decides() {
         g.on_frame(&f, 0.0)
     };
     // Unsigned from the trusted station: refused, counted as unsigned.
-    with(Auth::Unsigned, 255, param_set(7.0), &mut g);
+    with(Auth::Unsigned, 255, param_set("MPC_HORIZON", 7.0), &mut g);
     assert_eq!(g.config().mpc.horizon, 4.0);
     assert_eq!(g.stats().unsigned_refused, 1);
     // Signed, from a system id in no list: obeyed, the key is what counts.
-    with(Auth::Signed, 42, param_set(7.0), &mut g);
+    with(Auth::Signed, 42, param_set("MPC_HORIZON", 7.0), &mut g);
     assert_eq!(g.config().mpc.horizon, 7.0);
     assert_eq!(g.stats().untrusted_refused, 0);
-    with(Auth::Signed, 255, param_set(6.0), &mut g);
+    with(Auth::Signed, 255, param_set("MPC_HORIZON", 6.0), &mut g);
     assert_eq!(g.config().mpc.horizon, 6.0);
     // Reads need no signature.
     let out = with(
@@ -166,7 +147,7 @@ fn mavsdk_is_obeyed_by_default_and_broadcast_parameter_requests_are_not_answered
         None,
         NoClock,
     );
-    send(&mut g, 245, param_set(7.0));
+    send(&mut g, 245, param_set("MPC_HORIZON", 7.0));
     assert_eq!(g.config().mpc.horizon, 7.0);
     // DroneKit asks every component at once (target component 0): only the autopilot answers.
     for target_component in [0, 1] {
@@ -183,7 +164,7 @@ fn mavsdk_is_obeyed_by_default_and_broadcast_parameter_requests_are_not_answered
         });
         assert!(send(&mut g, 255, read).is_empty());
     }
-    let mut broadcast_set = param_set(5.0);
+    let mut broadcast_set = param_set("MPC_HORIZON", 5.0);
     if let MavMessage::PARAM_SET(s) = &mut broadcast_set {
         s.target_component = 0;
     }

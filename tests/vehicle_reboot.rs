@@ -7,7 +7,9 @@
 
 mod common;
 
-use common::{from_gcs, from_vehicle, heartbeat_armed_guided, loiter_item, mission_count};
+use common::{
+    from_gcs, from_vehicle, heartbeat_armed_guided, loiter_item, mission_count, mission_start,
+};
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
 use flowguide_guidance::{Guidance, Inline};
@@ -39,15 +41,7 @@ fn start_mission(g: &mut G) {
     let send = |g: &mut G, m: MavMessage| g.on_frame(&from_gcs(m), 0.0);
     send(g, mission_count(1));
     send(g, loiter_item(0, 500_000, 500_000));
-    let out = send(
-        g,
-        MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            command: MavCmd::MAV_CMD_MISSION_START,
-            target_system: 1,
-            target_component: 191,
-            ..Default::default()
-        }),
-    );
+    let out = send(g, mission_start());
     assert!(
         texts(&out).iter().any(|t| t.contains("mission started")),
         "{out:?}"

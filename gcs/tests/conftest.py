@@ -151,6 +151,15 @@ def client_sitl(tmp_path, request):
     s.close()
 
 
+@pytest.fixture
+def client_vehicle(tmp_path):
+    """The vehicle alone at CLIENT_SPEEDUP, as `client_sitl`; the test starts the guidance
+    (`start_guidance()`) when it is ready for it."""
+    s = Sitl(tmp_path, speedup=CLIENT_SPEEDUP, base_config=CLIENT_CONFIG, guidance=False)
+    yield s
+    s.close()
+
+
 def wait_until(cond, timeout, step=0.05):
     deadline = time.time() + timeout
     while time.time() < deadline:

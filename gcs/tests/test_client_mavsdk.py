@@ -13,10 +13,8 @@ from mavsdk_grpc import System
 from mavsdk_grpc.info import InfoError
 from mavsdk_grpc.mission_raw import MissionItem
 from mavsdk_grpc.telemetry import FixType, FlightMode
-import pytest
 
-from conftest import (CLIENT_CONFIG, CLIENT_SPEEDUP, GOTO_TIMEOUT_S, START_EAST_M, START_NORTH_M,
-                      Sitl, distance_m, lat_lon, wait_until)
+from conftest import GOTO_TIMEOUT_S, START_EAST_M, START_NORTH_M, distance_m, lat_lon, wait_until
 
 SERVER = Path(mavsdk_grpc.__file__).parent / "bin" / "mavsdk_server"
 # Every wait polls a state until it holds; this is its generous overall limit (wall seconds).
@@ -126,21 +124,13 @@ def wait_for_log(path, line, timeout_s):
         raise AssertionError(f"{path.name} never said {line!r}:\n{path.read_text(errors='replace')}")
 
 
-@pytest.fixture
-def vehicle_first(tmp_path):
-    """The vehicle alone at CLIENT_SPEEDUP; the test starts the guidance when it is ready."""
-    s = Sitl(tmp_path, speedup=CLIENT_SPEEDUP, base_config=CLIENT_CONFIG, guidance=False)
-    yield s
-    s.close()
-
-
-def test_mavsdk_connects_uploads_flies_the_mission_and_goes_to_a_point(vehicle_first):
+def test_mavsdk_connects_uploads_flies_the_mission_and_goes_to_a_point(client_vehicle):
     # mavsdk_server 4.0.5 opens its gRPC port once it has discovered an autopilot, and never
     # does if the first heartbeat of the system it hears is another component's (the
     # guidance's, 191): its log stops at "Discovered component Companion Computer". So the
     # server is started against the vehicle alone, and the guidance once the server says the
     # system is discovered (docs/mavlink.md, MAVSDK).
-    sitl = vehicle_first
+    sitl = client_vehicle
     port = free_tcp_port()
     log_path = sitl.tmp / "mavsdk_server.log"
     log = open(log_path, "w")

@@ -29,8 +29,8 @@ use flowguide_vehicle::VehicleReport;
 use serde::Serialize;
 
 use crate::mission_run::{
-    check_runnable, fly_mission, load_flow, score, write, Arrival, MissionFile, Pilot, RunError,
-    RunnerOptions,
+    check_runnable, fly_mission, load_flow, load_plant, score, write, Arrival, MissionFile, Pilot,
+    RunError, RunnerOptions,
 };
 
 /// The pilots in the order they fly.
@@ -87,6 +87,7 @@ pub async fn compare(
 ) -> Result<Comparison, RunError> {
     check_runnable(cfg)?;
     let flow = load_flow(cfg)?;
+    let truth = load_plant(cfg, &flow)?;
     let mut runs = Vec::new();
     for (k, pilot) in PILOTS.into_iter().enumerate() {
         let run_opts = RunnerOptions {
@@ -94,8 +95,8 @@ pub async fn compare(
             ..opts.clone()
         };
         let label = format!("{}/{} {:<9}", k + 1, PILOTS.len(), pilot.name());
-        let flight = fly_mission(cfg, &flow, mission, &run_opts, pilot, &label).await?;
-        let (score, records) = score(cfg, &flow, mission, &flight.frames, pilot)?;
+        let flight = fly_mission(cfg, &flow, &truth, mission, &run_opts, pilot, &label).await?;
+        let (score, records) = score(cfg, &flow, &truth, mission, &flight.frames, pilot)?;
         let goal = *score.arrivals.last().expect("a mission has an item");
         runs.push(CompareRun {
             pilot,

@@ -393,9 +393,11 @@ fn arrivals(
 /// `u_m` that setpoint; in AUTO, `tau_0` is the first report after the vehicle acknowledged
 /// arming and `u_m` the velocity over the ground minus the current. Arrivals are the first
 /// reports within each item's radius ([`MissionFile::radius_m`]), counted from `tau_0`.
+/// `truth` is the current the vehicle drifted in ([`load_plant`], loaded once for the run).
 pub fn score(
     cfg: &Config,
     flow: &Flow,
+    truth: &Perturbed<Flow>,
     mission: &MissionFile,
     frames: &[(u64, Frame)],
     pilot: Pilot,
@@ -406,7 +408,7 @@ pub fn score(
         .map(|i| mission.target(i, cfg))
         .collect();
     // The vehicle drifted in the truth; the guidance planned in the forecast `flow`.
-    let mut truth = load_plant(cfg, flow)?;
+    let mut truth = truth.clone();
     let mut forecast = cfg.plant_flow.is_some().then(|| flow.clone());
     // The guidance's correction estimate as it reported it: [north, east] m/s.
     let mut correction: BTreeMap<u32, [f64; 2]> = BTreeMap::new();
@@ -448,7 +450,7 @@ pub fn score(
             MavMessage::NAMED_VALUE_FLOAT(v) if vehicle && text_of(&v.name[..]) == "ENERGY" => {
                 energy.insert(v.time_boot_ms, v.value as f64);
             }
-            MavMessage::MISSION_CURRENT(c) if f.sys() == node::SYS && f.comp() == node::COMP => {
+            MavMessage::MISSION_CURRENT(c) if vehicle => {
                 current = c.seq.saturating_sub(FIRST_SEQ) as usize;
                 goal_at.insert(last_ms, current);
             }
@@ -797,11 +799,12 @@ pub async fn run(
 ) -> Result<MissionSummary, RunError> {
     check_runnable(cfg)?;
     let flow = load_flow(cfg)?;
-    let flight = fly_mission(cfg, &flow, mission, opts, Pilot::Guidance, "").await?;
+    let truth = load_plant(cfg, &flow)?;
+    let flight = fly_mission(cfg, &flow, &truth, mission, opts, Pilot::Guidance, "").await?;
     let targets: Vec<Vec2> = (0..mission.item.len())
         .map(|i| mission.target(i, cfg))
         .collect();
-    let (score, records) = score(cfg, &flow, mission, &flight.frames, Pilot::Guidance)?;
+    let (score, records) = score(cfg, &flow, &truth, mission, &flight.frames, Pilot::Guidance)?;
     let same_goal = targets.iter().all(|t| t == &targets[0]);
     let reference = same_goal.then(|| {
         let mut rc = cfg.clone();
@@ -840,11 +843,13 @@ pub async fn run(
 
 /// Starts the vehicle (and with [`Pilot::Guidance`] the guidance) in this process, flies
 /// `mission` with `pilot` for its duration, stops them and reads the vehicle's `.tlog` back.
-/// Writes `vehicle.tlog` (and `guidance.tlog`) into `opts.out_dir`; `label` prefixes the
-/// progress bar.
+/// The vehicle drifts in `truth` ([`load_plant`]), the guidance plans in `flow`. Writes
+/// `vehicle.tlog` (and `guidance.tlog`) into `opts.out_dir`; `label` prefixes the progress
+/// bar.
 pub async fn fly_mission(
     cfg: &Config,
     flow: &Flow,
+    truth: &Perturbed<Flow>,
     mission: &MissionFile,
     opts: &RunnerOptions,
     pilot: Pilot,
@@ -877,7 +882,7 @@ pub async fn fly_mission(
     // Vehicle and guidance each get a thread and a runtime of their own, as separate
     // processes would, so neither's work delays the other's clock.
     let vcfg = cfg.clone();
-    let vflow = load_plant(cfg, flow)?;
+    let vflow = truth.clone();
     let vfaults = opts.faults.clone();
     let vstop = stopped(stop_rx.clone());
     let (gcs_eps, comp_port) = (gcs_eps, companion_port);

@@ -71,3 +71,25 @@ pub fn synthetic_gulf(dir: &Path, frames: usize) -> std::path::PathBuf {
     std::fs::write(&cfg, text).unwrap();
     cfg
 }
+
+/// A `.npy` file's bytes (little-endian f64, C order, as `flowguide ftle --out` writes it): its
+/// shape and its values.
+pub fn read_npy(bytes: &[u8]) -> (Vec<usize>, Vec<f64>) {
+    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
+    let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header = std::str::from_utf8(&bytes[10..10 + hlen]).unwrap();
+    assert!(header.contains("'descr': '<f8'") && header.contains("'fortran_order': False"));
+    let inner = &header[header.find("'shape': (").unwrap() + 10..];
+    let inner = &inner[..inner.find(')').unwrap()];
+    let shape: Vec<usize> = inner
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| s.trim().parse().unwrap())
+        .collect();
+    let data: Vec<f64> = bytes[10 + hlen..]
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    assert_eq!(shape.iter().product::<usize>(), data.len());
+    (shape, data)
+}

@@ -67,6 +67,17 @@ pub fn param_set(name: &str, v: f32) -> MavMessage {
     })
 }
 
+/// COMMAND_LONG MAV_CMD_MISSION_START to the guidance (component 191): start its own mission.
+pub fn mission_start() -> MavMessage {
+    use flowguide_mavlink::dialect::*;
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        command: MavCmd::MAV_CMD_MISSION_START,
+        target_system: 1,
+        target_component: 191,
+        ..Default::default()
+    })
+}
+
 /// From the ground station (255, 190).
 pub fn from_gcs(msg: MavMessage) -> Frame {
     frame(255, 190, msg)

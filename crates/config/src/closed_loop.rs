@@ -29,6 +29,18 @@ impl Config {
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<ClosedLoop, ConfigError> {
         let flow = self.load_flow()?.flow;
+        self.run_closed_loop_in(flow, clock, keep_predictions, progress)
+    }
+
+    /// [`Config::run_closed_loop`] in the forecast `flow` already loaded by
+    /// [`Config::load_flow`] on this config (which set its frames for the truth beside it).
+    pub fn run_closed_loop_in(
+        &mut self,
+        flow: Flow,
+        clock: &dyn Clock,
+        keep_predictions: bool,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<ClosedLoop, ConfigError> {
         let truth = self.load_plant_flow(&flow)?;
         let known = self.plant_flow.as_ref().is_some_and(|p| p.known);
         let (m, sc) = (&self.mpc, &self.scenario);

@@ -174,8 +174,6 @@ pub struct PlantFlowSpec {
     pub known: bool,
 }
 
-/// The keys of `[plant_flow]` that are the perturbation's, not the flow's.
-const PERTURBATION_KEYS: [&str; 2] = ["time_shift", "eddies"];
 /// The key of `[plant_flow]` that tells the planner the truth.
 const KNOWN: &str = "known";
 
@@ -239,7 +237,7 @@ impl<'de> Deserialize<'de> for PlantFlowSpec {
             }
         };
         let mut pert = toml::Table::new();
-        for k in PERTURBATION_KEYS {
+        for k in Perturbation::KEYS {
             if let Some(v) = table.remove(k) {
                 pert.insert(k.to_string(), v);
             }
@@ -261,5 +259,29 @@ impl<'de> Deserialize<'de> for PlantFlowSpec {
             perturbation,
             known,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flowguide_core::flow::eddies::EddySettings;
+
+    /// `Perturbation::KEYS` names every field a perturbation serializes (a field added
+    /// without its key would be read as the flow's and refused as unknown there).
+    #[test]
+    fn perturbation_keys_are_its_fields() {
+        let full = Perturbation {
+            time_shift: 1.0,
+            eddies: Some(EddySettings::default()),
+        };
+        let toml::Value::Table(t) = toml::Value::try_from(full).unwrap() else {
+            panic!("a perturbation serializes as a table");
+        };
+        let mut keys: Vec<&str> = t.keys().map(String::as_str).collect();
+        let mut want = Perturbation::KEYS.to_vec();
+        keys.sort_unstable();
+        want.sort_unstable();
+        assert_eq!(keys, want);
     }
 }

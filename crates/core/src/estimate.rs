@@ -40,6 +40,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::dynamics::step;
 use crate::flow::{DataEnd, Domain, FlowField, Hess2, Mat2, Place, Vec2};
 use crate::validate::{check_min, InvalidField};
 
@@ -94,6 +95,17 @@ impl Default for CorrectionSettings {
 }
 
 impl CorrectionSettings {
+    /// How a correction measured at `at` at model time `t` fades (its `length` and
+    /// `horizon_decay`).
+    pub fn fade(&self, at: Vec2, t: f64) -> Fade {
+        Fade {
+            at,
+            t,
+            length: self.length,
+            decay: self.horizon_decay,
+        }
+    }
+
     /// Whether these are the defaults (runs with them are written without the table).
     pub fn is_default(&self) -> bool {
         *self == Self::default()
@@ -162,11 +174,6 @@ impl BiasEstimator {
         }
     }
 
-    /// The settings.
-    pub fn settings(&self) -> &CorrectionSettings {
-        &self.settings
-    }
-
     /// Replaces the settings (a parameter set), keeping the estimate; turning it off zeroes it.
     pub fn set_settings(&mut self, s: &CorrectionSettings) {
         self.settings = *s;
@@ -191,18 +198,38 @@ impl BiasEstimator {
         Corrected {
             forecast,
             bias: self.report.bias,
-            fade: Fade {
-                at,
-                t,
-                length: self.settings.length,
-                decay: self.settings.horizon_decay,
-            },
+            fade: self.settings.fade(at, t),
         }
     }
 
     /// The flow a step is predicted in: the forecast plus the estimate, uniform.
     pub fn uniform<'a, F: ?Sized>(&self, forecast: &'a F) -> Corrected<'a, F> {
         Corrected::uniform(forecast, self.report.bias)
+    }
+
+    /// Where a vehicle at `x` at model time `t` is after `h`, thrusting `u`, by the model
+    /// observations are checked against: the forecast plus the estimate, uniform, through
+    /// the core's one step with `substeps` RK4 substeps.
+    pub fn predict<F: FlowField + ?Sized>(
+        &self,
+        forecast: &F,
+        x: Vec2,
+        u: Vec2,
+        t: f64,
+        h: f64,
+        substeps: usize,
+    ) -> Vec2 {
+        step(&self.uniform(forecast), x, u, t, h, substeps)
+    }
+
+    /// The estimate to plan with, if correction is on.
+    pub fn active_bias(&self) -> Option<Vec2> {
+        self.is_on().then_some(self.report.bias)
+    }
+
+    /// The estimate and its counts, if correction is on.
+    pub fn active_report(&self) -> Option<CorrectionReport> {
+        self.is_on().then_some(self.report)
     }
 
     /// The estimate and its counts.

@@ -422,7 +422,7 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
             vx: v[0],
             vy: v[1],
             forecast,
-            correction: estimator.is_on().then(|| estimator.bias()),
+            correction: estimator.active_bias(),
             iterations: plan.iterations,
             solve_ms: plan.solve_time_s * 1e3,
             status: StepStatus::from(&plan.status),
@@ -432,7 +432,7 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
         let was = x;
         x = step(plant, x, u, t, s.dt, sc.plant_substeps);
         if estimator.is_on() {
-            let predicted = step(&estimator.uniform(flow), was, u, t, s.dt, sc.plant_substeps);
+            let predicted = estimator.predict(flow, was, u, t, s.dt, sc.plant_substeps);
             estimator.observe(predicted, x, s.dt);
         }
         told = match (sc.feedback, plan.x.get(1)) {
@@ -460,7 +460,7 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
         qp_iterations_total: qp_total,
         qp_shortcuts_total: shortcuts,
         qps_total: qps,
-        correction: estimator.is_on().then(|| estimator.report()),
+        correction: estimator.active_report(),
         ..Summary::of_metrics(&met, records.len(), x)
     };
     Run {

@@ -21,7 +21,6 @@
 //! Reported with each solve as NAMED_VALUE_FLOAT `CORR_N` and `CORR_E` (the estimate, m/s,
 //! NED) and in the guidance's run report.
 
-use flowguide_core::dynamics::step;
 use flowguide_core::estimate::{BiasEstimator, CorrectionReport, CorrectionSettings, Observation};
 use flowguide_core::flow::{FlowField, Vec2};
 use flowguide_core::mpc::MpcSettings;
@@ -60,12 +59,12 @@ impl Correction {
 
     /// The bias to plan with, if correction is on.
     pub fn bias(&self) -> Option<Vec2> {
-        self.est.is_on().then(|| self.est.bias())
+        self.est.active_bias()
     }
 
     /// The estimate and its counts, if correction is on.
     pub fn report(&self) -> Option<CorrectionReport> {
-        self.est.is_on().then(|| self.est.report())
+        self.est.active_report()
     }
 
     /// Where the vehicle at `x` (model) at model time `t0` is at `t1`, thrusting `u`, in the
@@ -80,8 +79,8 @@ impl Correction {
         u: Vec2,
         t1: f64,
     ) -> Vec2 {
-        let model = self.est.uniform(forecast);
-        step(&model, x, u, t0, t1 - t0, mpc.model_substeps)
+        self.est
+            .predict(forecast, x, u, t0, t1 - t0, mpc.model_substeps)
     }
 
     /// The report of the vehicle at `pos` (model) at model time `t`, with the thrust `u`
@@ -124,6 +123,7 @@ impl Correction {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use flowguide_core::dynamics::step;
     use flowguide_core::estimate::{Corrected, CorrectionMode};
     use flowguide_core::flow::DoubleGyre;
 

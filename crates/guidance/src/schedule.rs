@@ -55,15 +55,7 @@ impl<F: FlowField> SolveJob<F> {
     /// Plans in the forecast plus `bias` (if given), faded as `c` says about the job's state
     /// and time.
     pub fn corrected(mut self, bias: Option<Vec2>, c: &CorrectionSettings) -> Self {
-        self.correction = bias.map(|b| {
-            let fade = Fade {
-                at: self.x0,
-                t: self.t,
-                length: c.length,
-                decay: c.horizon_decay,
-            };
-            (b, fade)
-        });
+        self.correction = bias.map(|b| (b, c.fade(self.x0, self.t)));
         self
     }
 

@@ -80,7 +80,6 @@ struct Mode {
 /// The drawn field: evaluate it with [`EddyField::derivatives`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct EddyField {
-    settings: EddySettings,
     amplitude: f64,
     modes: Vec<Mode>,
 }
@@ -119,16 +118,7 @@ impl EddyField {
         } else {
             s.rms / (0.5 * k2).sqrt()
         };
-        Self {
-            settings: *s,
-            amplitude,
-            modes,
-        }
-    }
-
-    /// The settings it was drawn from.
-    pub fn settings(&self) -> &EddySettings {
-        &self.settings
+        Self { amplitude, modes }
     }
 
     /// An upper bound of its speed: `sum_k a |k_k|`.
@@ -147,8 +137,9 @@ impl EddyField {
             .sum()
     }
 
-    /// Velocity, and with `D` its Jacobian and second derivatives, at `(p, t)`.
-    pub fn derivatives<const D: bool>(&self, p: Vec2, t: f64) -> (Vec2, Mat2, Hess2) {
+    /// Velocity at `(p, t)`, with `ORDER` >= 1 its Jacobian, with `ORDER` = 2 its second
+    /// derivatives too (the parts not asked for are zero).
+    pub fn derivatives<const ORDER: u8>(&self, p: Vec2, t: f64) -> (Vec2, Mat2, Hess2) {
         let mut v = [0.0; 2];
         let mut j = [[0.0; 2]; 2];
         let mut h = [[[0.0; 2]; 2]; 2];
@@ -163,12 +154,14 @@ impl EddyField {
             let d = [a * m.k[1], -a * m.k[0]];
             v[0] += d[0] * s;
             v[1] += d[1] * s;
-            if D {
+            if ORDER >= 1 {
                 for i in 0..2 {
                     for jj in 0..2 {
                         j[i][jj] += d[i] * c * m.k[jj];
-                        for kk in 0..2 {
-                            h[i][jj][kk] -= d[i] * s * m.k[jj] * m.k[kk];
+                        if ORDER >= 2 {
+                            for kk in 0..2 {
+                                h[i][jj][kk] -= d[i] * s * m.k[jj] * m.k[kk];
+                            }
                         }
                     }
                 }
@@ -198,7 +191,7 @@ mod tests {
         const TOL: f64 = 1e-7;
         let f = field(0.05);
         for (p, t) in [([0.3, 0.7], 0.0), ([1.7, 0.2], 13.5), ([-0.4, 1.3], 40.0)] {
-            let (v, j, h) = f.derivatives::<true>(p, t);
+            let (v, j, h) = f.derivatives::<2>(p, t);
             let psi = |q: Vec2| f.stream_function(q, t);
             let dpsi_dx = (psi([p[0] + H, p[1]]) - psi([p[0] - H, p[1]])) / (2.0 * H);
             let dpsi_dy = (psi([p[0], p[1] + H]) - psi([p[0], p[1] - H])) / (2.0 * H);
@@ -213,8 +206,8 @@ mod tests {
                 let mut b = p;
                 a[k] += H;
                 b[k] -= H;
-                let (va, ja, _) = f.derivatives::<true>(a, t);
-                let (vb, jb, _) = f.derivatives::<true>(b, t);
+                let (va, ja, _) = f.derivatives::<2>(a, t);
+                let (vb, jb, _) = f.derivatives::<2>(b, t);
                 for i in 0..2 {
                     assert!(((va[i] - vb[i]) / (2.0 * H) - j[i][k]).abs() < TOL);
                     for l in 0..2 {
@@ -235,7 +228,7 @@ mod tests {
         for i in 0..40 {
             for k in 0..40 {
                 let p = [i as f64 * 0.25, k as f64 * 0.25];
-                let (v, _, _) = f.derivatives::<false>(p, (i * 7 + k) as f64 * 0.9);
+                let (v, _, _) = f.derivatives::<0>(p, (i * 7 + k) as f64 * 0.9);
                 sum += v[0] * v[0] + v[1] * v[1];
                 n += 1;
             }
@@ -249,12 +242,9 @@ mod tests {
             ..EddySettings::default()
         });
         assert_ne!(
-            other.derivatives::<false>([0.3, 0.3], 0.0).0,
-            f.derivatives::<false>([0.3, 0.3], 0.0).0
+            other.derivatives::<0>([0.3, 0.3], 0.0).0,
+            f.derivatives::<0>([0.3, 0.3], 0.0).0
         );
-        assert_eq!(
-            field(0.0).derivatives::<true>([0.3, 0.3], 1.0).0,
-            [0.0, 0.0]
-        );
+        assert_eq!(field(0.0).derivatives::<2>([0.3, 0.3], 1.0).0, [0.0, 0.0]);
     }
 }

@@ -31,10 +31,9 @@ pub struct Perturbation {
 }
 
 impl Perturbation {
-    /// Whether it changes nothing.
-    pub fn is_none(&self) -> bool {
-        self.time_shift == 0.0 && self.eddies.is_none_or(|e| e.rms == 0.0)
-    }
+    /// Its fields' names, as a config table spells them (`[plant_flow]` sorts its keys into
+    /// the perturbation's and the flow's by this list).
+    pub const KEYS: [&'static str; 2] = ["time_shift", "eddies"];
 
     /// Checks the fields; the error names the first bad one under `prefix` (`plant_flow`).
     pub fn validate(&self, prefix: &str) -> Result<(), InvalidField> {
@@ -74,16 +73,19 @@ impl<F: FlowField> Perturbed<F> {
         &self.base
     }
 
-    fn add<const D: bool>(&self, out: &mut (Vec2, Mat2, Hess2), p: Vec2, t: f64) {
+    /// Adds the eddies' velocity and, to `ORDER` ([`EddyField::derivatives`]), derivatives.
+    fn add<const ORDER: u8>(&self, out: &mut (Vec2, Mat2, Hess2), p: Vec2, t: f64) {
         if let Some(e) = &self.eddies {
-            let (v, j, h) = e.derivatives::<D>(p, t);
+            let (v, j, h) = e.derivatives::<ORDER>(p, t);
             for i in 0..2 {
                 out.0[i] += v[i];
-                if D {
+                if ORDER >= 1 {
                     for k in 0..2 {
                         out.1[i][k] += j[i][k];
-                        for l in 0..2 {
-                            out.2[i][k][l] += h[i][k][l];
+                        if ORDER >= 2 {
+                            for l in 0..2 {
+                                out.2[i][k][l] += h[i][k][l];
+                            }
                         }
                     }
                 }
@@ -99,18 +101,18 @@ impl<F: FlowField> FlowField for Perturbed<F> {
             [[0.0; 2]; 2],
             [[[0.0; 2]; 2]; 2],
         );
-        self.add::<false>(&mut out, p, t);
+        self.add::<0>(&mut out, p, t);
         out.0
     }
     fn velocity_jacobian(&self, p: Vec2, t: f64) -> (Vec2, Mat2) {
         let (v, j) = self.base.velocity_jacobian(p, t + self.time_shift);
         let mut out = (v, j, [[[0.0; 2]; 2]; 2]);
-        self.add::<true>(&mut out, p, t);
+        self.add::<1>(&mut out, p, t);
         (out.0, out.1)
     }
     fn velocity_jacobian_hessian(&self, p: Vec2, t: f64) -> (Vec2, Mat2, Hess2) {
         let mut out = self.base.velocity_jacobian_hessian(p, t + self.time_shift);
-        self.add::<true>(&mut out, p, t);
+        self.add::<2>(&mut out, p, t);
         out
     }
     fn domain(&self) -> Domain {
@@ -190,7 +192,7 @@ mod tests {
             },
         );
         let (p, t) = ([0.9, 0.4], 3.0);
-        let ve = EddyField::new(&e).derivatives::<false>(p, t).0;
+        let ve = EddyField::new(&e).derivatives::<0>(p, t).0;
         let vg = g.velocity(p, t);
         assert_eq!(truth.velocity(p, t), [vg[0] + ve[0], vg[1] + ve[1]]);
     }
