@@ -47,7 +47,8 @@ fn the_estimate_recovers_a_missed_uniform_current() {
         "estimate {b:?} against {MISSED:?}: off by {err}"
     );
     assert_eq!(report.rejected, 0);
-    assert_eq!(report.accepted, r.records.len() as u64);
+    // A fix at every step; the first anchors the dead reckoning, each later one is learned from.
+    assert_eq!(report.accepted, r.records.len() as u64 - 1);
     // Every record holds the correction it planned with; the first is zero.
     assert_eq!(r.records[0].correction, Some([0.0, 0.0]));
     assert!(r.records.iter().all(|s| s.correction.is_some()));

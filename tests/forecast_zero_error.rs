@@ -36,12 +36,12 @@ fn a_zero_perturbation_gives_the_perfect_forecast_run_bitwise() {
         &mut |_, _| {},
     );
     let zero = Perturbation {
-        time_shift: 0.0,
         eddies: Some(EddySettings {
             rms: 0.0,
             seed: 9,
             ..EddySettings::default()
         }),
+        ..Perturbation::default()
     };
     let truth = Perturbed::new(flow.clone(), &zero);
     let same = simulate_in(

@@ -52,12 +52,19 @@ pub struct SimulateArgs {
     /// `time_shift` and `eddies`.
     #[arg(long = "plant-flow", value_name = "FILE.nc")]
     pub plant_flow: Option<PathBuf>,
-    /// On-line correction of the forecast from the vehicle's motion: off or bias.
+    /// On-line correction of the forecast from the vehicle's fixes: off, on (the estimators
+    /// with their guard), bias, kalman, phase or field.
     #[arg(long)]
     pub correction: Option<CorrectionMode>,
     /// Time constant of the correction's filter (model time).
     #[arg(long = "correction-tau")]
     pub correction_tau: Option<f64>,
+    /// Standard deviation of a position fix per axis (model length; 0: exact).
+    #[arg(long = "fix-noise")]
+    pub fix_noise: Option<f64>,
+    /// A position fix every N control steps (dead reckoning between; 1: every step).
+    #[arg(long = "fix-every")]
+    pub fix_every: Option<usize>,
     /// Run length (model time).
     #[arg(long)]
     pub duration: Option<f64>,
@@ -137,6 +144,8 @@ pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
         plant.base = Some(FlowSpec::Gridded(GriddedSpec::for_file(path)));
     }
     set!(cfg.scenario.duration, args.duration);
+    set!(cfg.scenario.sensing.noise, args.fix_noise);
+    set!(cfg.scenario.sensing.fix_every, args.fix_every);
     set!(cfg.scenario.start, args.start);
     set!(cfg.scenario.goal, args.goal);
     set!(cfg.scenario.plant_substeps, args.plant_substeps);

@@ -273,6 +273,9 @@ mod tests {
     fn perturbation_keys_are_its_fields() {
         let full = Perturbation {
             time_shift: 1.0,
+            displacement: [0.1, 0.0],
+            drift: [0.0, 0.01],
+            speed_scale: 1.1,
             eddies: Some(EddySettings::default()),
         };
         let toml::Value::Table(t) = toml::Value::try_from(full).unwrap() else {

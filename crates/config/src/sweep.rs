@@ -14,6 +14,12 @@
 //! [[axis]]
 //! param = "flow.omega"
 //! values = [0.6283185307179586]  # or an explicit list (numbers, strings, arrays)
+//! [[axis]]
+//! param = "case"                # cases: several fields set together, the row keyed by name
+//! cases = [
+//!   { name = "lag 0.5", set = { "plant_flow.time_shift" = 0.5 } },
+//!   { name = "omega +10%", set = { "plant_flow.omega" = 0.6911503837897545 } },
+//! ]
 //! ```
 //!
 //! Points are numbered in row-major order of the axes (the last axis varies fastest); the
@@ -51,11 +57,38 @@ pub struct Log10 {
     pub count: usize,
 }
 
-/// One swept parameter: exactly one of `values`, `linear`, `log10`.
+/// One case of a `cases` axis: its name (the row's value) and the fields it sets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    pub name: String,
+    /// Dotted config fields and their values.
+    pub set: toml::Table,
+}
+
+impl Case {
+    /// The case as an axis value: a table `{ name, set }` (no config field takes a table, so
+    /// a table value is always a case).
+    fn value(&self) -> toml::Value {
+        let mut t = toml::Table::new();
+        t.insert("name".into(), toml::Value::String(self.name.clone()));
+        t.insert("set".into(), toml::Value::Table(self.set.clone()));
+        toml::Value::Table(t)
+    }
+
+    /// A case back from its axis value, if the value is one.
+    fn of(v: &toml::Value) -> Option<(&str, &toml::Table)> {
+        let t = v.as_table()?;
+        Some((t.get("name")?.as_str()?, t.get("set")?.as_table()?))
+    }
+}
+
+/// One swept parameter: exactly one of `values`, `linear`, `log10`, `cases`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Axis {
-    /// Dotted config field, e.g. `mpc.horizon`, `flow.omega`, `scenario.goal`.
+    /// Dotted config field, e.g. `mpc.horizon`, `flow.omega`, `scenario.goal`; for `cases`,
+    /// the name of the rows' column that holds the case's name.
     pub param: String,
     #[serde(default)]
     pub values: Option<Vec<toml::Value>>,
@@ -63,6 +96,8 @@ pub struct Axis {
     pub linear: Option<Linear>,
     #[serde(default)]
     pub log10: Option<Log10>,
+    #[serde(default)]
+    pub cases: Option<Vec<Case>>,
 }
 
 /// Most points a sweep may have.
@@ -76,17 +111,23 @@ impl Axis {
             self.values.is_some(),
             self.linear.is_some(),
             self.log10.is_some(),
+            self.cases.is_some(),
         ];
         if given.iter().filter(|&&g| g).count() != 1 {
             return Err(invalid(
                 &field("param"),
                 format!(
-                    "`{}` needs exactly one of `values`, `linear`, `log10`",
+                    "`{}` needs exactly one of `values`, `linear`, `log10`, `cases`",
                     self.param
                 ),
             ));
         }
-        let out: Vec<toml::Value> = if let Some(v) = &self.values {
+        let out: Vec<toml::Value> = if let Some(c) = &self.cases {
+            c.iter().map(Case::value).collect()
+        } else if let Some(v) = &self.values {
+            if v.iter().any(toml::Value::is_table) {
+                return Err(invalid(&field("values"), "a value cannot be a table"));
+            }
             v.clone()
         } else if let Some(l) = &self.linear {
             for (f, v) in [("start", l.start), ("stop", l.stop), ("step", l.step)] {
@@ -149,7 +190,10 @@ impl SweepPoint {
     pub fn params(&self) -> BTreeMap<String, ParamValue> {
         self.values
             .iter()
-            .map(|(k, v)| (k.clone(), param_value(v)))
+            .map(|(k, v)| match Case::of(v) {
+                Some((name, _)) => (k.clone(), ParamValue::Text(name.to_string())),
+                None => (k.clone(), param_value(v)),
+            })
             .collect()
     }
 }
@@ -176,9 +220,16 @@ impl Sweep {
                 ));
             }
             let values = a.values(k)?;
-            // The field must exist and take the first value.
-            set_param(&base, &a.param, &values[0])
-                .map_err(|e| invalid(&format!("axis[{k}].param"), e))?;
+            // The field must exist and take the first value; every case's fields must exist.
+            if a.cases.is_some() {
+                for (j, v) in values.iter().enumerate() {
+                    set_point(&base, &a.param, v)
+                        .map_err(|e| invalid(&format!("axis[{k}].cases[{j}]"), e))?;
+                }
+            } else {
+                set_param(&base, &a.param, &values[0])
+                    .map_err(|e| invalid(&format!("axis[{k}].param"), e))?;
+            }
             axes.push((a.param.clone(), values));
         }
         axes.iter()
@@ -212,7 +263,7 @@ impl Sweep {
     pub fn config(&self, p: &SweepPoint) -> Result<Config, String> {
         let mut cfg = self.base.clone();
         for (param, value) in &p.values {
-            cfg = set_param(&cfg, param, value)?;
+            cfg = set_point(&cfg, param, value)?;
         }
         cfg.validate().map_err(|e| e.to_string())?;
         Ok(cfg)
@@ -280,15 +331,39 @@ fn param_value(v: &toml::Value) -> ParamValue {
     }
 }
 
+/// `cfg` with one axis' value set: a case's fields, or the field `param`.
+fn set_point(cfg: &Config, param: &str, value: &toml::Value) -> Result<Config, String> {
+    match Case::of(value) {
+        Some((_, set)) => set
+            .iter()
+            .try_fold(cfg.clone(), |c, (k, v)| set_param(&c, k, v)),
+        None => set_param(cfg, param, value),
+    }
+}
+
 /// `cfg` with the dotted field `param` set to `value`; the error says why not.
+///
+/// The config is edited through its serialised form; a field that form leaves out (a table or
+/// value at its default is not written) is added there, and the config's own parsing (which
+/// refuses unknown fields) says whether it is one.
 pub fn set_param(cfg: &Config, param: &str, value: &toml::Value) -> Result<Config, String> {
     let mut root = toml::Value::try_from(cfg).map_err(|e| format!("cannot encode config: {e}"))?;
+    let parts: Vec<&str> = param.split('.').collect();
+    let not_a_field = || format!("`{param}` is not a config field");
     let mut slot = &mut root;
-    for part in param.split('.') {
-        slot = slot
-            .as_table_mut()
-            .and_then(|t| t.get_mut(part))
-            .ok_or_else(|| format!("`{param}` is not a config field"))?;
+    let mut added = false;
+    for (i, part) in parts.iter().enumerate() {
+        let table = slot.as_table_mut().ok_or_else(not_a_field)?;
+        if !table.contains_key(*part) {
+            let fresh = if i + 1 == parts.len() {
+                value.clone()
+            } else {
+                toml::Value::Table(toml::Table::new())
+            };
+            table.insert(part.to_string(), fresh);
+            added = true;
+        }
+        slot = table.get_mut(*part).ok_or_else(not_a_field)?;
     }
     if slot.is_table() {
         return Err(format!("`{param}` is a section, not a field"));
@@ -300,13 +375,60 @@ pub fn set_param(cfg: &Config, param: &str, value: &toml::Value) -> Result<Confi
         (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
         _ => value.clone(),
     };
-    root.try_into::<Config>()
-        .map_err(|e| format!("`{param}` = {value}: {}", e.message()))
+    root.try_into::<Config>().map_err(|e| {
+        if added && e.message().contains("unknown field") {
+            format!("{}: {}", not_a_field(), e.message())
+        } else {
+            format!("`{param}` = {value}: {}", e.message())
+        }
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A cases axis sets each case's fields together, and its rows carry the case's name.
+    #[test]
+    fn a_cases_axis_sets_fields_together() {
+        let s = spec(
+            "[[axis]]\nparam = \"case\"\ncases = [\n\
+             { name = \"late\", set = { \"plant_flow.time_shift\" = 0.5, \"mpc.horizon\" = 3.0 } },\n\
+             { name = \"fast\", set = { \"plant_flow.omega\" = 0.7 } },\n]\n",
+        );
+        let sw = Sweep::new(Config::default(), &s).unwrap();
+        assert_eq!(sw.len(), 2);
+        let p = sw.point(0);
+        let cfg = sw.config(&p).unwrap();
+        assert_eq!(cfg.mpc.horizon, 3.0);
+        assert_eq!(cfg.plant_flow.unwrap().perturbation.time_shift, 0.5);
+        assert_eq!(p.params()["case"], ParamValue::Text("late".into()));
+        let bad = spec(
+            "[[axis]]\nparam = \"case\"\ncases = [{ name = \"x\", set = { \"mpc.nope\" = 1.0 } }]\n",
+        );
+        let e = Sweep::new(Config::default(), &bad).unwrap_err();
+        assert_eq!(e.field, "axis[0].cases[0]");
+    }
+
+    /// A field at its default (left out of the serialised config) can be swept; a name that
+    /// is no field is refused naming it.
+    #[test]
+    fn a_field_at_its_default_can_be_swept() {
+        let cfg = Config::default();
+        let c = set_param(
+            &cfg,
+            "mpc.correction.kalman.bias_noise",
+            &toml::Value::Float(0.2),
+        )
+        .unwrap();
+        assert_eq!(c.mpc.correction.kalman.bias_noise, 0.2);
+        let c = set_param(&cfg, "scenario.sensing.fix_every", &toml::Value::Integer(10)).unwrap();
+        assert_eq!(c.scenario.sensing.fix_every, 10);
+        let c = set_param(&cfg, "plant_flow.time_shift", &toml::Value::Float(0.5)).unwrap();
+        assert_eq!(c.plant_flow.unwrap().perturbation.time_shift, 0.5);
+        let e = set_param(&cfg, "mpc.correction.nonsense", &toml::Value::Float(1.0)).unwrap_err();
+        assert!(e.contains("`mpc.correction.nonsense` is not a config field"), "{e}");
+    }
 
     fn spec(text: &str) -> SweepSpec {
         toml::from_str(text).unwrap()

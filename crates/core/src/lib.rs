@@ -20,11 +20,12 @@
 //! | [`mpc`] | the MPC problem, SQP / RTI with an active-set Riccati QP path and Clarabel, the receding-horizon controller |
 //! | [`metrics`] | the one metrics function of a trajectory (state error, energy, costs) |
 //! | [`sim`] | the offline closed loop and the scenario it runs, with the truth apart from the forecast |
-//! | [`estimate`] | the on-line correction of the forecast from the vehicle's own motion |
+//! | [`estimate`] | the on-line correction of the forecast from the vehicle's own fixes: bias, Kalman filter, phase fit, error field, and the guard that chooses |
 //! | [`lcs`] | FTLE fields, their composed time series, ridges, FTLE along a trajectory |
 //! | [`analysis`] | the seed's studies: Pareto fronts, bifurcations, orbits and spectra, LCS alignment, histograms, sweep rows |
 //! | [`frames`] | the one conversion between the model frame and LOCAL_NED / lat-lon / vehicle time |
 //! | [`random`] | the seeded generator behind every random choice |
+//! | [`sensing`] | position fixes with noise and at intervals, as a vehicle gets them |
 //! | [`tagged`] | tables tagged by a `kind` with a default (the flow kinds) |
 //!
 //! ## One MPC step
@@ -61,6 +62,7 @@ pub mod lcs;
 pub mod metrics;
 pub mod mpc;
 pub mod random;
+pub mod sensing;
 pub mod sim;
 pub mod tagged;
 pub mod validate;

@@ -22,17 +22,21 @@
 //!
 //! Truth apart from forecast ([`simulate_in`]): the controller plans in the forecast `flow`
 //! while the plant drifts in its own `truth` (by default the forecast itself, [`simulate`]).
-//! With `mpc.correction.mode = "bias"` the controller plans in the forecast plus the
-//! [`crate::estimate`] bias, updated after every step from where the plant went against where
-//! the corrected model said it would go.
+//! The controller knows the vehicle only by its fixes ([`crate::sensing`]: `scenario.sensing`,
+//! by default the exact position at every step): at a step with a fix the
+//! [`crate::estimate::Estimator`] learns from it, and the controller plans from the position
+//! the estimator's model dead-reckons from the last fix (the fix itself at a step with one;
+//! the Kalman filter's filtered position in `kalman`), in the forecast with the estimator's
+//! correction (`mpc.correction.mode`; `off`: the forecast alone).
 
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::step;
-use crate::estimate::{BiasEstimator, CorrectionReport};
+use crate::estimate::{CorrectionReport, Estimator};
 use crate::flow::{FlowField, Place, Vec2};
 use crate::metrics::{metrics, Magnitudes, Metrics, Sample};
 use crate::mpc::{Clock, Controller, MpcSettings, Plan, PlanStatus};
+use crate::sensing::{SensingSettings, Sensor};
 use crate::validate::{check_min, invalid, InvalidField};
 
 /// The state the controller plans from.
@@ -68,6 +72,9 @@ pub struct Scenario {
     pub plant_substeps: usize,
     /// What the controller plans from: `plant` (default) or `prediction`.
     pub feedback: Feedback,
+    /// How the vehicle is fixed (default: exactly, at every step).
+    #[serde(skip_serializing_if = "SensingSettings::is_default")]
+    pub sensing: SensingSettings,
 }
 
 impl Default for Scenario {
@@ -79,6 +86,7 @@ impl Default for Scenario {
             duration: 80.0,
             plant_substeps: 10,
             feedback: Feedback::Plant,
+            sensing: SensingSettings::default(),
         }
     }
 }
@@ -115,7 +123,7 @@ impl Scenario {
         if self.plant_substeps == 0 || self.plant_substeps > 10_000 {
             return Err(invalid("scenario.plant_substeps", "must be in 1..=10000"));
         }
-        Ok(())
+        self.sensing.validate()
     }
 
     /// Number of control steps `M = round(duration / dt)`.
@@ -369,13 +377,14 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     let mut flow = flow.clone();
     let flow = &mut flow;
     let mut truth = truth.cloned();
-    let mut estimator = BiasEstimator::new(&s.correction);
+    let mut estimator = Estimator::new(&s.correction);
+    let mut sensor = Sensor::new(&sc.sensing);
     let mut end = RunEnd::Completed;
     let reach = s.intervals() as f64 * s.dt;
     let mut ctl = Controller::new(s, sc.goal);
     let mut x = sc.start;
-    // The state the controller is told.
-    let mut told = sc.start;
+    // The controller's own prediction, with `feedback = "prediction"`.
+    let mut predicted: Option<Vec2> = None;
     let mut records = Vec::with_capacity(m_total);
     let mut samples = Vec::with_capacity(m_total);
     let mut solve_ms = Vec::with_capacity(m_total);
@@ -389,6 +398,14 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
             break;
         }
         let flow = &*flow;
+        if let Some(z) = sensor.fix(m, x) {
+            estimator.fix(flow, z, t);
+        }
+        // The state the controller is told.
+        let told = match (sc.feedback, predicted) {
+            (Feedback::Prediction, Some(p)) => p,
+            _ => estimator.state().unwrap_or(x),
+        };
         let plan: Plan = if estimator.is_on() {
             ctl.plan(&estimator.model(flow, told, t), told, t, clock)
         } else {
@@ -422,22 +439,18 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
             vx: v[0],
             vy: v[1],
             forecast,
-            correction: estimator.active_bias(),
+            correction: estimator.offset(flow, told, t),
             iterations: plan.iterations,
             solve_ms: plan.solve_time_s * 1e3,
             status: StepStatus::from(&plan.status),
             predicted: keep_predictions.then(|| plan.x.clone()),
             predicted_controls: keep_predictions.then(|| plan.u.clone()),
         });
-        let was = x;
         x = step(plant, x, u, t, s.dt, sc.plant_substeps);
-        if estimator.is_on() {
-            let predicted = estimator.predict(flow, was, u, t, s.dt, sc.plant_substeps);
-            estimator.observe(predicted, x, s.dt);
-        }
-        told = match (sc.feedback, plan.x.get(1)) {
-            (Feedback::Prediction, Some(p)) if p[0].is_finite() && p[1].is_finite() => *p,
-            _ => x,
+        estimator.advance(flow, u, t, s.dt, sc.plant_substeps);
+        predicted = match (sc.feedback, plan.x.get(1)) {
+            (Feedback::Prediction, Some(p)) if p[0].is_finite() && p[1].is_finite() => Some(*p),
+            _ => None,
         };
         progress(m + 1, m_total);
     }

@@ -1,53 +1,53 @@
-//! The on-line correction of the forecast on a vehicle: each position report measures the
-//! current ([`flowguide_core::estimate`]).
+//! The on-line correction of the forecast on a vehicle: each position report is a fix for
+//! the core's estimators ([`flowguide_core::estimate`]).
 //!
-//! An observation spans at least one control step: from an anchor report at model time `t_0`
-//! to the first LOCAL_POSITION_NED report at `t_1 >= t_0 + dt` (vehicle `time_boot_ms`
-//! through [`flowguide_core::frames`]), which becomes the next anchor. Spanning a step rather
-//! than one report interval (0.2 s at 5 Hz) divides a position error's effect on the
-//! innovation by the ratio of the two (40 at the default frames). The thrust held over the
-//! span is the setpoint in force when the report at `t_1` comes (the one planned at the
-//! anchor, once its answer is out); the forecast plus the current estimate, integrated over
-//! `h = t_1 - t_0` by the core's one step ([`flowguide_core::dynamics::step`], the MPC's
-//! substeps), predicts where the vehicle should be, and the report says where it is. Reports
-//! that come slowly give longer `h`; the filter's gain `1 - exp(-h / tau)` accounts for it.
+//! A fix spans at least one control step: from an anchor report at model time `t_0` to the
+//! first LOCAL_POSITION_NED report at `t_1 >= t_0 + dt` (vehicle `time_boot_ms` through
+//! [`flowguide_core::frames`]), which becomes the next anchor. Spanning a step rather than one
+//! report interval (0.2 s at 5 Hz) divides a position error's effect on the innovation by the
+//! ratio of the two (40 at the default frames). The thrust held over the span is the setpoint
+//! in force when the report at `t_1` comes (the one planned at the anchor, once its answer is
+//! out); every estimator dead-reckons the span through its model with the MPC's substeps
+//! ([`flowguide_core::dynamics::step`]) and learns from where the report says the vehicle is.
+//! Reports that come slowly (sparse fixes) give longer spans.
 //!
-//! Observations are only made while the guidance streams setpoints (otherwise the thrust is
-//! not known) and are forgotten when streaming stops or the vehicle's clock goes back.
-//! A report that is not finite, or whose innovation exceeds `mpc.correction.max_innovation`,
-//! is counted as rejected and changes nothing; the next report is compared with it (a
-//! non-finite one: with none).
+//! Fixes are only made while the guidance streams setpoints (otherwise the thrust is not
+//! known) and the dead reckoning is forgotten when streaming stops or the vehicle's clock goes
+//! back. A report that is not finite, or whose forecast residual exceeds
+//! `mpc.correction.max_innovation`, is counted as rejected and teaches nothing; the next
+//! report is compared with it (a non-finite one: with none).
 //!
-//! Reported with each solve as NAMED_VALUE_FLOAT `CORR_N` and `CORR_E` (the estimate, m/s,
-//! NED) and in the guidance's run report.
+//! Reported with each solve as NAMED_VALUE_FLOAT `CORR_N` and `CORR_E` (the velocity the
+//! correction adds at the vehicle, m/s, NED) and in the guidance's run report.
 
-use flowguide_core::estimate::{BiasEstimator, CorrectionReport, CorrectionSettings, Observation};
+use flowguide_core::estimate::{
+    Correction as ModelCorrection, CorrectionReport, CorrectionSettings, Estimator, Observation,
+};
 use flowguide_core::flow::{FlowField, Vec2};
 use flowguide_core::mpc::MpcSettings;
 
-/// The report the next observation starts from: where the vehicle was, and when.
+/// The report the next fix's span starts from: when it was.
 #[derive(Debug, Clone, Copy)]
 struct Last {
-    pos: Vec2,
     t: f64,
 }
 
-/// The estimator and the report before.
+/// The estimators and the report before.
 #[derive(Debug, Clone)]
 pub struct Correction {
-    est: BiasEstimator,
+    est: Estimator,
     last: Option<Last>,
 }
 
 impl Correction {
     pub fn new(s: &CorrectionSettings) -> Self {
         Self {
-            est: BiasEstimator::new(s),
+            est: Estimator::new(s),
             last: None,
         }
     }
 
-    /// New settings (a parameter set); turning it off zeroes the estimate.
+    /// New settings (a parameter set); a change starts the estimators afresh.
     pub fn configure(&mut self, s: &CorrectionSettings) {
         self.est.set_settings(s);
     }
@@ -55,11 +55,17 @@ impl Correction {
     /// Forgets the report before (streaming stopped, or a reboot).
     pub fn forget(&mut self) {
         self.last = None;
+        self.est.forget();
     }
 
-    /// The bias to plan with, if correction is on.
-    pub fn bias(&self) -> Option<Vec2> {
-        self.est.active_bias()
+    /// The correction to plan in from `at` at model time `t`, if correction is on.
+    pub fn correction(&self, at: Vec2, t: f64) -> Option<ModelCorrection> {
+        self.est.correction(at, t)
+    }
+
+    /// The velocity the correction adds at `at` at `t`, if correction is on (model velocity).
+    pub fn offset<F: FlowField + ?Sized>(&self, forecast: &F, at: Vec2, t: f64) -> Option<Vec2> {
+        self.est.offset(forecast, at, t)
     }
 
     /// The estimate and its counts, if correction is on.
@@ -68,7 +74,7 @@ impl Correction {
     }
 
     /// Where the vehicle at `x` (model) at model time `t0` is at `t1`, thrusting `u`, in the
-    /// forecast plus the estimate (none when correction is off): the core's one step with the
+    /// forecast with the correction in force (none when off): the core's one step with the
     /// MPC's substeps.
     pub fn predict<F: FlowField + ?Sized>(
         &self,
@@ -84,9 +90,8 @@ impl Correction {
     }
 
     /// The report of the vehicle at `pos` (model) at model time `t`, with the thrust `u`
-    /// (model velocity) in force until now. Returns what became of the observation the
-    /// report made, if it made one (a report less than `mpc.dt` after the anchor makes
-    /// none).
+    /// (model velocity) in force until now. Returns what became of the fix the report made,
+    /// if it made one (a report less than `mpc.dt` after the anchor makes none).
     pub fn on_report<F: FlowField + ?Sized>(
         &mut self,
         forecast: &F,
@@ -101,22 +106,29 @@ impl Correction {
         }
         if !(pos.iter().chain(u.iter()).all(|v| v.is_finite()) && t.is_finite()) {
             // Counted as rejected; the next report starts afresh.
-            self.last = None;
-            return Some(self.est.observe([f64::NAN; 2], pos, 0.0));
+            self.forget();
+            return Some(self.est.fix(forecast, [f64::NAN; 2], t));
         }
         if let Some(l) = self.last {
             if t < l.t + mpc.dt * (1.0 - 1e-9) && t >= l.t {
                 return None;
             }
+            if t > l.t {
+                self.est
+                    .advance(forecast, u, l.t, t - l.t, mpc.model_substeps);
+            } else {
+                // The clock went back: start afresh from this report.
+                self.est.forget();
+            }
         }
-        let seen = self.last.filter(|l| t > l.t).map(|l| {
-            let predicted = self.predict(forecast, mpc, l.pos, l.t, u, t);
-            self.est.observe(predicted, pos, t - l.t)
-        });
-        // The next observation starts here, accepted or not (a real jump costs one
-        // rejection, not all the ones after it).
-        self.last = Some(Last { pos, t });
-        seen
+        let seen = self.est.fix(forecast, pos, t);
+        // The next fix's span starts here, accepted or not (a real jump costs one rejection,
+        // not all the ones after it).
+        self.last = Some(Last { t });
+        match seen {
+            Observation::Anchored => None,
+            o => Some(o),
+        }
     }
 }
 
@@ -150,7 +162,7 @@ mod tests {
             c.on_report(&g, &mpc, x, t, u);
             x = step(&truth, x, u, t, h, 4);
         }
-        let b = c.bias().unwrap();
+        let b = c.report().unwrap().bias;
         assert!((b[0] - MISSED[0]).hypot(b[1] - MISSED[1]) < TOL, "{b:?}");
         let t = 20.0;
         assert_eq!(
@@ -162,7 +174,7 @@ mod tests {
             c.on_report(&g, &mpc, [x[0] + 5.0, x[1]], t + 2.0 * h, u),
             Some(Observation::TooLarge)
         );
-        assert_eq!(c.bias().unwrap(), b);
+        assert_eq!(c.report().unwrap().bias, b);
         assert_eq!(c.report().unwrap().rejected, 2);
     }
 }

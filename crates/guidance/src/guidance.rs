@@ -239,7 +239,11 @@ impl<F: FlowField + Clone> Guidance<F> {
     /// hands `job` (planning in the forecast plus the correction) to the runner. Last: a
     /// runner that solves at once hands the answer back after these messages.
     fn stream(&mut self, job: Option<SolveJob<F>>, tau: f64, out: &mut Vec<Effect<F>>) {
-        let job = job.map(|j| j.corrected(self.correction.bias(), &self.cfg.mpc.correction));
+        let job = job.map(|j| {
+            let (x0, t) = j.origin();
+            let c = self.correction.correction(x0, t);
+            j.corrected(c)
+        });
         if let Some(sp) = self.schedule.setpoint() {
             self.stats.setpoints_sent += 1;
             out.send(sp.message(&self.cfg.frames, self.sys));

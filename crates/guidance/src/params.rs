@@ -9,7 +9,7 @@
 //! | `MPC_UMAX` | thrust bound per axis | model velocity (x `FG_LEN_SCALE / FG_TIME_SCALE` for m/s) |
 //! | `MPC_MODE` | 0 = SQP to convergence, 1 = real-time iteration | - |
 //! | `MPC_MAX_ITER` | SQP iteration cap | - |
-//! | `MPC_CORR` | on-line correction of the forecast: 0 = off, 1 = filtered local bias | - |
+//! | `MPC_CORR` | on-line correction of the forecast: 0 = off, 1 = on (the estimators with their guard), 2 = bias, 3 = kalman, 4 = phase, 5 = field | - |
 //! | `MPC_CORR_TAU` | the correction's time constant | model time |
 //! | `FG_WP_RADIUS` | default waypoint acceptance radius | m |
 //! | `FG_LEN_SCALE` | metres per model length unit (read-only) | m |
@@ -65,10 +65,10 @@ pub fn get(cfg: &Config, i: usize) -> f64 {
             Mode::Rti => 1.0,
         },
         "MPC_MAX_ITER" => cfg.mpc.max_iterations as f64,
-        "MPC_CORR" => match cfg.mpc.correction.mode {
-            CorrectionMode::Off => 0.0,
-            CorrectionMode::Bias => 1.0,
-        },
+        "MPC_CORR" => CorrectionMode::PARAM
+            .iter()
+            .find(|(m, _)| *m == cfg.mpc.correction.mode)
+            .map_or(0.0, |(_, v)| f64::from(*v)),
         "MPC_CORR_TAU" => cfg.mpc.correction.time_constant,
         "FG_WP_RADIUS" => cfg.guidance.waypoint_radius_m,
         "FG_LEN_SCALE" => cfg.frames.len_scale_m,
@@ -108,11 +108,15 @@ pub fn set(cfg: &Config, i: usize, value: f64) -> Result<Config, String> {
         }
         "MPC_MAX_ITER" => c.mpc.max_iterations = whole(value)?,
         "MPC_CORR" => {
-            c.mpc.correction.mode = match whole(value)? {
-                0 => CorrectionMode::Off,
-                1 => CorrectionMode::Bias,
-                _ => return Err("MPC_CORR must be 0 (off) or 1 (bias)".into()),
-            }
+            let v = whole(value)?;
+            c.mpc.correction.mode = CorrectionMode::PARAM
+                .iter()
+                .find(|(_, p)| u32::from(*p) == v)
+                .map(|(m, _)| *m)
+                .ok_or_else(|| {
+                    "MPC_CORR must be 0 (off), 1 (on), 2 (bias), 3 (kalman), 4 (phase) or 5 (field)"
+                        .to_string()
+                })?;
         }
         "MPC_CORR_TAU" => c.mpc.correction.time_constant = value,
         "FG_WP_RADIUS" => c.guidance.waypoint_radius_m = value,

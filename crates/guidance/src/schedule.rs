@@ -15,7 +15,7 @@
 //! Deadlines: a step whose report comes a whole step (or more) after it was due misses that
 //! many; an answer that comes back after the next step was due misses one.
 
-use flowguide_core::estimate::{Corrected, CorrectionSettings, Fade};
+use flowguide_core::estimate::{Corrected, Correction};
 use flowguide_core::flow::{FlowField, Vec2};
 use flowguide_core::frames::ModelFrame;
 use flowguide_core::mpc::{Clock, Controller, Plan, PlanStatus};
@@ -38,8 +38,8 @@ pub struct SolveJob<F> {
     t: f64,
     planned_at_ms: u32,
     goal: Vec2,
-    /// The forecast's correction to plan with and how it fades, if correction is on.
-    correction: Option<(Vec2, Fade)>,
+    /// The forecast's correction to plan with, if correction is on.
+    correction: Option<Correction>,
 }
 
 /// A finished [`SolveJob`].
@@ -52,21 +52,28 @@ pub struct Solved {
 }
 
 impl<F: FlowField> SolveJob<F> {
-    /// Plans in the forecast plus `bias` (if given), faded as `c` says about the job's state
-    /// and time.
-    pub fn corrected(mut self, bias: Option<Vec2>, c: &CorrectionSettings) -> Self {
-        self.correction = bias.map(|b| (b, c.fade(self.x0, self.t)));
+    /// The job's state and model time (what a correction is planned from).
+    pub fn origin(&self) -> (Vec2, f64) {
+        (self.x0, self.t)
+    }
+
+    /// Plans in the forecast with `correction` (if given).
+    pub fn corrected(mut self, correction: Option<Correction>) -> Self {
+        self.correction = correction;
         self
     }
 
     /// Solves (the only expensive call of the guidance).
     pub fn run(mut self, clock: &dyn Clock) -> Solved {
-        let plan = match self.correction {
-            Some((bias, fade)) => {
+        let bias = self
+            .correction
+            .as_ref()
+            .map(|c| c.offset(&self.flow, self.x0, self.t));
+        let plan = match self.correction.take() {
+            Some(correction) => {
                 let model = Corrected {
                     forecast: &self.flow,
-                    bias,
-                    fade,
+                    correction,
                 };
                 self.ctl.plan(&model, self.x0, self.t, clock)
             }
@@ -77,7 +84,7 @@ impl<F: FlowField> SolveJob<F> {
             plan,
             planned_at_ms: self.planned_at_ms,
             goal: self.goal,
-            bias: self.correction.map(|(b, _)| b),
+            bias,
         }
     }
 }

@@ -84,23 +84,14 @@ pub struct EddyField {
     modes: Vec<Mode>,
 }
 
-/// A standard normal pair by Box-Muller.
-fn normal_pair(g: &mut SplitMix64) -> (f64, f64) {
-    let u1 = 1.0 - g.next_f64(); // (0, 1]
-    let u2 = g.next_f64();
-    let r = (-2.0 * u1.ln()).sqrt();
-    let (s, c) = (2.0 * std::f64::consts::PI * u2).sin_cos();
-    (r * c, r * s)
-}
-
 impl EddyField {
     /// Draws the field of validated settings `s`.
     pub fn new(s: &EddySettings) -> Self {
         let mut g = SplitMix64(s.seed);
         let modes: Vec<Mode> = (0..s.modes)
             .map(|_| {
-                let (kx, ky) = normal_pair(&mut g);
-                let (w, _) = normal_pair(&mut g);
+                let (kx, ky) = g.normal_pair();
+                let (w, _) = g.normal_pair();
                 let phi = 2.0 * std::f64::consts::PI * g.next_f64();
                 Mode {
                     k: [kx / s.length, ky / s.length],

@@ -1,0 +1,124 @@
+//! A forecast wrong the way real forecasts are: late, with the recommended correction (`on`)
+//! finding the lag and planning nearly as well as with the truth; with no error, `on` plans as
+//! the uncorrected MPC does; noisy, sparse fixes are seeded and deterministic.
+
+use flowguide_config::Config;
+use flowguide_core::estimate::{Candidate, CorrectionMode};
+use flowguide_core::flow::{Perturbation, Perturbed};
+use flowguide_core::mpc::NoClock;
+use flowguide_core::sensing::SensingSettings;
+use flowguide_core::sim::{simulate, simulate_in, Run};
+
+/// The truth runs this far ahead of the forecast (model time; a tenth of the gyre's period).
+const LAG: f64 = 1.0;
+/// How close the fitted shift must come to the lag (model time).
+const SHIFT_TOL: f64 = 0.05;
+/// `on` against the perfect forecast's J at that lag: within this ratio.
+const RATIO_TOL: f64 = 1.05;
+/// With no forecast error, `on`'s J against `off`'s: relative difference at most.
+const NO_ERROR_TOL: f64 = 1e-3;
+
+/// The seed's case at T_H = 4, R/Q = 3.
+fn config(mode: CorrectionMode) -> Config {
+    let mut cfg = Config::default();
+    cfg.mpc.r_over_q = 3.0;
+    cfg.mpc.correction.mode = mode;
+    cfg.validate().unwrap();
+    cfg
+}
+
+fn lagged(mode: CorrectionMode, lag: f64) -> Run {
+    let cfg = config(mode);
+    let flow = cfg.flow.model().unwrap().clone();
+    let truth = Perturbed::new(
+        flow.clone(),
+        &Perturbation {
+            time_shift: lag,
+            ..Perturbation::default()
+        },
+    );
+    simulate_in(
+        &flow,
+        Some(&truth),
+        &cfg.mpc,
+        &cfg.scenario,
+        &NoClock,
+        false,
+        &mut |_, _| {},
+    )
+}
+
+#[test]
+fn a_late_forecast_is_found_and_planned_through() {
+    let on = lagged(CorrectionMode::On, LAG);
+    let off = lagged(CorrectionMode::Off, LAG);
+    let cfg = config(CorrectionMode::Off);
+    let truth = Perturbed::new(
+        cfg.flow.model().unwrap().clone(),
+        &Perturbation {
+            time_shift: LAG,
+            ..Perturbation::default()
+        },
+    );
+    let perfect = simulate(&truth, &cfg.mpc, &cfg.scenario, &NoClock, false, &mut |_, _| {});
+    let report = on.summary.correction.expect("correction is on");
+    assert_eq!(report.selected, Some(Candidate::Phase), "{report:?}");
+    let shift = report.shift.unwrap();
+    assert!((shift - LAG).abs() < SHIFT_TOL, "fitted shift {shift}");
+    let (j_on, j_off, j_perfect) = (
+        on.summary.j_total,
+        off.summary.j_total,
+        perfect.summary.j_total,
+    );
+    assert!(
+        j_on < RATIO_TOL * j_perfect && j_on < j_off,
+        "J on {j_on}, off {j_off}, perfect {j_perfect}"
+    );
+}
+
+#[test]
+fn with_no_error_on_plans_as_off() {
+    let on = lagged(CorrectionMode::On, 0.0).summary;
+    let off = lagged(CorrectionMode::Off, 0.0).summary;
+    let rel = (on.j_total - off.j_total).abs() / off.j_total;
+    assert!(rel < NO_ERROR_TOL, "J on {}, off {}", on.j_total, off.j_total);
+}
+
+/// Noisy fixes every 10 steps: the same seed gives the same run bitwise, another seed another
+/// run; the controller planned from dead reckoning between fixes.
+#[test]
+fn noisy_sparse_fixes_are_seeded() {
+    let run = |seed: u64| {
+        let mut cfg = config(CorrectionMode::On);
+        cfg.scenario.duration = 10.0;
+        cfg.scenario.sensing = SensingSettings {
+            noise: 0.01,
+            fix_every: 10,
+            seed,
+        };
+        cfg.mpc.correction.kalman.fix_noise = 0.01;
+        cfg.validate().unwrap();
+        let flow = cfg.flow.model().unwrap().clone();
+        let truth = Perturbed::new(
+            flow.clone(),
+            &Perturbation {
+                time_shift: LAG,
+                ..Perturbation::default()
+            },
+        );
+        simulate_in(
+            &flow,
+            Some(&truth),
+            &cfg.mpc,
+            &cfg.scenario,
+            &NoClock,
+            false,
+            &mut |_, _| {},
+        )
+    };
+    let (a, b, c) = (run(4), run(4), run(5));
+    assert_eq!(a.records, b.records);
+    assert_ne!(a.records, c.records);
+    // 100 steps, a fix every 10: the first anchors, nine are learned from.
+    assert_eq!(a.summary.correction.unwrap().accepted, 9);
+}
