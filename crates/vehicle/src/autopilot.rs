@@ -44,6 +44,7 @@ use crate::event::Event;
 use crate::modes::Mode;
 use crate::outbox::{Dest, LinkSet, Out};
 use crate::params::{self, Id};
+use crate::sensing::FIX_MESSAGES;
 use crate::state::{SetpointOutcome, VehicleState};
 use crate::streams::{groups_of_stream, LinkStreams};
 use crate::telemetry::{self, Extras};
@@ -206,6 +207,12 @@ impl<F: FlowField> Autopilot<F> {
         self.announce(events, &mut out);
         self.guided_enable_target(&mut out);
         let tau = self.v.boat.tau_us;
+        if self.v.gps.advance(tau) && self.v.gps.intermittent() {
+            // A glider's fix goes out when it is taken ([`crate::sensing`]).
+            for s in &mut self.streams {
+                s.due_now(&FIX_MESSAGES, tau);
+            }
+        }
         let mut due: Vec<(u32, LinkSet)> = Vec::new();
         for (link, s) in self.streams.iter_mut().enumerate() {
             for id in s.take_due(tau) {
@@ -218,6 +225,9 @@ impl<F: FlowField> Autopilot<F> {
                     }
                 }
             }
+        }
+        if due.iter().any(|(id, _)| FIX_MESSAGES.contains(id)) {
+            self.v.gps.note_sent();
         }
         let x = self.extras();
         for (id, set) in due {

@@ -11,6 +11,8 @@ use flowguide_core::flow::Vec2;
 use flowguide_core::frames::ModelFrame;
 use flowguide_core::validate::{check_min, invalid, InvalidField};
 
+use crate::sensing::SensingSettings;
+
 /// Everything the vehicle runs on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VehicleConfig {
@@ -58,6 +60,9 @@ pub struct VehicleSettings {
     /// Where `flowguide-sitl` keeps the mission across restarts (a `sysN` directory per
     /// vehicle when it runs several). Default `flowguide-sitl-state`.
     pub state_dir: String,
+    /// The position fixes its reports carry (`[vehicle.sensing]`, [`crate::sensing`]).
+    /// Default: exact, in every report.
+    pub sensing: SensingSettings,
 }
 
 /// AUTO's behaviour after the last mission item (ArduPilot's MIS_DONE_BEHAVE 0 and 1).
@@ -84,6 +89,7 @@ impl Default for VehicleSettings {
             mission_done: MissionDone::Hold,
             antenna_height_m: 1.0,
             state_dir: "flowguide-sitl-state".into(),
+            sensing: SensingSettings::default(),
         }
     }
 }
@@ -127,6 +133,6 @@ impl VehicleSettings {
         if self.state_dir.is_empty() {
             return Err(invalid("vehicle.state_dir", "must not be empty"));
         }
-        Ok(())
+        self.sensing.validate()
     }
 }

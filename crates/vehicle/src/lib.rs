@@ -17,6 +17,7 @@
 //! | [`streams`] | per-link telemetry rates (SRn_ groups, SET_MESSAGE_INTERVAL) |
 //! | [`event`] | what happens in flight that every link hears of |
 //! | [`state`] | the vehicle without its MAVLink: mode, arming, mission, targets; one physics step |
+//! | [`sensing`] | the position fixes the reports carry: noise, and gaps between fixes (pure) |
 //! | [`telemetry`] | what each message holds |
 //! | [`commands`] | COMMAND_LONG / COMMAND_INT |
 //! | [`outbox`] | where outgoing messages go (a link, several, all) |
@@ -42,6 +43,7 @@ pub mod outbox;
 pub mod params;
 pub mod physics;
 pub mod runner;
+pub mod sensing;
 pub mod state;
 pub mod store;
 pub mod streams;

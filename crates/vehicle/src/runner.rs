@@ -72,6 +72,8 @@ pub struct VehicleReport {
     pub slipped_s: f64,
     /// What the injected faults did.
     pub faults: FaultCounts,
+    /// Position fixes sent (each in the position messages of its step, [`crate::sensing`]).
+    pub fixes_sent: u64,
 }
 
 /// The links a vehicle talks on.
@@ -443,6 +445,7 @@ pub async fn run<F: FlowField + Sync + Clone>(
     report.max_setpoint_lag_s = node.ap.lag.max_s;
     report.late_setpoints = node.ap.lag.late;
     report.faults = node.faults.as_ref().map(|f| f.counts).unwrap_or_default();
+    report.fixes_sent = node.ap.v.gps.sent;
     tracing::info!(report = ?report, "vehicle stopped");
     Ok(report)
 }

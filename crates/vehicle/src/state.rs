@@ -23,6 +23,7 @@ use crate::modes::Mode;
 use crate::nav::{bearing_deg, crosstrack, distance, Steer};
 use crate::params::Params;
 use crate::physics::Boat;
+use crate::sensing::Gps;
 
 /// What happened to an offered velocity setpoint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,6 +83,8 @@ pub struct VehicleState {
     /// The steering of the last step.
     pub steer: Steer,
     pub setpoints: SetpointCounts,
+    /// The position fixes its reports carry.
+    pub gps: Gps,
     events: Vec<Event>,
 }
 
@@ -117,6 +120,7 @@ impl VehicleState {
             domain,
             steer: Steer::Idle,
             setpoints: SetpointCounts::default(),
+            gps: Gps::new(&s.sensing),
             events: Vec::new(),
             boat,
         }

@@ -22,7 +22,8 @@
 //! message's on the link it came in on (µs; -1 off, 0 back to its default, below 1 ms is 1 ms,
 //! above 60 s is 60 s). Intervals are vehicle time. A message falls due on exact multiples of
 //! its interval (a 5 Hz report on every 0.2 s of vehicle time); at boot everything is due
-//! at once.
+//! at once. With intermittent position fixes ([`crate::sensing`]) the messages carrying a fix
+//! are also due at each fix, on every link where they are not off.
 
 use std::collections::BTreeMap;
 
@@ -217,6 +218,16 @@ impl LinkStreams {
         true
     }
 
+    /// Makes those of `ids` this link streams (not off) due at `tau_us` (a position fix that
+    /// goes out when it is taken, [`crate::sensing`]); their schedule goes on after.
+    pub fn due_now(&mut self, ids: &[u32], tau_us: u64) {
+        for &id in ids {
+            if self.interval_us(id).is_some() {
+                self.next_due_us.insert(id, tau_us);
+            }
+        }
+    }
+
     /// The messages due at `tau_us`, each rescheduled to the next multiple of its interval.
     pub fn take_due(&mut self, tau_us: u64) -> Vec<u32> {
         let due: Vec<u32> = self
@@ -282,5 +293,17 @@ mod tests {
         assert!(l.take_due(450_000).contains(&32));
         assert!(!l.take_due(599_999).contains(&32));
         assert!(l.take_due(600_000).contains(&32));
+    }
+
+    #[test]
+    fn a_message_made_due_goes_now_then_keeps_its_schedule_unless_off() {
+        let mut l = table();
+        l.take_due(0);
+        assert!(l.set_interval(33, -1.0, 0));
+        l.due_now(&[24, 32, 33], 130_000);
+        let due = l.take_due(130_000);
+        assert!(due.contains(&24) && due.contains(&32), "{due:?}");
+        assert!(!due.contains(&33), "off stays off");
+        assert!(l.take_due(200_000).contains(&32), "back on its schedule");
     }
 }

@@ -9,10 +9,10 @@
 //! | 0 | HEARTBEAT | SURFACE_BOAT, ARDUPILOTMEGA, base_mode ([`crate::modes`]), custom_mode the Rover mode, system_status STANDBY in HOLD else ACTIVE |
 //! | 1 | SYS_STATUS | GPS, AHRS, gyro, accelerometer, compass, battery, motor outputs and PREARM_CHECK present, enabled and healthy; GEOFENCE healthy (no fence, none breached); the battery ([`battery`]); errors_comm = frames dropped |
 //! | 2 | SYSTEM_TIME | Unix time of boot + vehicle time; time_boot_ms |
-//! | 24 | GPS_RAW_INT | 3-D fix, 12 satellites, HDOP 1.0, position, altitude, ground speed and course |
+//! | 24 | GPS_RAW_INT | 3-D fix, 12 satellites, HDOP 1.0, position (the fix's, [`crate::sensing`]), altitude, ground speed and course; between fixes NO_FIX, no satellites, no position |
 //! | 30 | ATTITUDE | roll = pitch = 0; yaw = heading (rad, -pi..pi) |
-//! | 32 | LOCAL_POSITION_NED | position and velocity over the ground from the EKF origin |
-//! | 33 | GLOBAL_POSITION_INT | lat, lon, alt AMSL (mm), relative_alt to home, velocity, heading |
+//! | 32 | LOCAL_POSITION_NED | position (the fix's) and velocity over the ground from the EKF origin; not sent between fixes |
+//! | 33 | GLOBAL_POSITION_INT | lat, lon (the fix's), alt AMSL (mm), relative_alt to home, velocity, heading; not sent between fixes |
 //! | 42 | MISSION_CURRENT | seq, total (home excluded), mission_state, mission_mode (1 in AUTO), mission_id = the plan id |
 //! | 49 | GPS_GLOBAL_ORIGIN | the EKF origin |
 //! | 62 | NAV_CONTROLLER_OUTPUT | bearings, distance to the point, cross-track error (autopilot modes with a point) |
@@ -24,7 +24,7 @@
 //! | 193 | EKF_STATUS_REPORT | flags 0x33F (attitude, velocity, absolute and relative position, predicted), small variances |
 //! | 242 | HOME_POSITION | home, and home from the EKF origin in NED m |
 //! | 245 | EXTENDED_SYS_STATE | vtol and landed state UNDEFINED (as Rover) |
-//! | 251 | NAMED_VALUE_FLOAT | ENERGY (`sum |u|^2 dt`, model units), FLOW_N / FLOW_E (the true current here, m/s), SP_LAG (s) |
+//! | 251 | NAMED_VALUE_FLOAT | ENERGY (`sum |u|^2 dt`, model units), FLOW_N / FLOW_E (the true current here, m/s), SP_LAG (s); with inexact fixes also TRUE_N / TRUE_E (the true position, LOCAL_NED m) and TRUE_VN / TRUE_VE (the true velocity over the ground, m/s), for scoring |
 
 use flowguide_core::flow::FlowField;
 use flowguide_core::frames::{deg_e7, Ned};
@@ -111,7 +111,6 @@ pub fn messages<F: FlowField + ?Sized>(
     let tau_us = v.boat.tau_us;
     let ms = (tau_us / 1000) as u32;
     let ned = v.boat.ned();
-    let (lat, lon) = f.ned_to_global(ned);
     let alt_mm = (v.alt_amsl_m * 1e3).round() as i32;
     let ground = || v.boat.ground_velocity(flow);
     let msg = match id {
@@ -145,6 +144,20 @@ pub fn messages<F: FlowField + ?Sized>(
             time_boot_ms: ms,
         }),
         24 => {
+            let Some(fix) = v.gps.fix(ned) else {
+                // Under water: no fix, no position (as a receiver without one reports).
+                return vec![MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
+                    time_usec: tau_us,
+                    fix_type: GpsFixType::GPS_FIX_TYPE_NO_FIX,
+                    eph: u16::MAX,
+                    epv: u16::MAX,
+                    vel: u16::MAX,
+                    cog: u16::MAX,
+                    satellites_visible: 0,
+                    ..Default::default()
+                })];
+            };
+            let (lat, lon) = f.ned_to_global(fix);
             let g = ground();
             let speed = g.north.hypot(g.east);
             MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
@@ -159,7 +172,7 @@ pub fn messages<F: FlowField + ?Sized>(
                 cog: (heading_deg(g) * 100.0).round() as u16 % 36000,
                 satellites_visible: 12,
                 alt_ellipsoid: alt_mm,
-                h_acc: 300,
+                h_acc: v.gps.h_acc_mm().unwrap_or(300),
                 v_acc: 500,
                 vel_acc: 100,
                 hdg_acc: 0,
@@ -180,11 +193,14 @@ pub fn messages<F: FlowField + ?Sized>(
             })
         }
         32 => {
+            let Some(fix) = v.gps.fix(ned) else {
+                return Vec::new();
+            };
             let g = ground();
             MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
                 time_boot_ms: ms,
-                x: ned.north as f32,
-                y: ned.east as f32,
+                x: fix.north as f32,
+                y: fix.east as f32,
                 z: 0.0,
                 vx: g.north as f32,
                 vy: g.east as f32,
@@ -192,6 +208,10 @@ pub fn messages<F: FlowField + ?Sized>(
             })
         }
         33 => {
+            let Some(fix) = v.gps.fix(ned) else {
+                return Vec::new();
+            };
+            let (lat, lon) = f.ned_to_global(fix);
             let g = ground();
             let home_alt_mm = alt_mm; // the boat floats at home's altitude
             MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
@@ -328,12 +348,23 @@ pub fn messages<F: FlowField + ?Sized>(
         }),
         251 => {
             let w = f.model_velocity_to_ned(v.boat.flow(flow));
-            return vec![
+            let mut out = vec![
                 named_value(ms, "ENERGY", v.boat.energy),
                 named_value(ms, "FLOW_N", w.north),
                 named_value(ms, "FLOW_E", w.east),
                 named_value(ms, "SP_LAG", x.sp_lag_s),
             ];
+            if !v.gps.exact() {
+                // The simulator's truth, which the position reports no longer carry.
+                let g = ground();
+                out.extend([
+                    named_value(ms, "TRUE_N", ned.north),
+                    named_value(ms, "TRUE_E", ned.east),
+                    named_value(ms, "TRUE_VN", g.north),
+                    named_value(ms, "TRUE_VE", g.east),
+                ]);
+            }
+            return out;
         }
         _ => return Vec::new(),
     };
