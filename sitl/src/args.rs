@@ -1,4 +1,5 @@
-//! What the two binaries parse alike: the run config with a speedup override, and GCS links.
+//! What the two binaries parse alike: the run config with a speedup and sensing overrides, GCS
+//! links and link faults.
 
 use std::path::Path;
 
@@ -10,14 +11,50 @@ use flowguide_vehicle::faults::FaultSettings;
 /// Where the vehicle serves a ground station when no `--gcs` is given (as ArduPilot SITL).
 pub const DEFAULT_GCS: &str = "udpout:127.0.0.1:14550";
 
-/// The validated config at `path` (or the defaults) with `speedup` applied.
-pub fn config(path: Option<&Path>, speedup: Option<f64>) -> Result<Config, ConfigError> {
+/// The validated config at `path` (or the defaults) with `speedup` and `sensing` applied.
+pub fn config(
+    path: Option<&Path>,
+    speedup: Option<f64>,
+    sensing: &SensingArgs,
+) -> Result<Config, ConfigError> {
     let mut cfg = load_config(path)?;
     if let Some(s) = speedup {
         cfg.vehicle.speedup = s;
     }
+    sensing.apply(&mut cfg);
     cfg.validate()?;
     Ok(cfg)
+}
+
+/// The vehicle's position fixes (overrides of `[vehicle.sensing]`, see
+/// [`flowguide_vehicle::sensing`]); times are vehicle seconds.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct SensingArgs {
+    /// Standard deviation of a position fix per horizontal axis (m; `vehicle.sensing.noise_m`).
+    #[arg(long = "fix-noise-m")]
+    pub noise_m: Option<f64>,
+    /// Vehicle seconds between position fixes, 0 = every report (`vehicle.sensing.fix_interval_s`).
+    #[arg(long = "fix-interval-s")]
+    pub fix_interval_s: Option<f64>,
+    /// Seed of the fixes' noise (`vehicle.sensing.seed`).
+    #[arg(long = "fix-seed")]
+    pub seed: Option<u64>,
+}
+
+impl SensingArgs {
+    /// Writes the overrides given into `cfg` (validated with the rest of it).
+    pub fn apply(&self, cfg: &mut Config) {
+        let s = &mut cfg.vehicle.sensing;
+        if let Some(v) = self.noise_m {
+            s.noise_m = v;
+        }
+        if let Some(v) = self.fix_interval_s {
+            s.fix_interval_s = v;
+        }
+        if let Some(v) = self.seed {
+            s.seed = v;
+        }
+    }
 }
 
 /// The `--gcs` endpoints, or [`DEFAULT_GCS`] if none.

@@ -46,6 +46,8 @@ struct Args {
     state_dir: Option<PathBuf>,
     #[command(flatten)]
     faults: args::FaultArgs,
+    #[command(flatten)]
+    sensing: args::SensingArgs,
 }
 
 /// `e` with its port moved up by `k`.
@@ -73,7 +75,7 @@ fn main() {
 
 fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
     let input = |e: String| (2, anyhow::anyhow!(e));
-    let cfg = args::config(args.config.as_deref(), args.speedup)
+    let cfg = args::config(args.config.as_deref(), args.speedup, &args.sensing)
         .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?;
     let forecast = cfg
         .clone()

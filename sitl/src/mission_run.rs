@@ -386,7 +386,8 @@ fn arrivals(
 }
 
 /// Scores a run from the vehicle's tlog: the tick states `x_m` (LOCAL_POSITION_NED at the
-/// vehicle times `tau_0 + m dt T_s`), the thrust `u_m`, the goal in force (the pilot's
+/// vehicle times `tau_0 + m dt T_s`; with inexact fixes, `[vehicle.sensing]`, the vehicle's
+/// true position and velocity from its TRUE_N / TRUE_E / TRUE_VN / TRUE_VE values), the thrust `u_m`, the goal in force (the pilot's
 /// MISSION_CURRENT as the vehicle saw it), and each step's energy from the vehicle's own ENERGY
 /// integral (its increment over the step), summed by [`metrics`] as `flowguide simulate` sums
 /// its own. With the guidance, `tau_0` is the report the first setpoint was planned from and
@@ -420,26 +421,52 @@ pub fn score(
     let mut current = 0usize;
     let mut last_ms = 0u32;
     let (mut arm_acked, mut armed_ms) = (false, None);
+    // With inexact fixes the position reports are what the guidance saw, not where the
+    // vehicle was: the track is the vehicle's TRUE_* values.
+    let from_truth = !cfg.vehicle.sensing.exact();
+    let mut true_state: BTreeMap<u32, [f64; 4]> = BTreeMap::new();
     for (_, f) in frames {
         let vehicle = f.sys() == node::SYS && f.comp() == node::COMP;
-        match &f.msg {
-            MavMessage::LOCAL_POSITION_NED(p) if vehicle => {
-                let n = Ned {
-                    north: p.x as f64,
-                    east: p.y as f64,
+        // A state of the track: (ms, position NED m, velocity over the ground NED m/s).
+        let state = match &f.msg {
+            MavMessage::LOCAL_POSITION_NED(p) if vehicle && !from_truth => Some((
+                p.time_boot_ms,
+                [p.x as f64, p.y as f64, p.vx as f64, p.vy as f64],
+            )),
+            MavMessage::NAMED_VALUE_FLOAT(v) if vehicle && from_truth => {
+                let slot = match text_of(&v.name[..]).as_str() {
+                    "TRUE_N" => Some(0),
+                    "TRUE_E" => Some(1),
+                    "TRUE_VN" => Some(2),
+                    "TRUE_VE" => Some(3),
+                    _ => None,
                 };
-                pos.insert(p.time_boot_ms, fr.ned_to_model(n));
-                let v = Ned {
-                    north: p.vx as f64,
-                    east: p.vy as f64,
-                };
-                vel.insert(p.time_boot_ms, fr.ned_velocity_to_model(v));
-                goal_at.insert(p.time_boot_ms, current);
-                last_ms = p.time_boot_ms;
-                if arm_acked && armed_ms.is_none() {
-                    armed_ms = Some(p.time_boot_ms);
-                }
+                slot.and_then(|k| {
+                    let s = true_state
+                        .entry(v.time_boot_ms)
+                        .or_insert([f64::NAN; 4]);
+                    s[k] = v.value as f64;
+                    s.iter().all(|x| !x.is_nan()).then_some((v.time_boot_ms, *s))
+                })
             }
+            _ => None,
+        };
+        if let Some((ms, [n, e, vn, ve])) = state {
+            pos.insert(ms, fr.ned_to_model(Ned { north: n, east: e }));
+            vel.insert(
+                ms,
+                fr.ned_velocity_to_model(Ned {
+                    north: vn,
+                    east: ve,
+                }),
+            );
+            goal_at.insert(ms, current);
+            last_ms = ms;
+            if arm_acked && armed_ms.is_none() {
+                armed_ms = Some(ms);
+            }
+        }
+        match &f.msg {
             MavMessage::COMMAND_ACK(a)
                 if vehicle
                     && a.command == MavCmd::MAV_CMD_COMPONENT_ARM_DISARM
@@ -596,6 +623,21 @@ pub fn score(
     ))
 }
 
+/// The vehicle time (ms) a frame tells: LOCAL_POSITION_NED's, or with inexact fixes (when
+/// position reports are sparse) the TRUE_VE value's that goes with every named-value report.
+fn vehicle_ms(f: &Frame) -> Option<u32> {
+    if f.comp() != node::COMP {
+        return None;
+    }
+    match &f.msg {
+        MavMessage::LOCAL_POSITION_NED(p) => Some(p.time_boot_ms),
+        MavMessage::NAMED_VALUE_FLOAT(v) if text_of(&v.name[..]) == "TRUE_VE" => {
+            Some(v.time_boot_ms)
+        }
+        _ => None,
+    }
+}
+
 struct Gcs {
     link: std::sync::Arc<UdpLink>,
     rx: mpsc::Receiver<Frame>,
@@ -631,10 +673,11 @@ impl Gcs {
                     state: c.mission_state as u8,
                 })
             }
-            MavMessage::LOCAL_POSITION_NED(p) if f.comp() == node::COMP => {
-                self.tau_s = p.time_boot_ms as f64 * 1e-3;
+            _ => {
+                if let Some(ms) = vehicle_ms(f) {
+                    self.tau_s = ms as f64 * 1e-3;
+                }
             }
-            _ => {}
         }
     }
 
@@ -1084,15 +1127,10 @@ async fn fly(
                 last_msg = format!("goal {:.1} m", v.value);
             }
         }
-        match &f.msg {
-            MavMessage::LOCAL_POSITION_NED(p) if f.comp() == node::COMP => {
-                let tau = p.time_boot_ms as f64 * 1e-3;
-                bar.set_position((tau - start_s).clamp(0.0, span_s) as u64);
-                bar.set_message(last_msg.clone());
-                (tau >= end_s).then_some(())
-            }
-            _ => None,
-        }
+        let tau = vehicle_ms(f)? as f64 * 1e-3;
+        bar.set_position((tau - start_s).clamp(0.0, span_s) as u64);
+        bar.set_message(last_msg.clone());
+        (tau >= end_s).then_some(())
     })
     .await?;
     bar.finish_and_clear();

@@ -157,7 +157,13 @@ impl<F: FlowField + Clone> Guidance<F> {
         })
     }
 
-    /// Protocol timeouts and the heartbeat watch: call a few times a second with the wall time.
+    /// The wall period (s) to call [`Guidance::on_timer`] at ([`Pace::timer_period_s`]).
+    pub fn timer_period_s(&self) -> f64 {
+        self.pace.timer_period_s()
+    }
+
+    /// Protocol timeouts and the heartbeat watch: call a few times a second with the wall time
+    /// (every [`Guidance::timer_period_s`]).
     pub fn on_timer(&mut self, now: f64) -> Vec<Effect<F>> {
         let mut out = Vec::new();
         if let Some(m) = self.health.on_timer(now, &mut self.stats) {

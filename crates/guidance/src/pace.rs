@@ -16,6 +16,11 @@
 //! **A step without its report.** A step is planned from a prediction when the estimated
 //! clock is past its due time by [`LATE_PERIODS`] report periods *and* no report has come for
 //! [`LATE_WALL_S`] wall seconds (so a busy host that has reports queued does not predict).
+//! When the reports are *sparse* by nature (the last two came more than [`LATE_PERIODS`]
+//! report periods apart, as the fixes of a glider that surfaces every few steps), queued
+//! reports cannot explain the gap and the wall wait is at most those report periods of
+//! vehicle time, `min(LATE_WALL_S, LATE_PERIODS / (report_hz r))`: at a speedup of 100,
+//! 0.3 wall s would be 30 vehicle s, four MPC steps of the default frames.
 //! The state is predicted from the *anchor* (the last report, or the last prediction a plan
 //! was made from) with the setpoint in force, in the forecast plus the correction's estimate,
 //! integrated by the core's one step (`mpc.model_substeps`): `x(tau) = Phi(x_a, u, t_a,
@@ -27,8 +32,11 @@
 //!
 //! **Limits.** Predictions run at most `guidance.predict_max_s` vehicle seconds past the last
 //! report; after that the guidance stops the thrust (a zero setpoint) and says so, until a
-//! report comes. Nothing is predicted while the vehicle's heartbeat is lost. Between reports
-//! the setpoint in force is re-sent every [`RESEND_S`] vehicle seconds.
+//! report comes. With fixes every `F` vehicle seconds `predict_max_s` must exceed `F` (else the
+//! thrust stops before every fix); above `2 F` one lost fix report does not stop it either.
+//! Nothing is predicted while the vehicle's heartbeat is lost. Between reports the setpoint in
+//! force is re-sent every [`RESEND_S`] vehicle seconds; the runner's timer ticks every
+//! [`Pace::timer_period_s`] wall seconds so that it can, whatever the speedup.
 
 use std::collections::VecDeque;
 
@@ -45,6 +53,12 @@ pub const LATE_PERIODS: f64 = 2.0;
 pub const LATE_WALL_S: f64 = 0.3;
 /// Vehicle seconds between re-sends of the setpoint in force when no report carries one.
 pub const RESEND_S: f64 = 1.0;
+/// Longest wall period of the runner's timer (s).
+pub const TIMER_MAX_S: f64 = 0.1;
+/// Shortest wall period of the runner's timer (s).
+pub const TIMER_MIN_S: f64 = 0.005;
+/// Timer ticks per [`RESEND_S`] of vehicle time (within the bounds above).
+pub const TICKS_PER_RESEND: f64 = 4.0;
 
 /// A state the guidance knows or predicted, at vehicle time `tau` (s); `pos` is model.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,6 +74,8 @@ pub struct Pace {
     samples: VecDeque<(f64, f64)>,
     /// The last report: vehicle s, wall s.
     last_report: Option<(f64, f64)>,
+    /// Vehicle seconds between the last two reports.
+    last_gap_s: Option<f64>,
     anchor: Option<Anchor>,
     /// Vehicle s the setpoint was last sent.
     last_sent_tau: f64,
@@ -95,6 +111,7 @@ impl Pace {
         {
             self.samples.pop_front();
         }
+        self.last_gap_s = self.last_report.map(|(t, _)| tau - t);
         self.last_report = Some((tau, now));
         if pos.iter().all(|v| v.is_finite()) {
             self.anchor = Some(Anchor { pos, tau });
@@ -129,6 +146,16 @@ impl Pace {
         Some(tau + self.rate()? * (now - w).max(0.0))
     }
 
+    /// The wall period (s) the runner's timer should tick at: [`TICKS_PER_RESEND`] ticks per
+    /// [`RESEND_S`] of vehicle time at the clock's rate, within [`TIMER_MIN_S`],
+    /// [`TIMER_MAX_S`] (the longest until the rate is known).
+    pub fn timer_period_s(&self) -> f64 {
+        match self.rate() {
+            Some(r) => (RESEND_S / (TICKS_PER_RESEND * r)).clamp(TIMER_MIN_S, TIMER_MAX_S),
+            None => TIMER_MAX_S,
+        }
+    }
+
     /// What to do at wall time `now`, streaming, with the next step due at vehicle time
     /// `due` (if the schedule has one and is free to solve), reports asked at `report_hz`,
     /// and predictions allowed `predict_max_s` past the last report.
@@ -149,8 +176,12 @@ impl Pace {
             }
             return Tick::Stop { tau };
         }
-        let late = due.is_some_and(|d| tau >= d + LATE_PERIODS / report_hz)
-            && now - report_wall >= LATE_WALL_S;
+        let late_s = LATE_PERIODS / report_hz;
+        let wall_wait = match (self.last_gap_s, self.rate()) {
+            (Some(gap), Some(r)) if gap > late_s => LATE_WALL_S.min(late_s / r),
+            _ => LATE_WALL_S,
+        };
+        let late = due.is_some_and(|d| tau >= d + late_s) && now - report_wall >= wall_wait;
         match self.anchor {
             Some(anchor) if late && !self.stopped => Tick::Predict { tau, anchor },
             _ if !self.stopped && tau - self.last_sent_tau >= RESEND_S => Tick::Resend { tau },
@@ -214,6 +245,26 @@ mod tests {
             p.on_timer(8.3, None, 5.0, 60.0),
             Tick::Resend { .. }
         ));
+    }
+
+    #[test]
+    fn sparse_reports_are_predicted_over_within_report_periods_and_the_timer_follows_the_speedup(
+    ) {
+        let mut p = Pace::default();
+        assert_eq!(p.timer_period_s(), TIMER_MAX_S, "rate unknown");
+        // Fixes every 80 vehicle s at speedup 100 (0.8 wall s apart).
+        for k in 0..4 {
+            let tau = 80.0 * k as f64;
+            p.on_report([0.5, 0.5], tau, tau / 100.0);
+        }
+        assert_eq!(p.timer_period_s(), TIMER_MIN_S.max(1.0 / (4.0 * 100.0)));
+        p.sent(240.0);
+        // Due at 248 s; 0.4 s late at 248.4 s, 0.0084 wall s after the fix: past the sparse
+        // wait (0.4 / 100 = 0.004 wall s), far inside LATE_WALL_S.
+        match p.on_timer(2.4841, Some(248.0), 5.0, 180.0) {
+            Tick::Predict { anchor, .. } => assert_eq!(anchor.tau, 240.0),
+            t => panic!("{t:?}"),
+        }
     }
 
     #[test]

@@ -155,7 +155,9 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
     let mut stats = DecodeStats::default();
     let mut buf = vec![0u8; 65_536];
     let mut beat = tokio::time::interval(Duration::from_secs(1));
-    let mut timer = tokio::time::interval(Duration::from_millis(100));
+    // Re-armed after each tick at the pace's period ([`crate::pace`]).
+    let timer = tokio::time::sleep(Duration::ZERO);
+    tokio::pin!(timer);
     let link_err = |source| NodeError::Link {
         endpoint: link.endpoint.to_string(),
         source,
@@ -182,7 +184,11 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
                     }
                 }
             }
-            _ = timer.tick() => effects = g.on_timer(clock.now_s()),
+            _ = &mut timer => {
+                effects = g.on_timer(clock.now_s());
+                let period = Duration::from_secs_f64(g.timer_period_s());
+                timer.as_mut().reset(tokio::time::Instant::now() + period);
+            }
             Some(done) = solved_rx.recv() => effects = g.on_solved(done),
             r = link.recv(&mut buf) => {
                 let n = r.map_err(link_err)?;

@@ -38,6 +38,8 @@ struct Args {
     no_progress: bool,
     #[command(flatten)]
     faults: args::FaultArgs,
+    #[command(flatten)]
+    sensing: args::SensingArgs,
 }
 
 fn main() {
@@ -50,7 +52,7 @@ fn main() {
 
 fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
     let input = |e: String| (2, anyhow::anyhow!(e));
-    let cfg = args::config(args.config.as_deref(), args.speedup)
+    let cfg = args::config(args.config.as_deref(), args.speedup, &args.sensing)
         .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?;
     let text = std::fs::read_to_string(&args.mission).map_err(|e| {
         (
@@ -129,6 +131,17 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
         s.vehicle.setpoint_timeouts,
         s.vehicle.frames_dropped
     );
+    if !cfg.vehicle.sensing.exact() {
+        let g = &cfg.vehicle.sensing;
+        println!(
+            "position fixes: {} sent (noise {} m per axis, one every {} s; 0 = every report); {} predicted steps, {} stops without a report",
+            s.vehicle.fixes_sent,
+            g.noise_m,
+            g.fix_interval_s,
+            s.guidance.predicted_steps,
+            s.guidance.report_stops
+        );
+    }
     for (seq, tau) in &s.reached {
         println!("reached item {seq} at vehicle time {tau:.1} s");
     }
