@@ -16,11 +16,11 @@
 //! **A step without its report.** A step is planned from a prediction when the estimated
 //! clock is past its due time by [`LATE_PERIODS`] report periods *and* no report has come for
 //! [`LATE_WALL_S`] wall seconds (so a busy host that has reports queued does not predict).
-//! When the reports are *sparse* by nature (the last two came more than [`LATE_PERIODS`]
-//! report periods apart, as the fixes of a glider that surfaces every few steps), queued
-//! reports cannot explain the gap and the wall wait is at most those report periods of
-//! vehicle time, `min(LATE_WALL_S, LATE_PERIODS / (report_hz r))`: at a speedup of 100,
-//! 0.3 wall s would be 30 vehicle s, four MPC steps of the default frames.
+//! When the reports are *sparse* by nature (the last two came more than an MPC step apart,
+//! as the fixes of a glider that surfaces every few steps), queued reports cannot explain the
+//! gap and the wall wait is at most those report periods of vehicle time,
+//! `min(LATE_WALL_S, LATE_PERIODS / (report_hz r))`: at a speedup of 100, 0.3 wall s would be
+//! 30 vehicle s, four MPC steps of the default frames.
 //! The state is predicted from the *anchor* (the last report, or the last prediction a plan
 //! was made from) with the setpoint in force, in the forecast plus the correction's estimate,
 //! integrated by the core's one step (`mpc.model_substeps`): `x(tau) = Phi(x_a, u, t_a,
@@ -158,13 +158,15 @@ impl Pace {
 
     /// What to do at wall time `now`, streaming, with the next step due at vehicle time
     /// `due` (if the schedule has one and is free to solve), reports asked at `report_hz`,
-    /// and predictions allowed `predict_max_s` past the last report.
+    /// predictions allowed `predict_max_s` past the last report, and MPC steps `step_s`
+    /// vehicle seconds apart (reports farther apart are sparse).
     pub fn on_timer(
         &mut self,
         now: f64,
         due: Option<f64>,
         report_hz: f64,
         predict_max_s: f64,
+        step_s: f64,
     ) -> Tick {
         let (Some(tau), Some((report_tau, report_wall))) = (self.tau_at(now), self.last_report)
         else {
@@ -178,7 +180,7 @@ impl Pace {
         }
         let late_s = LATE_PERIODS / report_hz;
         let wall_wait = match (self.last_gap_s, self.rate()) {
-            (Some(gap), Some(r)) if gap > late_s => LATE_WALL_S.min(late_s / r),
+            (Some(gap), Some(r)) if gap > step_s => LATE_WALL_S.min(late_s / r),
             _ => LATE_WALL_S,
         };
         let late = due.is_some_and(|d| tau >= d + late_s) && now - report_wall >= wall_wait;
@@ -223,12 +225,12 @@ mod tests {
         // Due at 24 s; at 5 Hz a report is 2 periods (0.4 s) late at 24.4 s. At 24.1 s it is
         // not late yet, but the setpoint is 4.1 s old: re-sent.
         assert!(matches!(
-            p.on_timer(2.41, Some(24.0), 5.0, 60.0),
+            p.on_timer(2.41, Some(24.0), 5.0, 60.0, 8.0),
             Tick::Resend { .. }
         ));
         p.sent(24.1);
-        assert_eq!(p.on_timer(2.42, Some(24.0), 5.0, 60.0), Tick::Wait);
-        match p.on_timer(2.45, Some(24.0), 5.0, 60.0) {
+        assert_eq!(p.on_timer(2.42, Some(24.0), 5.0, 60.0, 8.0), Tick::Wait);
+        match p.on_timer(2.45, Some(24.0), 5.0, 60.0, 8.0) {
             Tick::Predict { tau, anchor } => {
                 assert!((tau - 24.5).abs() < 1e-9);
                 assert_eq!(anchor.tau, 20.0);
@@ -236,13 +238,13 @@ mod tests {
             t => panic!("{t:?}"),
         }
         assert!(matches!(
-            p.on_timer(8.1, Some(90.0), 5.0, 60.0),
+            p.on_timer(8.1, Some(90.0), 5.0, 60.0, 8.0),
             Tick::Stop { .. }
         ));
-        assert_eq!(p.on_timer(8.2, Some(90.0), 5.0, 60.0), Tick::Wait);
+        assert_eq!(p.on_timer(8.2, Some(90.0), 5.0, 60.0, 8.0), Tick::Wait);
         p.on_report([0.5, 0.5], 82.0, 8.2);
         assert!(matches!(
-            p.on_timer(8.3, None, 5.0, 60.0),
+            p.on_timer(8.3, None, 5.0, 60.0, 8.0),
             Tick::Resend { .. }
         ));
     }
@@ -261,7 +263,7 @@ mod tests {
         p.sent(240.0);
         // Due at 248 s; 0.4 s late at 248.4 s, 0.0084 wall s after the fix: past the sparse
         // wait (0.4 / 100 = 0.004 wall s), far inside LATE_WALL_S.
-        match p.on_timer(2.4841, Some(248.0), 5.0, 180.0) {
+        match p.on_timer(2.4841, Some(248.0), 5.0, 180.0, 8.0) {
             Tick::Predict { anchor, .. } => assert_eq!(anchor.tau, 240.0),
             t => panic!("{t:?}"),
         }
@@ -274,7 +276,7 @@ mod tests {
         // 0.2 wall s after the last report the clock says 22 s, past 21.4: but the host may
         // have the report queued (less than LATE_WALL_S).
         assert!(!matches!(
-            p.on_timer(2.2, Some(21.0), 5.0, 60.0),
+            p.on_timer(2.2, Some(21.0), 5.0, 60.0, 8.0),
             Tick::Predict { .. }
         ));
     }
