@@ -25,6 +25,10 @@ fn sitl_bad_flags_and_config() {
     let (code, err) = run(bin, &["--config", cfg.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("sped"), "{err}");
+    std::fs::write(&cfg, "[vehicle.sensing]\nnoise = 1\n").unwrap();
+    let (code, err) = run(bin, &["--config", cfg.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("noise"), "{err}");
     // Fault flags.
     for (args, field) in [
         (&["--loss-in", "1.5"][..], "faults.loss_in"),
@@ -38,6 +42,9 @@ fn sitl_bad_flags_and_config() {
         ),
         (&["--vehicles", "65535"][..], "system ids must be 1-254"),
         (&["--sysid", "0"][..], "--sysid"),
+        // Sensing flags.
+        (&["--fix-noise-m=-1"][..], "vehicle.sensing.noise_m"),
+        (&["--fix-interval-s", "NaN"][..], "vehicle.sensing.fix_interval_s"),
     ] {
         let (code, err) = run(bin, args);
         assert_eq!(code, 2, "{args:?}: {err}");
@@ -58,6 +65,12 @@ fn mission_runner_bad_mission() {
     let (code, err) = run(bin, &[m.to_str().unwrap(), "--no-progress"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("item[0].model"), "{err}");
+    let (code, err) = run(
+        bin,
+        &[m.to_str().unwrap(), "--no-progress", "--fix-interval-s=-80"],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("vehicle.sensing.fix_interval_s"), "{err}");
     let (code, err) = run(bin, &["/nonexistent/mission.toml"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("/nonexistent/mission.toml"), "{err}");
