@@ -442,11 +442,11 @@ pub fn score(
                     _ => None,
                 };
                 slot.and_then(|k| {
-                    let s = true_state
-                        .entry(v.time_boot_ms)
-                        .or_insert([f64::NAN; 4]);
+                    let s = true_state.entry(v.time_boot_ms).or_insert([f64::NAN; 4]);
                     s[k] = v.value as f64;
-                    s.iter().all(|x| !x.is_nan()).then_some((v.time_boot_ms, *s))
+                    s.iter()
+                        .all(|x| !x.is_nan())
+                        .then_some((v.time_boot_ms, *s))
                 })
             }
             _ => None,

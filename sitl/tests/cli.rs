@@ -44,7 +44,10 @@ fn sitl_bad_flags_and_config() {
         (&["--sysid", "0"][..], "--sysid"),
         // Sensing flags.
         (&["--fix-noise-m=-1"][..], "vehicle.sensing.noise_m"),
-        (&["--fix-interval-s", "NaN"][..], "vehicle.sensing.fix_interval_s"),
+        (
+            &["--fix-interval-s", "NaN"][..],
+            "vehicle.sensing.fix_interval_s",
+        ),
     ] {
         let (code, err) = run(bin, args);
         assert_eq!(code, 2, "{args:?}: {err}");

@@ -45,9 +45,8 @@ fn errors(b: &mut Bench, seconds: f64) -> Vec<(Ned, Ned, Option<Ned>)> {
             north: n.north - truth.north,
             east: n.east - truth.east,
         };
-        let global = |lat: i32, lon: i32| {
-            diff(frames.global_to_ned(lat as f64 * 1e-7, lon as f64 * 1e-7))
-        };
+        let global =
+            |lat: i32, lon: i32| diff(frames.global_to_ned(lat as f64 * 1e-7, lon as f64 * 1e-7));
         let mut local = None;
         let mut gpi = None;
         let mut raw = None;
@@ -127,6 +126,15 @@ fn the_defaults_report_the_exact_state() {
     for (l, g, _) in e {
         // LOCAL_POSITION_NED is f32: exact to its rounding.
         assert!(l.north.abs() < 1e-4 && l.east.abs() < 1e-4, "{l:?}");
-        assert!(close(g, Ned { north: 0.0, east: 0.0 }), "{g:?}");
+        assert!(
+            close(
+                g,
+                Ned {
+                    north: 0.0,
+                    east: 0.0
+                }
+            ),
+            "{g:?}"
+        );
     }
 }

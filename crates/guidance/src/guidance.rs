@@ -193,16 +193,13 @@ impl<F: FlowField + Clone> Guidance<F> {
         let g = &self.cfg.guidance;
         let due = self.schedule.free_due();
         let ms = |tau: f64| (tau * 1e3).round().clamp(0.0, u32::MAX as f64) as u32;
-        match self
-            .pace
-            .on_timer(
-                now,
-                due,
-                g.report_rate_hz,
-                g.predict_max_s,
-                self.cfg.mpc.dt * self.cfg.frames.time_scale_s,
-            )
-        {
+        match self.pace.on_timer(
+            now,
+            due,
+            g.report_rate_hz,
+            g.predict_max_s,
+            self.cfg.mpc.dt * self.cfg.frames.time_scale_s,
+        ) {
             Tick::Wait => {}
             Tick::Resend { tau } => self.stream(None, tau, out),
             Tick::Stop { tau } => {

@@ -250,8 +250,7 @@ mod tests {
     }
 
     #[test]
-    fn sparse_reports_are_predicted_over_within_report_periods_and_the_timer_follows_the_speedup(
-    ) {
+    fn sparse_reports_are_predicted_over_within_report_periods_and_the_timer_follows_the_speedup() {
         let mut p = Pace::default();
         assert_eq!(p.timer_period_s(), TIMER_MAX_S, "rate unknown");
         // Fixes every 80 vehicle s at speedup 100 (0.8 wall s apart).

@@ -131,10 +131,10 @@ impl Gps {
         self.current = Some(self.draw());
         self.taken += 1;
         self.counted = false;
-        self.next_us = if self.interval_us == 0 {
-            tau_us + 1
-        } else {
-            (tau_us / self.interval_us + 1) * self.interval_us
+        // The next multiple of the interval; with none, the next step.
+        self.next_us = match tau_us.checked_div(self.interval_us) {
+            Some(k) => (k + 1) * self.interval_us,
+            None => tau_us + 1,
         };
         true
     }
