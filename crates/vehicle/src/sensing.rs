@@ -4,8 +4,8 @@
 //! generator, so a run is reproducible from its seed.
 //!
 //! **Fixes.** Fix `k` is taken at the first physics step at or after vehicle time `t_k = k F`
-//! (`F = fix_interval_s`, from boot, `k = 0, 1, ...`: fix 0 at the first step); with `F = 0` every physics step is a fix (a receiver that never loses
-//! the sky). Fix `k` carries one noise draw `e_k = sigma (n_1, n_2)` in NED metres, `n_1, n_2`
+//! (`F = fix_interval_s`, from boot, `k = 0, 1, ...`: fix 0 at the first step); with `F = 0`
+//! every physics step is a fix (a receiver that never loses the sky). Fix `k` carries one noise draw `e_k = sigma (n_1, n_2)` in NED metres, `n_1, n_2`
 //! independent standard normals (Box-Muller on [`SplitMix64`]), `sigma = noise_m` per
 //! horizontal axis. While fix `k` is current, a position message reports `p(tau) + e_k`:
 //! the true position now plus that fix's draw, the same draw in GPS_RAW_INT,
@@ -74,6 +74,7 @@ impl SensingSettings {
 /// The receiver in action.
 #[derive(Debug, Clone)]
 pub struct Gps {
+    exact: bool,
     noise_m: f64,
     /// Vehicle µs between fixes; 0 every step.
     interval_us: u64,
@@ -93,6 +94,7 @@ pub struct Gps {
 impl Gps {
     pub fn new(s: &SensingSettings) -> Self {
         let mut g = Self {
+            exact: s.exact(),
             noise_m: s.noise_m,
             interval_us: (s.fix_interval_s * 1e6).round() as u64,
             rng: SplitMix64(s.seed),
@@ -109,9 +111,9 @@ impl Gps {
         g
     }
 
-    /// Whether every report is the exact state (the defaults).
+    /// Whether every report is the exact state (the defaults, [`SensingSettings::exact`]).
     pub fn exact(&self) -> bool {
-        self.noise_m == 0.0 && self.interval_us == 0
+        self.exact
     }
 
     /// Whether fixes are intermittent (the position messages are forced at each fix).
