@@ -385,16 +385,17 @@ fn arrivals(
         .collect()
 }
 
-/// Scores a run from the vehicle's tlog: the tick states `x_m` (LOCAL_POSITION_NED at the
-/// vehicle times `tau_0 + m dt T_s`; with inexact fixes, `[vehicle.sensing]`, the vehicle's
-/// true position and velocity from its TRUE_N / TRUE_E / TRUE_VN / TRUE_VE values), the
-/// thrust `u_m`, the goal in force (the pilot's MISSION_CURRENT as the vehicle saw it), and
-/// each step's energy from the vehicle's own ENERGY integral (its increment over the step),
-/// summed by [`metrics`] as `flowguide simulate` sums its own. With the guidance, `tau_0` is the report the first setpoint was planned from and
-/// `u_m` that setpoint; in AUTO, `tau_0` is the first report after the vehicle acknowledged
-/// arming and `u_m` the velocity over the ground minus the current. Arrivals are the first
-/// reports within each item's radius ([`MissionFile::radius_m`]), counted from `tau_0`.
-/// `truth` is the current the vehicle drifted in ([`load_plant`], loaded once for the run).
+/// Scores a run from the vehicle's tlog: the tick states `x_m` (LOCAL_POSITION_NED at the vehicle
+/// times `tau_0 + m dt T_s`; with inexact fixes, `[vehicle.sensing]`, the vehicle's true position
+/// and velocity from its TRUE_N / TRUE_E / TRUE_VN / TRUE_VE values), the thrust `u_m`, the goal
+/// in force (the pilot's MISSION_CURRENT as the vehicle saw it), and each step's energy from the
+/// vehicle's own ENERGY integral (its increment over the step), summed by [`metrics`] as
+/// `flowguide simulate` sums its own. With the guidance, `tau_0` is the report the first setpoint
+/// was planned from and `u_m` that setpoint; in AUTO, `tau_0` is the first report after the
+/// vehicle acknowledged arming and `u_m` the velocity over the ground minus the current. Arrivals
+/// are the first reports within each item's radius ([`MissionFile::radius_m`]), counted from
+/// `tau_0`. `truth` is the current the vehicle drifted in ([`load_plant`], loaded once for the
+/// run).
 pub fn score(
     cfg: &Config,
     flow: &Flow,

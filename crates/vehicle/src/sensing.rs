@@ -4,13 +4,13 @@
 //! generator, so a run is reproducible from its seed.
 //!
 //! **Fixes.** Fix `k` is taken at the first physics step at or after vehicle time `t_k = k F`
-//! (`F = fix_interval_s`, from boot, `k = 0, 1, ...`: fix 0 at the first step); with `F = 0`
-//! every physics step is a fix (a receiver that never loses the sky). Fix `k` carries one
-//! noise draw `e_k = sigma (n_1, n_2)` in NED metres, `n_1, n_2` independent standard
-//! normals (Box-Muller on [`SplitMix64`]), `sigma = noise_m` per horizontal axis. While fix `k` is current, a position message reports `p(tau) + e_k`:
-//! the true position now plus that fix's draw, the same draw in GPS_RAW_INT,
-//! GLOBAL_POSITION_INT and LOCAL_POSITION_NED and on every link (a receiver reports one fix).
-//! Velocities are reported true (a receiver's Doppler velocity is far better than its
+//! (`F = fix_interval_s`, from boot, `k = 0, 1, ...`: fix 0 at the first step); with `F = 0` every
+//! physics step is a fix (a receiver that never loses the sky). Fix `k` carries one noise draw
+//! `e_k = sigma (n_1, n_2)` in NED metres, `n_1, n_2` independent standard normals (Box-Muller on
+//! [`SplitMix64`]), `sigma = noise_m` per horizontal axis. While fix `k` is current, a position
+//! message reports `p(tau) + e_k`: the true position now plus that fix's draw, the same draw in
+//! GPS_RAW_INT, GLOBAL_POSITION_INT and LOCAL_POSITION_NED and on every link (a receiver reports
+//! one fix). Velocities are reported true (a receiver's Doppler velocity is far better than its
 //! position).
 //!
 //! **Between fixes** (`F > 0`): fix `k` is current only at the physics step of `t_k`; at that
