@@ -157,7 +157,13 @@ impl<F: FlowField + Clone> Guidance<F> {
         })
     }
 
-    /// Protocol timeouts and the heartbeat watch: call a few times a second with the wall time.
+    /// The wall period (s) to call [`Guidance::on_timer`] at ([`Pace::timer_period_s`]).
+    pub fn timer_period_s(&self) -> f64 {
+        self.pace.timer_period_s()
+    }
+
+    /// Protocol timeouts and the heartbeat watch: call a few times a second with the wall time
+    /// (every [`Guidance::timer_period_s`]).
     pub fn on_timer(&mut self, now: f64) -> Vec<Effect<F>> {
         let mut out = Vec::new();
         if let Some(m) = self.health.on_timer(now, &mut self.stats) {
@@ -187,10 +193,13 @@ impl<F: FlowField + Clone> Guidance<F> {
         let g = &self.cfg.guidance;
         let due = self.schedule.free_due();
         let ms = |tau: f64| (tau * 1e3).round().clamp(0.0, u32::MAX as f64) as u32;
-        match self
-            .pace
-            .on_timer(now, due, g.report_rate_hz, g.predict_max_s)
-        {
+        match self.pace.on_timer(
+            now,
+            due,
+            g.report_rate_hz,
+            g.predict_max_s,
+            self.cfg.mpc.dt * self.cfg.frames.time_scale_s,
+        ) {
             Tick::Wait => {}
             Tick::Resend { tau } => self.stream(None, tau, out),
             Tick::Stop { tau } => {
