@@ -148,13 +148,10 @@ impl Gps {
                 east: 0.0,
             };
         }
-        let u1 = 1.0 - self.rng.next_f64(); // (0, 1]
-        let u2 = self.rng.next_f64();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (2.0 * std::f64::consts::PI * u2).sin_cos();
+        let (a, b) = self.rng.normal_pair();
         Ned {
-            north: self.noise_m * r * c,
-            east: self.noise_m * r * s,
+            north: self.noise_m * a,
+            east: self.noise_m * b,
         }
     }
 

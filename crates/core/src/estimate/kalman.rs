@@ -14,7 +14,8 @@
 //! `B = dPhi/db = dPhi/du` (the error enters the dynamics as the thrust does), both exact from
 //! [`crate::dynamics::linearize`]; updated at every fix with `H = [I 0]` in Joseph form.
 //! Between fixes it dead-reckons; the planner plans from the filtered position and in
-//! `v_f + b`. Noise settings: [`super::KalmanSettings`] (`fix_noise` = `sigma`,
+//! `v_f + b` (fading along the horizon and with distance as the bias does: `length`,
+//! `horizon_decay`). Noise settings: [`super::KalmanSettings`] (`fix_noise` = `sigma`,
 //! `bias_noise` = `q_b`, `position_noise` = `q_x`, `initial_bias` the prior of `b`).
 
 use super::{Correction, Corrected, Fade, KalmanSettings};
@@ -85,11 +86,9 @@ impl Kalman {
         self.b
     }
 
-    pub fn correction(&self) -> Correction {
-        Correction::Bias {
-            bias: self.b,
-            fade: Fade::NONE,
-        }
+    /// The model it plans in: the forecast plus `b`, fading as `fade` says.
+    pub fn correction(&self, fade: Fade) -> Correction {
+        Correction::Bias { bias: self.b, fade }
     }
 
     /// The prediction over `u` held from `t` for `h`.

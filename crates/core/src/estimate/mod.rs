@@ -18,7 +18,7 @@
 //! | `off` | `v_f(x, t)` | nothing | |
 //! | `bias` | `v_f + b w(x, t)` | a filtered local bias | [`bias`] |
 //! | `kalman` | `v_f + b` | `[x, b]` by an augmented-state Kalman filter (offset-free MPC) | [`kalman`] |
-//! | `phase` | `k v_f(x, t + s) + b` | the forecast's time shift `s` and speed scale `k` over a window, and a bias | [`phase`] |
+//! | `phase` | `k v_f(x, t + s)` | the forecast's time shift `s` and speed scale `k` over a window | [`phase`] |
 //! | `field` | `v_f + m(x, t)` | a Gaussian-process mean of the error field from the track's innovations | [`field`] |
 //! | `on` | the candidate the [`guard`] selects | all of the above, side by side | [`guard`] |
 //!
@@ -173,10 +173,10 @@ impl Estimator {
 
     fn build(&mut self) {
         let s = &self.settings;
-        let runs = |c: Candidate| s.mode.runs(c);
+        let runs = |c: Candidate| s.runs(c);
         self.bias = runs(Candidate::Bias).then(|| BiasFilter::new(s.time_constant));
         self.kalman = runs(Candidate::Kalman).then(|| Kalman::new(&s.kalman));
-        self.phase = runs(Candidate::Phase).then(|| PhaseFit::new(&s.phase, s.time_constant));
+        self.phase = runs(Candidate::Phase).then(|| PhaseFit::new(&s.phase));
         self.field = runs(Candidate::Field).then(|| FieldFit::new(&s.field));
         self.guard = Guard::new(&s.guard);
         self.forecast.forget();
@@ -222,7 +222,7 @@ impl Estimator {
             Candidate::Kalman => self
                 .kalman
                 .as_ref()
-                .map_or(Correction::None, Kalman::correction),
+                .map_or(Correction::None, |k| k.correction(s.fade(at, t))),
             Candidate::Phase => self
                 .phase
                 .as_ref()
@@ -412,7 +412,6 @@ impl Estimator {
     fn remember(&mut self, z: Vec2, t: f64) {
         let models = Candidate::ALL.map(|c| {
             self.settings
-                .mode
                 .runs(c)
                 .then(|| self.correction_of(c, z, t))
         });

@@ -6,15 +6,15 @@
 //!
 //! ```text
 //! J(s, k) = (1 / n) sum_seg |z_1 - Phi_{s,k}(z_0)|^2 / h_seg^2 + lambda (s / s_prior)^2,
-//! Phi_{s,k}: the dead reckoning in  k v_f(x, t + s) + b
+//! Phi_{s,k}: the dead reckoning in  k v_f(x, t + s)
 //! ```
 //!
-//! (`lambda = 1e-4` model velocity squared: a weak pull toward the forecast's own timing; the
-//! bias `b` held at its current value), by a global search over `s` in `[-s_max, s_max]` every
-//! `search_every` fixes and two damped Gauss-Newton steps in `(s, k)` at every fix, with `k`
-//! kept in `[1 - e, 1 + e]`. The residual the fit leaves is filtered into the bias `b` as
-//! [`super::bias`] does. The fit integrates one RK4 step per thrust piece (the MPC's own
-//! discretisation at the seed's step).
+//! (`lambda = 1e-4` model velocity squared: a weak pull toward the forecast's own timing), by
+//! a global search over `s` in `[-s_max, s_max]` every `search_every` fixes and two damped
+//! Gauss-Newton steps in `(s, k)` at every fix, with `k` kept in `[1 - e, 1 + e]`. The fit
+//! integrates one RK4 step per thrust piece (the MPC's own discretisation at the seed's step).
+//! No bias is added: a local bias carried over the whole horizon is what plans badly where the
+//! error's correlation length is short; the guard combines estimators by choosing.
 //!
 //! Why: a lagged forecast's error is a structured field that changes sign along the horizon,
 //! which no bias can represent; a shift of the forecast's clock represents it exactly, and the
@@ -22,7 +22,6 @@
 
 use std::collections::VecDeque;
 
-use super::bias::BiasFilter;
 use super::track::{Segment, Track};
 use super::{Correction, Corrected, PhaseSettings};
 use crate::flow::{FlowField, Vec2};
@@ -41,20 +40,18 @@ pub struct PhaseFit {
     segs: VecDeque<Segment>,
     shift: f64,
     scale: f64,
-    bias: BiasFilter,
     fixes: usize,
 }
 
 impl PhaseFit {
-    /// No shift, no scale error; the residual bias filtered with time constant `tau`.
-    pub fn new(s: &PhaseSettings, tau: f64) -> Self {
+    /// No shift, no scale error.
+    pub fn new(s: &PhaseSettings) -> Self {
         Self {
             track: Track::default(),
             s: *s,
             segs: VecDeque::new(),
             shift: 0.0,
             scale: 1.0,
-            bias: BiasFilter::new(tau),
             fixes: 0,
         }
     }
@@ -71,7 +68,7 @@ impl PhaseFit {
         Correction::Retimed {
             shift: self.shift,
             scale: self.scale,
-            bias: self.bias.bias(),
+            bias: [0.0, 0.0],
         }
     }
 
@@ -81,7 +78,7 @@ impl PhaseFit {
             correction: Correction::Retimed {
                 shift,
                 scale,
-                bias: self.bias.bias(),
+                bias: [0.0, 0.0],
             },
         }
     }
@@ -100,7 +97,6 @@ impl PhaseFit {
     pub fn fix<F: FlowField + ?Sized>(&mut self, f: &F, z: Vec2, t: f64) -> Option<Vec2> {
         let seg = self.track.fix(z, t)?;
         let r = seg.residual;
-        self.bias.learn(r, seg.duration);
         self.segs.push_back(seg);
         while self.segs.len() > 2 && self.segs[0].t0 < t - self.s.window {
             self.segs.pop_front();
@@ -222,7 +218,7 @@ mod tests {
                 ..Perturbation::default()
             },
         );
-        let mut p = PhaseFit::new(&PhaseSettings::default(), 0.25);
+        let mut p = PhaseFit::new(&PhaseSettings::default());
         let (mut x, u, h) = ([1.9, 0.9], [-0.05, -0.03], 0.1);
         p.anchor(&g, x, 0.0);
         for m in 0..60 {

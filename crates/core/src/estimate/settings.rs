@@ -21,25 +21,13 @@ pub enum CorrectionMode {
     Bias,
     /// The augmented-state Kalman filter alone.
     Kalman,
-    /// The time shift and speed scale fit (plus a bias) alone.
+    /// The time shift and speed scale fit alone.
     Phase,
     /// The Gaussian-process error field alone.
     Field,
 }
 
 impl CorrectionMode {
-    /// Whether this mode runs candidate `c` (the forecast always runs: the guard and the
-    /// refusal of glitches compare with it).
-    pub fn runs(self, c: Candidate) -> bool {
-        match (self, c) {
-            (_, Candidate::Forecast) | (Self::On, _) => true,
-            (Self::Bias, Candidate::Bias)
-            | (Self::Kalman, Candidate::Kalman)
-            | (Self::Phase, Candidate::Phase)
-            | (Self::Field, Candidate::Field) => true,
-            _ => false,
-        }
-    }
 
     /// MPC_CORR's value of each mode (0 off, 1 on, 2 bias, 3 kalman, 4 phase, 5 field).
     pub const PARAM: [(CorrectionMode, u8); 6] = [
@@ -165,6 +153,12 @@ pub struct GuardSettings {
     pub margin: f64,
     /// Fixes learned from before the guard leaves the forecast. Default 5.
     pub min_fixes: usize,
+    /// Which estimators the guard may choose beside the forecast. Defaults: `phase` and
+    /// `kalman` (chosen on the tuning seeds, docs/forecast.md); `bias` and `field` off.
+    pub bias: bool,
+    pub kalman: bool,
+    pub phase: bool,
+    pub field: bool,
 }
 
 impl Default for GuardSettings {
@@ -174,6 +168,10 @@ impl Default for GuardSettings {
             window: 2.0,
             margin: 0.1,
             min_fixes: 5,
+            bias: false,
+            kalman: true,
+            phase: true,
+            field: false,
         }
     }
 }
@@ -184,8 +182,7 @@ impl Default for GuardSettings {
 pub struct CorrectionSettings {
     /// `off`, `on`, `bias`, `kalman`, `phase` or `field`. Default `off`.
     pub mode: CorrectionMode,
-    /// Time constant `tau` of the bias filter (`bias`, and `phase`'s residual bias; model
-    /// time). Default 0.25 (chosen on the eddy study's tuning seeds, docs/forecast.md).
+    /// Time constant `tau` of the bias filter (`bias`; model time). Default 0.25 (chosen on the eddy study's tuning seeds, docs/forecast.md).
     pub time_constant: f64,
     /// Largest residual velocity of the forecast accepted (model velocity). Default 1 (about
     /// three times the double gyre's peak speed).
@@ -219,6 +216,24 @@ impl Default for CorrectionSettings {
 }
 
 impl CorrectionSettings {
+    /// Whether candidate `c` runs: the forecast always (the guard and the refusal of glitches
+    /// compare with it), a named mode's own estimator, and in `on` the guard's choices.
+    pub fn runs(&self, c: Candidate) -> bool {
+        let g = &self.guard;
+        match (self.mode, c) {
+            (_, Candidate::Forecast) => true,
+            (CorrectionMode::On, Candidate::Bias) => g.bias,
+            (CorrectionMode::On, Candidate::Kalman) => g.kalman,
+            (CorrectionMode::On, Candidate::Phase) => g.phase,
+            (CorrectionMode::On, Candidate::Field) => g.field,
+            (CorrectionMode::Bias, Candidate::Bias)
+            | (CorrectionMode::Kalman, Candidate::Kalman)
+            | (CorrectionMode::Phase, Candidate::Phase)
+            | (CorrectionMode::Field, Candidate::Field) => true,
+            _ => false,
+        }
+    }
+
     /// How a bias measured at `at` at model time `t` fades (its `length` and `horizon_decay`).
     pub fn fade(&self, at: Vec2, t: f64) -> Fade {
         Fade {
