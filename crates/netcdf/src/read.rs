@@ -59,6 +59,8 @@ pub struct Opened {
     pub flow: GriddedFlow,
     pub epoch: UtcTime,
     pub info: FileInfo,
+    /// The file's frames, read on demand (the flow holds the same source).
+    pub source: Arc<dyn FrameSource>,
 }
 
 /// Reads frames from the file on demand.
@@ -524,9 +526,15 @@ pub fn open(spec: &GriddedSpec, frames: &ModelFrame) -> Result<Opened, NetcdfErr
         frame_bytes: (nx + 2) * (ny + 2) * 8,
         land_nodes,
     };
-    let flow = GriddedFlow::new(layout, Arc::new(source), keep_out)
+    let source: Arc<dyn FrameSource> = Arc::new(source);
+    let flow = GriddedFlow::new(layout, source.clone(), keep_out)
         .map_err(|e| content(p, format!("`{}`: {}", e.field, e.reason)))?;
-    Ok(Opened { flow, epoch, info })
+    Ok(Opened {
+        flow,
+        epoch,
+        info,
+        source,
+    })
 }
 
 impl FileSource {
