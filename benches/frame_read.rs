@@ -28,7 +28,7 @@ fn files(dir: &std::path::Path) -> Vec<PathBuf> {
         depths: vec![0.0],
         start: UtcTime::parse("2024-01-01").unwrap(),
     };
-    synth::write(&spec, &path, false, &mut |_| {}).unwrap();
+    synth::write(&spec, &path, &mut |_| {}).unwrap();
     vec![path]
 }
 

@@ -17,30 +17,20 @@ fn write(
     names: (&str, &str),
 ) -> PathBuf {
     let path = dir.join(name);
-    let _open = common::cli::netcdf_lock();
-    let mut f = netcdf::create(&path).unwrap();
     let (nt, ny, nx) = (5, 6, 7);
-    f.add_dimension("time", nt).unwrap();
-    f.add_dimension("lat", ny).unwrap();
-    f.add_dimension("lon", nx).unwrap();
-    let mut t = f.add_variable::<f64>("time", &["time"]).unwrap();
-    t.put_attribute("units", "hours since 2000-01-01 00:00:00")
+    let mut ds = netcdf3::DataSet::new();
+    ds.add_fixed_dim("time", nt).unwrap();
+    ds.add_fixed_dim("lat", ny).unwrap();
+    ds.add_fixed_dim("lon", nx).unwrap();
+    ds.add_var_f64("time", &["time"]).unwrap();
+    ds.add_var_attr_string("time", "units", "hours since 2000-01-01 00:00:00")
         .unwrap();
-    t.put_values(&[0.0, 1.0, 2.0, 3.0, 4.0], ..).unwrap();
-    let mut lat = f.add_variable::<f64>("lat", &["lat"]).unwrap();
-    lat.put_attribute("units", "degrees_north").unwrap();
-    lat.put_values(
-        &(0..ny).map(|j| -35.4 + 0.01 * j as f64).collect::<Vec<_>>(),
-        ..,
-    )
-    .unwrap();
-    let mut lon = f.add_variable::<f64>("lon", &["lon"]).unwrap();
-    lon.put_attribute("units", "degrees_east").unwrap();
-    lon.put_values(
-        &(0..nx).map(|i| 149.1 + 0.01 * i as f64).collect::<Vec<_>>(),
-        ..,
-    )
-    .unwrap();
+    ds.add_var_f64("lat", &["lat"]).unwrap();
+    ds.add_var_attr_string("lat", "units", "degrees_north")
+        .unwrap();
+    ds.add_var_f64("lon", &["lon"]).unwrap();
+    ds.add_var_attr_string("lon", "units", "degrees_east")
+        .unwrap();
     let dims: &[&str] = if with_time {
         &["time", "lat", "lon"]
     } else {
@@ -49,9 +39,24 @@ fn write(
     let n: usize = if with_time { nt * ny * nx } else { ny * nx };
     let value = if fill_all { f32::NAN } else { 0.1 };
     for name in [names.0, names.1] {
-        let mut v = f.add_variable::<f32>(name, dims).unwrap();
-        v.put_attribute("units", units).unwrap();
-        v.put_values(&vec![value; n], ..).unwrap();
+        ds.add_var_f32(name, dims).unwrap();
+        ds.add_var_attr_string(name, "units", units).unwrap();
+    }
+    let mut f = netcdf3::FileWriter::open(&path).unwrap();
+    f.set_def(&ds, netcdf3::Version::Offset64Bit, 0).unwrap();
+    f.write_var_f64("time", &[0.0, 1.0, 2.0, 3.0, 4.0]).unwrap();
+    f.write_var_f64(
+        "lat",
+        &(0..ny).map(|j| -35.4 + 0.01 * j as f64).collect::<Vec<_>>(),
+    )
+    .unwrap();
+    f.write_var_f64(
+        "lon",
+        &(0..nx).map(|i| 149.1 + 0.01 * i as f64).collect::<Vec<_>>(),
+    )
+    .unwrap();
+    for name in [names.0, names.1] {
+        f.write_var_f32(name, &vec![value; n]).unwrap();
     }
     f.close().unwrap();
     path

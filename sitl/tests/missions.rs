@@ -22,7 +22,7 @@ fn every_mission_file_is_valid() {
         depths: vec![0.0],
         start: flowguide_core::frames::UtcTime::parse("2024-01-01").unwrap(),
     };
-    flowguide_netcdf::synth::write(&spec, &gulf_file, false, &mut |_| {}).unwrap();
+    flowguide_netcdf::synth::write(&spec, &gulf_file, &mut |_| {}).unwrap();
     let gulf = Config::from_toml_str(
         &std::fs::read_to_string(root.join("config/sitl-gulf.toml"))
             .unwrap()

@@ -86,9 +86,6 @@ pub struct SynthArgs {
     /// The first frame's time (UTC).
     #[arg(long, default_value = "2024-01-01T00:00:00Z")]
     pub start: UtcTime,
-    /// Write NetCDF-3 (64-bit offset) instead of NetCDF-4.
-    #[arg(long)]
-    pub classic: bool,
     /// The NetCDF file to write.
     #[arg(long)]
     pub out: PathBuf,
@@ -243,10 +240,8 @@ fn run_synth(a: &SynthArgs) -> Result<(), CliError> {
     };
     let b = bar(a.frames, "frames");
     let tmp = a.out.with_extension("nc.partial");
-    let bytes = synth::write(&spec, &tmp, a.classic, &mut |k| {
-        b.set_position(k as u64 + 1)
-    })
-    .map_err(|e| CliError::Other(e.to_string()))?;
+    let bytes = synth::write(&spec, &tmp, &mut |k| b.set_position(k as u64 + 1))
+        .map_err(|e| CliError::Other(e.to_string()))?;
     std::fs::rename(&tmp, &a.out).map_err(|source| CliError::Io {
         context: format!("cannot write {}", a.out.display()),
         source,

@@ -460,6 +460,7 @@ fn png(
 ) -> Result<Vec<u8>, CliError> {
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
+        flowguide_plot::register_fonts();
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         draw(&root)?;
@@ -1334,6 +1335,7 @@ fn fig_animation(a: &AnimationArgs) -> Result<Vec<u8>, CliError> {
         let maxes = [fields[0].max().max(1e-12), fields[1].max().max(1e-12)];
         let mut buf = vec![255u8; (w * h * 3) as usize];
         {
+            flowguide_plot::register_fonts();
             let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
             root.fill(&WHITE).map_err(draw_err)?;
             let d = model(&cfg).domain();

@@ -2,32 +2,16 @@
 
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
-use std::sync::{Mutex, MutexGuard};
-
-/// Held while this test process has a NetCDF file open, and while it starts a child. The
-/// NetCDF / HDF5 library opens files without close-on-exec and locks them (flock), so a child
-/// started while a file is open here would inherit the descriptor and its lock for its whole
-/// life, and another child opening that file would be refused ("HDF error").
-static FILES_OR_SPAWN: Mutex<()> = Mutex::new(());
-
-/// The lock to hold around in-process NetCDF reads and writes.
-pub fn netcdf_lock() -> MutexGuard<'static, ()> {
-    FILES_OR_SPAWN.lock().unwrap_or_else(|e| e.into_inner())
-}
 
 /// `flowguide ARGS...`, waited for.
 pub fn flowguide(args: &[&str]) -> Output {
-    let child = {
-        let _started = netcdf_lock();
-        Command::new(env!("CARGO_BIN_EXE_flowguide"))
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("flowguide runs")
-    };
-    child.wait_with_output().expect("flowguide runs")
+    Command::new(env!("CARGO_BIN_EXE_flowguide"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .output()
+        .expect("flowguide runs")
 }
 
 /// Asserts that the command succeeded, showing its stderr if not.

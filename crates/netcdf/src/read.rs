@@ -11,9 +11,9 @@
 //! covers their time ([`FileSource`]).
 
 use std::path::Path;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
-use netcdf::{AttributeValue, Extent, Variable};
+use netcdf_reader::{NcAttrValue, NcFile, NcSliceInfo, NcSliceInfoElem, NcType, NcVariable};
 
 use flowguide_core::flow::gridded::{Axis, FrameError, FrameSource, GriddedFlow, KeepOut, Layout};
 use flowguide_core::frames::{ModelFrame, Ned, UtcTime};
@@ -66,7 +66,7 @@ pub struct Opened {
 /// Reads frames from the file on demand.
 pub struct FileSource {
     path: String,
-    file: Mutex<netcdf::File>,
+    file: NcFile,
     u: String,
     v: String,
     depth_index: Option<usize>,
@@ -93,38 +93,39 @@ fn content(path: &str, message: impl Into<String>) -> NetcdfError {
     }
 }
 
-fn text_attr(var: &Variable<'_>, name: &str) -> Option<String> {
-    match var.attribute_value(name)?.ok()? {
-        AttributeValue::Str(s) => Some(s),
-        AttributeValue::Strs(v) => v.into_iter().next(),
+fn text_attr(var: &NcVariable, name: &str) -> Option<String> {
+    match &var.attribute(name)?.value {
+        NcAttrValue::Chars(s) => Some(s.trim_end_matches('\0').to_string()),
+        NcAttrValue::Strings(v) => v.first().cloned(),
         _ => None,
     }
 }
 
-fn num_attr(var: &Variable<'_>, name: &str) -> Option<f64> {
-    let v = var.attribute_value(name)?.ok()?;
-    match v {
-        AttributeValue::Doubles(x) => x.first().copied(),
-        AttributeValue::Floats(x) => x.first().map(|&v| v as f64),
-        AttributeValue::Shorts(x) => x.first().map(|&v| v as f64),
-        AttributeValue::Ints(x) => x.first().map(|&v| v as f64),
-        other => f64::try_from(other).ok(),
-    }
+fn num_attr(var: &NcVariable, name: &str) -> Option<f64> {
+    var.attribute(name)?.value.as_f64()
 }
 
-fn two_attr(var: &Variable<'_>, name: &str) -> Option<(f64, f64)> {
-    let v = var.attribute_value(name)?.ok()?;
-    let xs: Vec<f64> = match v {
-        AttributeValue::Doubles(x) => x,
-        AttributeValue::Floats(x) => x.into_iter().map(f64::from).collect(),
-        AttributeValue::Shorts(x) => x.into_iter().map(f64::from).collect(),
-        AttributeValue::Ints(x) => x.into_iter().map(f64::from).collect(),
-        _ => return None,
-    };
+fn two_attr(var: &NcVariable, name: &str) -> Option<(f64, f64)> {
+    let xs = var.attribute(name)?.value.as_f64_vec()?;
     (xs.len() == 2).then(|| (xs[0], xs[1]))
 }
 
-fn packing(var: &Variable<'_>) -> Packing {
+/// The variable `name`, if the file has it.
+fn variable<'f>(file: &'f NcFile, name: &str) -> Option<&'f NcVariable> {
+    file.variable(name).ok()
+}
+
+/// The file's variables (none if its header cannot list them).
+fn variables(file: &NcFile) -> &[NcVariable] {
+    file.variables().unwrap_or(&[])
+}
+
+/// A whole one-dimensional variable as f64.
+fn values(file: &NcFile, name: &str) -> Result<Vec<f64>, netcdf_reader::Error> {
+    Ok(file.read_variable_as_f64(name)?.into_iter().collect())
+}
+
+fn packing(var: &NcVariable) -> Packing {
     let mut p = Packing {
         scale: num_attr(var, "scale_factor").unwrap_or(1.0),
         offset: num_attr(var, "add_offset").unwrap_or(0.0),
@@ -145,7 +146,7 @@ fn packing(var: &Variable<'_>) -> Packing {
 
 /// The velocity variable: named in the config, else by standard name, else by usual names.
 fn find_velocity(
-    file: &netcdf::File,
+    file: &NcFile,
     path: &str,
     named: &Option<String>,
     standard: &[&str],
@@ -154,7 +155,7 @@ fn find_velocity(
     key: &str,
 ) -> Result<String, NetcdfError> {
     if let Some(n) = named {
-        return match file.variable(n) {
+        return match variable(file, n) {
             Some(_) => Ok(n.clone()),
             None => Err(content(
                 path,
@@ -163,15 +164,15 @@ fn find_velocity(
         };
     }
     for sn in standard {
-        if let Some(v) = file
-            .variables()
+        if let Some(v) = variables(file)
+            .iter()
             .find(|v| text_attr(v, "standard_name").as_deref() == Some(sn))
         {
-            return Ok(v.name());
+            return Ok(v.name().to_string());
         }
     }
     for n in usual {
-        if file.variable(n).is_some_and(|v| v.dimensions().len() >= 2) {
+        if variable(file, n).is_some_and(|v| v.dimensions().len() >= 2) {
             return Ok(n.to_string());
         }
     }
@@ -189,20 +190,19 @@ fn find_velocity(
 type Coordinate = (Vec<f64>, Option<String>, Option<String>);
 
 /// A coordinate variable's values, read as f64.
-fn coordinate(file: &netcdf::File, path: &str, dim: &str) -> Result<Coordinate, NetcdfError> {
-    let var = file.variable(dim).ok_or_else(|| {
+fn coordinate(file: &NcFile, path: &str, dim: &str) -> Result<Coordinate, NetcdfError> {
+    let var = variable(file, dim).ok_or_else(|| {
         content(
             path,
             format!("the dimension `{dim}` has no coordinate variable"),
         )
     })?;
-    let values: Vec<f64> = var
-        .get_values::<f64, _>(..)
-        .map_err(|e| content(path, format!("cannot read `{dim}`: {e}")))?;
+    let values: Vec<f64> =
+        values(file, dim).map_err(|e| content(path, format!("cannot read `{dim}`: {e}")))?;
     Ok((
         values,
-        text_attr(&var, "units"),
-        text_attr(&var, "standard_name"),
+        text_attr(var, "units"),
+        text_attr(var, "standard_name"),
     ))
 }
 
@@ -279,7 +279,7 @@ pub fn open(spec: &GriddedSpec, frames: &ModelFrame) -> Result<Opened, NetcdfErr
             message: "no such file".into(),
         });
     }
-    let file = netcdf::open(&spec.file).map_err(|e| NetcdfError::Open {
+    let file = NcFile::open(&spec.file).map_err(|e| NetcdfError::Open {
         path: path.clone(),
         message: format!("not a readable NetCDF file (truncated or another format?): {e}"),
     })?;
@@ -302,18 +302,18 @@ pub fn open(spec: &GriddedSpec, frames: &ModelFrame) -> Result<Opened, NetcdfErr
         "v",
     )?;
     let (uvar, vvar) = (
-        file.variable(&u_name).expect("found above"),
-        file.variable(&v_name).expect("found above"),
+        variable(&file, &u_name).expect("found above"),
+        variable(&file, &v_name).expect("found above"),
     );
     let dims: Vec<(String, usize)> = uvar
         .dimensions()
         .iter()
-        .map(|d| (d.name(), d.len()))
+        .map(|d| (d.name.clone(), d.size as usize))
         .collect();
     let vdims: Vec<(String, usize)> = vvar
         .dimensions()
         .iter()
-        .map(|d| (d.name(), d.len()))
+        .map(|d| (d.name.clone(), d.size as usize))
         .collect();
     if dims != vdims {
         return Err(content(
@@ -332,24 +332,23 @@ pub fn open(spec: &GriddedSpec, frames: &ModelFrame) -> Result<Opened, NetcdfErr
     let (ydim, ny) = dims[dims.len() - 2].clone();
     let (xdim, nx) = dims[dims.len() - 1].clone();
     // The time axis.
-    let tvar = file.variable(&tdim).ok_or_else(|| {
+    let tvar = variable(&file, &tdim).ok_or_else(|| {
         content(
             p,
             format!("no time axis: the dimension `{tdim}` has no coordinate variable"),
         )
     })?;
-    let tunits = text_attr(&tvar, "units")
+    let tunits = text_attr(tvar, "units")
         .ok_or_else(|| content(p, format!("no time axis: `{tdim}` has no units")))?;
     let tu = TimeUnits::parse(&tunits)
         .map_err(|e| content(p, format!("no time axis: `{tdim}`: {e}")))?;
-    if let Some(cal) = text_attr(&tvar, "calendar") {
+    if let Some(cal) = text_attr(tvar, "calendar") {
         if !cf::calendar_is_gregorian(&cal) {
             return Err(content(p, format!("`{tdim}` uses the `{cal}` calendar; only standard / gregorian / proleptic_gregorian are read")));
         }
     }
-    let tvals: Vec<f64> = tvar
-        .get_values::<f64, _>(..)
-        .map_err(|e| content(p, format!("cannot read `{tdim}`: {e}")))?;
+    let tvals: Vec<f64> =
+        values(&file, &tdim).map_err(|e| content(p, format!("cannot read `{tdim}`: {e}")))?;
     if tlen < 4 {
         return Err(content(
             p,
@@ -371,9 +370,7 @@ pub fn open(spec: &GriddedSpec, frames: &ModelFrame) -> Result<Opened, NetcdfErr
     // Depth.
     let (depth_index, depth_m) = if dims.len() == 4 {
         let (ddim, dlen) = dims[1].clone();
-        let levels = file
-            .variable(&ddim)
-            .and_then(|v| v.get_values::<f64, _>(..).ok());
+        let levels = variable(&file, &ddim).and_then(|_| values(&file, &ddim).ok());
         match (levels, spec.depth_m) {
             (Some(l), Some(want)) => {
                 let (i, d) = l
@@ -448,8 +445,8 @@ pub fn open(spec: &GriddedSpec, frames: &ModelFrame) -> Result<Opened, NetcdfErr
         }
     };
     let ((y0, dy), flip_y) = ym;
-    let uunits = text_attr(&uvar, "units");
-    let vunits = text_attr(&vvar, "units");
+    let uunits = text_attr(uvar, "units");
+    let vunits = text_attr(vvar, "units");
     let unit = velocity_unit(uunits.as_deref(), &u_name, p)?;
     if velocity_unit(vunits.as_deref(), &v_name, p)? != unit {
         return Err(content(
@@ -457,11 +454,10 @@ pub fn open(spec: &GriddedSpec, frames: &ModelFrame) -> Result<Opened, NetcdfErr
             format!("`{u_name}` and `{v_name}` have different units"),
         ));
     }
-    let pack = [packing(&uvar), packing(&vvar)];
-    drop((uvar, vvar, tvar));
+    let pack = [packing(uvar), packing(vvar)];
     let source = FileSource {
         path: path.clone(),
-        file: Mutex::new(file),
+        file,
         u: u_name.clone(),
         v: v_name.clone(),
         depth_index,
@@ -539,52 +535,74 @@ pub fn open(spec: &GriddedSpec, frames: &ModelFrame) -> Result<Opened, NetcdfErr
 
 impl FileSource {
     /// One component of frame `k` unpacked to m/s, in the file's row order.
-    fn component(
-        &self,
-        file: &netcdf::File,
-        name: &str,
-        k: usize,
-        pack: &Packing,
-    ) -> Result<Vec<f64>, FrameError> {
-        let var = file
-            .variable(name)
-            .ok_or_else(|| FrameError(format!("{}: `{name}` vanished", self.path)))?;
-        let mut ext = vec![Extent::Index(k)];
+    fn component(&self, name: &str, k: usize, pack: &Packing) -> Result<Vec<f64>, FrameError> {
+        let all = |n: usize| NcSliceInfoElem::Slice {
+            start: 0,
+            end: n as u64,
+            step: 1,
+        };
+        let mut selections = vec![NcSliceInfoElem::Index(k as u64)];
         if let Some(d) = self.depth_index {
-            ext.push(Extent::Index(d));
+            selections.push(NcSliceInfoElem::Index(d as u64));
         }
-        ext.push(Extent::SliceCount {
-            start: 0,
-            count: self.ny,
-            stride: 1,
-        });
-        ext.push(Extent::SliceCount {
-            start: 0,
-            count: self.nx,
-            stride: 1,
-        });
-        let raw: Vec<f64> = var.get_values::<f64, _>(ext).map_err(|e| {
+        selections.push(all(self.ny));
+        selections.push(all(self.nx));
+        let sel = NcSliceInfo { selections };
+        let failed = |e: netcdf_reader::Error| {
             FrameError(format!(
                 "{}: cannot read frame {k} of `{name}` (truncated?): {e}",
                 self.path
             ))
-        })?;
-        Ok(raw
-            .into_iter()
-            .map(|r| pack.unpack(r) * self.unit)
-            .collect())
+        };
+        let unpack = |r: f64| pack.unpack(r) * self.unit;
+        // Read in the stored type and unpack from the slice's own row-major buffer: no f64
+        // copy of the frame, and no n-dimensional iterator (both far slower).
+        fn unpacked<T: Copy>(a: &ndarray::ArrayD<T>, f: impl Fn(T) -> f64) -> Vec<f64> {
+            match a.as_slice() {
+                Some(row_major) => row_major.iter().map(|&r| f(r)).collect(),
+                None => a.iter().map(|&r| f(r)).collect(),
+            }
+        }
+        let out = match variable(&self.file, name).map(|v| v.dtype()) {
+            Some(NcType::Short) => unpacked(
+                &self
+                    .file
+                    .read_variable_slice::<i16>(name, &sel)
+                    .map_err(failed)?,
+                |r| unpack(r as f64),
+            ),
+            Some(NcType::Float) => unpacked(
+                &self
+                    .file
+                    .read_variable_slice::<f32>(name, &sel)
+                    .map_err(failed)?,
+                |r| unpack(r as f64),
+            ),
+            _ => unpacked(
+                &self
+                    .file
+                    .read_variable_slice_as_f64(name, &sel)
+                    .map_err(failed)?,
+                unpack,
+            ),
+        };
+        if out.len() != self.nx * self.ny {
+            return Err(FrameError(format!(
+                "{}: frame {k} of `{name}` has {} values, not {} x {}",
+                self.path,
+                out.len(),
+                self.nx,
+                self.ny
+            )));
+        }
+        Ok(out)
     }
 }
 
 impl FrameSource for FileSource {
     fn read(&self, k: usize, u: &mut [f32], v: &mut [f32]) -> Result<(), FrameError> {
-        let (east, north) = {
-            let file = self.file.lock().expect("netcdf file");
-            (
-                self.component(&file, &self.u, k, &self.pack[0])?,
-                self.component(&file, &self.v, k, &self.pack[1])?,
-            )
-        };
+        let east = self.component(&self.u, k, &self.pack[0])?;
+        let north = self.component(&self.v, k, &self.pack[1])?;
         for j in 0..self.ny {
             let src = if self.flip_y { self.ny - 1 - j } else { j };
             for i in 0..self.nx {

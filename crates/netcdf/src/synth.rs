@@ -95,10 +95,10 @@ pub fn velocity(lon: f64, lat: f64, hours: f64) -> (f64, f64) {
     (u, v)
 }
 
-fn werr(path: &Path, e: impl std::fmt::Display) -> NetcdfError {
+fn werr(path: &Path, e: impl std::fmt::Debug) -> NetcdfError {
     NetcdfError::Write {
         path: path.display().to_string(),
-        message: e.to_string(),
+        message: format!("{e:?}"),
     }
 }
 
@@ -107,84 +107,63 @@ fn hycom_hours(t: UtcTime) -> f64 {
     (t.0 - UtcTime::parse("2000-01-01").expect("static date").0) / 3600.0
 }
 
-/// Writes the synthetic ocean to `path` (NetCDF-4, or NetCDF-3 classic if `classic`);
-/// `progress(k)` after each frame. Returns the file's size in bytes.
+/// Writes the synthetic ocean to `path` (NetCDF-3, 64-bit offset: one record of the
+/// unlimited `time` per frame); `progress(k)` after each frame. Returns the file's size in
+/// bytes.
 pub fn write(
     spec: &SynthSpec,
     path: &Path,
-    classic: bool,
     progress: &mut dyn FnMut(usize),
 ) -> Result<u64, NetcdfError> {
     let (nx, ny, nt, nd) = (spec.nx, spec.ny, spec.frames, spec.depths.len());
-    let mut f = if classic {
-        netcdf::create_with(path, netcdf::Options::_64BIT_OFFSET)
-    } else {
-        netcdf::create(path)
-    }
-    .map_err(|e| werr(path, e))?;
+    let e = |e: netcdf3::InvalidDataSet| werr(path, e);
     let lons: Vec<f64> = (0..nx)
         .map(|i| LON.0 + (LON.1 - LON.0) * i as f64 / (nx - 1) as f64)
         .collect();
     let lats: Vec<f64> = (0..ny)
         .map(|j| LAT.0 + (LAT.1 - LAT.0) * j as f64 / (ny - 1) as f64)
         .collect();
-    f.add_attribute("Conventions", "CF-1.6")
-        .map_err(|e| werr(path, e))?;
-    f.add_attribute(
+    let mut ds = netcdf3::DataSet::new();
+    ds.add_global_attr_string("Conventions", "CF-1.6")
+        .map_err(e)?;
+    ds.add_global_attr_string(
         "title",
         "SYNTHETIC Gulf-like ocean in HYCOM layout (flowguide flow synth); not real data",
     )
-    .map_err(|e| werr(path, e))?;
-    f.add_attribute(
+    .map_err(e)?;
+    ds.add_global_attr_string(
         "source",
         "flowguide flow synth: a stream-function jet and eddies",
     )
-    .map_err(|e| werr(path, e))?;
-    if classic {
-        f.add_dimension("time", nt).map_err(|e| werr(path, e))?;
-    } else {
-        f.add_unlimited_dimension("time")
-            .map_err(|e| werr(path, e))?;
+    .map_err(e)?;
+    ds.set_unlimited_dim("time", nt).map_err(e)?;
+    ds.add_fixed_dim("depth", nd).map_err(e)?;
+    ds.add_fixed_dim("lat", ny).map_err(e)?;
+    ds.add_fixed_dim("lon", nx).map_err(e)?;
+    ds.add_var_f64("time", &["time"]).map_err(e)?;
+    for (attr, value) in [
+        ("long_name", "Valid Time"),
+        ("units", "hours since 2000-01-01 00:00:00"),
+        ("time_origin", "2000-01-01 00:00:00"),
+        ("calendar", "gregorian"),
+        ("axis", "T"),
+    ] {
+        ds.add_var_attr_string("time", attr, value).map_err(e)?;
     }
-    f.add_dimension("depth", nd).map_err(|e| werr(path, e))?;
-    f.add_dimension("lat", ny).map_err(|e| werr(path, e))?;
-    f.add_dimension("lon", nx).map_err(|e| werr(path, e))?;
-    {
-        let mut t = f
-            .add_variable::<f64>("time", &["time"])
-            .map_err(|e| werr(path, e))?;
-        t.put_attribute("long_name", "Valid Time")
-            .map_err(|e| werr(path, e))?;
-        t.put_attribute("units", "hours since 2000-01-01 00:00:00")
-            .map_err(|e| werr(path, e))?;
-        t.put_attribute("time_origin", "2000-01-01 00:00:00")
-            .map_err(|e| werr(path, e))?;
-        t.put_attribute("calendar", "gregorian")
-            .map_err(|e| werr(path, e))?;
-        t.put_attribute("axis", "T").map_err(|e| werr(path, e))?;
-        let h0 = hycom_hours(spec.start);
-        let hours: Vec<f64> = (0..nt)
-            .map(|k| h0 + k as f64 * spec.hours_per_frame)
-            .collect();
-        t.put_values(&hours, 0..nt).map_err(|e| werr(path, e))?;
-    }
-    for (name, units, long, axis, vals) in [
+    let axes = [
         ("depth", "m", "Depth", "Z", spec.depths.clone()),
         ("lat", "degrees_north", "Latitude", "Y", lats.clone()),
         ("lon", "degrees_east", "Longitude", "X", lons.clone()),
-    ] {
-        let mut v = f
-            .add_variable::<f64>(name, &[name])
-            .map_err(|e| werr(path, e))?;
-        v.put_attribute("long_name", long)
-            .map_err(|e| werr(path, e))?;
-        v.put_attribute("units", units).map_err(|e| werr(path, e))?;
-        v.put_attribute("axis", axis).map_err(|e| werr(path, e))?;
-        if name == "depth" {
-            v.put_attribute("positive", "down")
-                .map_err(|e| werr(path, e))?;
+    ];
+    for (name, units, long, axis, _) in &axes {
+        ds.add_var_f64(name, &[name]).map_err(e)?;
+        ds.add_var_attr_string(name, "long_name", long).map_err(e)?;
+        ds.add_var_attr_string(name, "units", units).map_err(e)?;
+        ds.add_var_attr_string(name, "axis", axis).map_err(e)?;
+        if *name == "depth" {
+            ds.add_var_attr_string(name, "positive", "down")
+                .map_err(e)?;
         }
-        v.put_values(&vals, ..).map_err(|e| werr(path, e))?;
     }
     for (name, sn, long) in [
         (
@@ -198,51 +177,59 @@ pub fn write(
             "Northward Water Velocity",
         ),
     ] {
-        let mut v = f
-            .add_variable::<i16>(name, &["time", "depth", "lat", "lon"])
-            .map_err(|e| werr(path, e))?;
-        v.set_fill_value(FILL).map_err(|e| werr(path, e))?;
-        if !classic {
-            v.set_chunking(&[1, 1, ny, nx]).map_err(|e| werr(path, e))?;
-        }
-        v.put_attribute("long_name", long)
-            .map_err(|e| werr(path, e))?;
-        v.put_attribute("standard_name", sn)
-            .map_err(|e| werr(path, e))?;
-        v.put_attribute("units", "m/s").map_err(|e| werr(path, e))?;
-        v.put_attribute("scale_factor", SCALE as f32)
-            .map_err(|e| werr(path, e))?;
-        v.put_attribute("add_offset", 0.0f32)
-            .map_err(|e| werr(path, e))?;
-        v.put_attribute("missing_value", FILL)
-            .map_err(|e| werr(path, e))?;
+        ds.add_var_i16(name, &["time", "depth", "lat", "lon"])
+            .map_err(e)?;
+        ds.add_var_attr_i16(name, "_FillValue", vec![FILL])
+            .map_err(e)?;
+        ds.add_var_attr_string(name, "long_name", long).map_err(e)?;
+        ds.add_var_attr_string(name, "standard_name", sn)
+            .map_err(e)?;
+        ds.add_var_attr_string(name, "units", "m/s").map_err(e)?;
+        ds.add_var_attr_f32(name, "scale_factor", vec![SCALE as f32])
+            .map_err(e)?;
+        ds.add_var_attr_f32(name, "add_offset", vec![0.0])
+            .map_err(e)?;
+        ds.add_var_attr_i16(name, "missing_value", vec![FILL])
+            .map_err(e)?;
+    }
+    let mut f = netcdf3::FileWriter::open(path).map_err(|e| werr(path, e))?;
+    f.set_def(&ds, netcdf3::Version::Offset64Bit, 0)
+        .map_err(|e| werr(path, e))?;
+    let h0 = hycom_hours(spec.start);
+    let hours: Vec<f64> = (0..nt)
+        .map(|k| h0 + k as f64 * spec.hours_per_frame)
+        .collect();
+    f.write_var_f64("time", &hours).map_err(|e| werr(path, e))?;
+    for (name, _, _, _, vals) in &axes {
+        f.write_var_f64(name, vals).map_err(|e| werr(path, e))?;
     }
     let land: Vec<bool> = (0..ny)
         .flat_map(|j| (0..nx).map(move |i| (i, j)))
         .map(|(i, j)| is_land(lons[i], lats[j]))
         .collect();
     let pack = |x: f64| (x / SCALE).round().clamp(-29999.0, 32767.0) as i16;
-    let (mut us, mut vs) = (vec![FILL; nx * ny], vec![FILL; nx * ny]);
+    let n = nx * ny;
+    // One record: every depth level of one frame.
+    let (mut us, mut vs) = (vec![FILL; nd * n], vec![FILL; nd * n]);
     for k in 0..nt {
         let hours = k as f64 * spec.hours_per_frame;
         for (d, &depth) in spec.depths.iter().enumerate() {
             let decay = (-depth / 200.0).exp();
             for (j, &lat) in lats.iter().enumerate().take(ny) {
                 for (i, &lon) in lons.iter().enumerate().take(nx) {
-                    let n = j * nx + i;
-                    if land[n] {
+                    let m = j * nx + i;
+                    if land[m] {
                         continue;
                     }
                     let (u, v) = velocity(lon, lat, hours);
-                    us[n] = pack(u * decay);
-                    vs[n] = pack(v * decay);
+                    us[d * n + m] = pack(u * decay);
+                    vs[d * n + m] = pack(v * decay);
                 }
             }
-            for (name, vals) in [("water_u", &us), ("water_v", &vs)] {
-                let mut var = f.variable_mut(name).expect("defined above");
-                var.put_values(vals, [k..k + 1, d..d + 1, 0..ny, 0..nx])
-                    .map_err(|e| werr(path, e))?;
-            }
+        }
+        for (name, vals) in [("water_u", &us), ("water_v", &vs)] {
+            f.write_record_i16(name, k, vals)
+                .map_err(|e| werr(path, e))?;
         }
         progress(k);
     }

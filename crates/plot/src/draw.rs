@@ -105,6 +105,7 @@ pub fn trajectory_png<F: FlowField + Clone>(
 ) -> Result<Vec<u8>, PlotError> {
     let mut buf = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
     {
+        crate::register_fonts();
         let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         let (main, bar) = root.split_horizontally(WIDTH - 120);
@@ -194,6 +195,7 @@ pub fn tracks_png<F: FlowField + Clone>(
 ) -> Result<Vec<u8>, PlotError> {
     let mut buf = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
     {
+        crate::register_fonts();
         let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         let d = flow.domain();
@@ -425,6 +427,7 @@ pub fn ftle_png(
     let (w, h) = (1100u32, 560u32);
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
+        crate::register_fonts();
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         let bars = fields.len() as u32;
