@@ -44,7 +44,7 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("frame_read");
     g.sample_size(20);
     for path in files(dir.path()) {
-        let opened = flowguide_netcdf::open(&GriddedSpec::for_file(&path), &frames).unwrap();
+        let opened = flowguide_netcdf::open(&GriddedSpec::for_file(&path), &frames, None).unwrap();
         let (n, nt) = (opened.info.nx * opened.info.ny, opened.info.frames);
         let (mut u, mut v) = (vec![0.0f32; n], vec![0.0f32; n]);
         let name = path.file_name().unwrap().to_string_lossy().into_owned();

@@ -57,12 +57,8 @@ fn gridded_gyre(dir: &std::path::Path) -> Flow {
         &mut |_| {},
     )
     .unwrap();
-    let mut frames = ModelFrame {
-        epoch: Some(epoch),
-        ..frames
-    };
     let mut flow = FlowSpec::Gridded(GriddedSpec::for_file(&path))
-        .load(&mut frames)
+        .load(&frames, Some(epoch))
         .unwrap()
         .flow;
     flow.cover(0.0, SPAN).unwrap();

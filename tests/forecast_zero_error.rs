@@ -59,15 +59,16 @@ fn a_zero_perturbation_gives_the_perfect_forecast_run_bitwise() {
 #[test]
 fn a_plant_flow_table_of_zero_error_gives_the_perfect_forecast_run_bitwise() {
     let text = "[scenario]\nduration = 20.0\n";
-    let mut perfect_cfg = Config::from_toml_str(text, "perfect").unwrap();
-    let mut cfg = Config::from_toml_str(
+    let perfect_cfg = Config::from_toml_str(text, "perfect").unwrap();
+    let cfg = Config::from_toml_str(
         &format!("{text}[plant_flow]\ntime_shift = 0.0\n[plant_flow.eddies]\nrms = 0.0\n"),
         "zero error",
     )
     .unwrap();
     cfg.validate().unwrap();
-    let flow: Flow = cfg.load_flow().unwrap().flow;
-    let truth = cfg.load_plant_flow(&flow).unwrap();
+    let forecast = cfg.load_flow().unwrap();
+    let truth = cfg.load_plant_flow(&forecast).unwrap();
+    let flow: Flow = forecast.flow;
     assert!(truth.is_some(), "[plant_flow] gives a truth of its own");
     let run = simulate_in(
         &flow,
@@ -78,8 +79,12 @@ fn a_plant_flow_table_of_zero_error_gives_the_perfect_forecast_run_bitwise() {
         false,
         &mut |_, _| {},
     );
-    let pflow = perfect_cfg.load_flow().unwrap().flow;
-    assert!(perfect_cfg.load_plant_flow(&pflow).unwrap().is_none());
+    let perfect_forecast = perfect_cfg.load_flow().unwrap();
+    assert!(perfect_cfg
+        .load_plant_flow(&perfect_forecast)
+        .unwrap()
+        .is_none());
+    let pflow = perfect_forecast.flow;
     let perfect = simulate(
         &pflow,
         &perfect_cfg.mpc,

@@ -36,7 +36,7 @@ fn a_run_along_a_coast_stays_in_the_water() {
         &["--start", "-10,57", "--goal", "-30,50", "--duration", "16"],
         &dir.path().join("r.json"),
     );
-    let mut c = Config::from_toml_str(&std::fs::read_to_string(&cfg).unwrap(), "c").unwrap();
+    let c = Config::from_toml_str(&std::fs::read_to_string(&cfg).unwrap(), "c").unwrap();
     let flow = c.load_flow().unwrap().flow;
     assert!(matches!(c.flow, FlowSpec::Gridded(_)));
     let traj = doc["trajectory"].as_array().unwrap();

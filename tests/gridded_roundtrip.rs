@@ -39,9 +39,9 @@ fn errors(dir: &std::path::Path, h: f64) -> (f64, f64) {
         s(&out),
     ]);
     ok(&o);
-    let mut frames = ModelFrame::default();
+    let frames = ModelFrame::default();
     let mut flow = FlowSpec::Gridded(GriddedSpec::for_file(&out))
-        .load(&mut frames)
+        .load(&frames, None)
         .unwrap()
         .flow;
     let gyre = DoubleGyre::default();

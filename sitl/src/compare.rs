@@ -86,8 +86,9 @@ pub async fn compare(
     name: &str,
 ) -> Result<Comparison, RunError> {
     check_runnable(cfg)?;
-    let flow = load_flow(cfg)?;
-    let truth = load_plant(cfg, &flow)?;
+    let forecast = load_flow(cfg)?;
+    let truth = load_plant(cfg, &forecast)?;
+    let flow = forecast.flow;
     let mut runs = Vec::new();
     for (k, pilot) in PILOTS.into_iter().enumerate() {
         let run_opts = RunnerOptions {

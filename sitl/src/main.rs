@@ -76,13 +76,11 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
     let cfg = args::config(args.config.as_deref(), args.speedup)
         .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?;
     let forecast = cfg
-        .clone()
         .load_flow()
-        .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?
-        .flow;
-    // The vehicle drifts in the truth: `[plant_flow]`, or the `[flow]` itself.
+        .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?;
+    // The vehicle drifts in the truth: `[plant_flow]` (read about the forecast's epoch), or
+    // the `[flow]` itself.
     let flow = cfg
-        .clone()
         .load_vehicle_flow(&forecast)
         .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?;
     let gcs = args::gcs_endpoints(&args.gcs).map_err(input)?;

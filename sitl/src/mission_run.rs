@@ -19,7 +19,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use flowguide_config::Config;
+use flowguide_config::{Config, LoadedFlow};
 use flowguide_core::flow::{Flow, FlowField, Perturbed, Vec2};
 use flowguide_core::frames::Ned;
 use flowguide_core::metrics::{metrics, Sample};
@@ -93,7 +93,6 @@ impl MissionFile {
         };
         check_min("duration", self.duration, 0.0, true)?;
         let flow = cfg
-            .clone()
             .load_flow()
             .map_err(|e| bad("flow.file".into(), &e.to_string()))?
             .flow;
@@ -773,21 +772,16 @@ pub fn check_runnable(cfg: &Config) -> Result<(), RunError> {
     Ok(())
 }
 
-/// The config's flow, loaded once for a run and handed to each part of it (a gridded file is
-/// opened once, not per part).
-pub fn load_flow(cfg: &Config) -> Result<Flow, RunError> {
-    Ok(cfg
-        .clone()
-        .load_flow()
-        .map_err(|e| RunError::Other(e.to_string()))?
-        .flow)
+/// The config's forecast with its epoch, loaded once for a run and handed to each part of it
+/// (a gridded file is opened once, not per part).
+pub fn load_flow(cfg: &Config) -> Result<LoadedFlow, RunError> {
+    cfg.load_flow().map_err(|e| RunError::Other(e.to_string()))
 }
 
-/// The current the vehicle drifts in: `[plant_flow]` beside the forecast `flow`, or the
-/// forecast itself (bitwise) when the config has none.
-pub fn load_plant(cfg: &Config, flow: &Flow) -> Result<Perturbed<Flow>, RunError> {
-    cfg.clone()
-        .load_vehicle_flow(flow)
+/// The current the vehicle drifts in: `[plant_flow]` beside the `forecast` (read about its
+/// epoch), or the forecast itself (bitwise) when the config has none.
+pub fn load_plant(cfg: &Config, forecast: &LoadedFlow) -> Result<Perturbed<Flow>, RunError> {
+    cfg.load_vehicle_flow(forecast)
         .map_err(|e| RunError::Other(e.to_string()))
 }
 
@@ -798,8 +792,9 @@ pub async fn run(
     opts: &RunnerOptions,
 ) -> Result<MissionSummary, RunError> {
     check_runnable(cfg)?;
-    let flow = load_flow(cfg)?;
-    let truth = load_plant(cfg, &flow)?;
+    let forecast = load_flow(cfg)?;
+    let truth = load_plant(cfg, &forecast)?;
+    let flow = forecast.flow;
     let flight = fly_mission(cfg, &flow, &truth, mission, opts, Pilot::Guidance, "").await?;
     let targets: Vec<Vec2> = (0..mission.item.len())
         .map(|i| mission.target(i, cfg))

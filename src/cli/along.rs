@@ -58,13 +58,13 @@ pub fn run(a: &AlongArgs) -> Result<(), CliError> {
     let spec: FlowSpec = serde_json::from_value(doc["params"]["flow"].clone())
         .map_err(|e| bad(format!("{}: `params.flow`: {e}", a.run.display())))?;
     spec.validate()?;
-    let mut frames: ModelFrame = match doc["params"].get("frames") {
+    let frames: ModelFrame = match doc["params"].get("frames") {
         Some(f) => serde_json::from_value(f.clone())
             .map_err(|e| bad(format!("{}: `params.frames`: {e}", a.run.display())))?,
         None => ModelFrame::default(),
     };
     let flow = spec
-        .load(&mut frames)
+        .load(&frames, frames.epoch)
         .map_err(flowguide_config::ConfigError::from)?
         .flow;
     let records = doc["trajectory"]

@@ -144,8 +144,11 @@ fn run_export(a: &ExportArgs) -> Result<(), CliError> {
     cfg.frames.validate()?;
     let loaded = cfg
         .flow
-        .load(&mut cfg.frames)
+        .load(&cfg.frames, cfg.frames.epoch)
         .map_err(flowguide_config::ConfigError::from)?;
+    let epoch = loaded
+        .epoch
+        .unwrap_or(UtcTime::parse("2000-01-01").expect("static date"));
     let mut flow = loaded.flow;
     let d = flow.domain();
     let own = flow.as_gridded().map(|g| {
@@ -183,10 +186,6 @@ fn run_export(a: &ExportArgs) -> Result<(), CliError> {
         },
         double: a.double,
     };
-    let epoch = cfg
-        .frames
-        .epoch
-        .unwrap_or(UtcTime::parse("2000-01-01").expect("static date"));
     let title = match &loaded.file {
         Some(info) => format!("flowguide export of {}", info.path),
         None => format!("flowguide export of the {} flow (analytic)", flow.kind()),
@@ -266,7 +265,7 @@ fn run_info(a: &InfoArgs) -> Result<(), CliError> {
     cfg.frames.validate()?;
     let loaded = cfg
         .flow
-        .load(&mut cfg.frames)
+        .load(&cfg.frames, cfg.frames.epoch)
         .map_err(flowguide_config::ConfigError::from)?;
     let Some(g) = loaded.flow.as_gridded() else {
         return Err(CliError::Input(format!(
@@ -277,7 +276,7 @@ fn run_info(a: &InfoArgs) -> Result<(), CliError> {
     let l = g.layout();
     let doc = serde_json::json!({
         "file": loaded.file,
-        "epoch": cfg.frames.epoch,
+        "epoch": loaded.epoch,
         "model": {"x": l.x, "y": l.y, "time": l.t, "domain": loaded.flow.domain()},
         "keep_out": g.keep_out_settings(),
     });

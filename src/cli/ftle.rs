@@ -112,7 +112,7 @@ pub fn run(a: &FtleArgs) -> Result<(), CliError> {
     cfg.frames.validate()?;
     let flow = cfg
         .flow
-        .load(&mut cfg.frames)
+        .load(&cfg.frames, cfg.frames.epoch)
         .map_err(flowguide_config::ConfigError::from)?
         .flow;
     let domain = flow.domain();

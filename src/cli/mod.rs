@@ -197,9 +197,12 @@ impl FlowArgs {
     }
 }
 
-/// The validated config's flow, loaded (a gridded file opened); errors name the file.
+/// The validated config's flow, loaded (a gridded file opened); errors name the file. The
+/// epoch it was read about is written into `cfg.frames`, so that the outputs (which carry the
+/// config) say what model time 0 is.
 pub fn load_flow(cfg: &mut Config) -> Result<LoadedFlow, CliError> {
     let loaded = cfg.load_flow()?;
+    cfg.frames = cfg.frames_of(&loaded);
     if let Some(info) = &loaded.file {
         tracing::info!(
             file = %info.path,

@@ -168,9 +168,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             bar.set_position(done as u64);
         }
     };
-    let flow = super::load_flow(&mut cfg)?.flow;
+    let forecast = super::load_flow(&mut cfg)?;
     let ClosedLoop { run, flow } =
-        cfg.run_closed_loop_in(flow, clock, args.predictions, &mut progress)?;
+        cfg.run_closed_loop_in(forecast, clock, args.predictions, &mut progress)?;
     bar.finish_and_clear();
 
     let s = &run.summary;

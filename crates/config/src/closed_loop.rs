@@ -11,7 +11,7 @@ use flowguide_core::flow::Flow;
 use flowguide_core::mpc::Clock;
 use flowguide_core::sim::{simulate, simulate_in, Run};
 
-use crate::{Config, ConfigError};
+use crate::{Config, ConfigError, LoadedFlow};
 
 /// A run and the flow its figures are drawn over (the forecast `[flow]`).
 pub struct ClosedLoop {
@@ -23,25 +23,26 @@ impl Config {
     /// Runs the validated config's closed loop (see the [module](self)'s table);
     /// `progress(done, total)` after every step.
     pub fn run_closed_loop(
-        &mut self,
+        &self,
         clock: &dyn Clock,
         keep_predictions: bool,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<ClosedLoop, ConfigError> {
-        let flow = self.load_flow()?.flow;
-        self.run_closed_loop_in(flow, clock, keep_predictions, progress)
+        let forecast = self.load_flow()?;
+        self.run_closed_loop_in(forecast, clock, keep_predictions, progress)
     }
 
-    /// [`Config::run_closed_loop`] in the forecast `flow` already loaded by
-    /// [`Config::load_flow`] on this config (which set its frames for the truth beside it).
+    /// [`Config::run_closed_loop`] in the `forecast` already loaded by [`Config::load_flow`] on
+    /// this config (the truth beside it is read about the forecast's epoch).
     pub fn run_closed_loop_in(
-        &mut self,
-        flow: Flow,
+        &self,
+        forecast: LoadedFlow,
         clock: &dyn Clock,
         keep_predictions: bool,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<ClosedLoop, ConfigError> {
-        let truth = self.load_plant_flow(&flow)?;
+        let truth = self.load_plant_flow(&forecast)?;
+        let flow = forecast.flow;
         let known = self.plant_flow.as_ref().is_some_and(|p| p.known);
         let (m, sc) = (&self.mpc, &self.scenario);
         let run = match &truth {

@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use flowguide_core::flow::{Flow, FlowField, Perturbation, Perturbed, Place, Vec2};
-use flowguide_core::frames::ModelFrame;
+use flowguide_core::frames::{ModelFrame, UtcTime};
 use flowguide_core::tagged::{deserialize_tagged, Any};
 use flowguide_core::validate::{invalid, InvalidField};
 use flowguide_netcdf::read::FileInfo;
@@ -28,10 +28,14 @@ impl Default for FlowSpec {
     }
 }
 
-/// A flow made ready to run: the model, and for a file what was found in it.
+/// A flow made ready to run: the model, the epoch its times are about, and for a file what
+/// was found in it.
 #[derive(Debug, Clone)]
 pub struct LoadedFlow {
     pub flow: Flow,
+    /// The UTC instant of model time 0 the flow was read about: the epoch asked for, or a
+    /// file's first time if none was (`None` for a model with no epoch given).
+    pub epoch: Option<UtcTime>,
     pub file: Option<FileInfo>,
 }
 
@@ -68,19 +72,25 @@ impl FlowSpec {
         }
     }
 
-    /// The flow itself: the model, or the file opened in the model frame `frames` (its times
-    /// read about `frames.epoch`, or the file's first time; `frames` gets that epoch).
-    pub fn load(&self, frames: &mut ModelFrame) -> Result<LoadedFlow, NetcdfError> {
+    /// The flow itself, the one loader of every flow: the model, or the file opened in the
+    /// model frame `frames` with its times read about `epoch` (model time 0; `None`: the
+    /// file's own first time). The epoch used is returned with the flow; nothing else changes.
+    pub fn load(
+        &self,
+        frames: &ModelFrame,
+        epoch: Option<UtcTime>,
+    ) -> Result<LoadedFlow, NetcdfError> {
         match self {
             FlowSpec::Model(f) => Ok(LoadedFlow {
                 flow: f.clone(),
+                epoch,
                 file: None,
             }),
             FlowSpec::Gridded(g) => {
-                let opened = flowguide_netcdf::open(g, frames)?;
-                frames.epoch = Some(opened.epoch);
+                let opened = flowguide_netcdf::open(g, frames, epoch)?;
                 Ok(LoadedFlow {
                     flow: Flow::Gridded(opened.flow),
+                    epoch: Some(opened.epoch),
                     file: Some(opened.info),
                 })
             }
@@ -88,15 +98,15 @@ impl FlowSpec {
     }
 }
 
-/// Checks that `p` (the dotted `field`) is in the flow's water: inside its domain, not on
-/// land.
+/// Checks that `p` (the dotted `field`) is in the flow's water: inside its domain (a grid's
+/// edge within rounding, relative to its step), not on land.
 pub fn check_water(flow: &Flow, field: &str, p: Vec2) -> Result<(), InvalidField> {
     let d = flow.domain();
-    let name = match flow {
-        Flow::Gridded(g) => g.layout().name.clone(),
-        _ => "the flow".to_string(),
+    let (name, inside) = match flow {
+        Flow::Gridded(g) => (g.layout().name.clone(), g.covers(p)),
+        _ => ("the flow".to_string(), d.contains(p)),
     };
-    if !d.contains(p) {
+    if !inside {
         return Err(invalid(
             field,
             format!(
@@ -189,15 +199,16 @@ impl PlantFlowSpec {
         self.perturbation.validate("plant_flow")
     }
 
-    /// The truth: `base` loaded (a file opened in `frames`) or the `forecast`, perturbed.
+    /// The truth: `base` loaded (a file opened in `frames`, its times read about the
+    /// forecast's `epoch`, never its own first time) or the `forecast`, perturbed.
     pub fn load(
         &self,
-        forecast: &Flow,
-        frames: &mut ModelFrame,
+        forecast: &LoadedFlow,
+        frames: &ModelFrame,
     ) -> Result<Perturbed<Flow>, NetcdfError> {
         let base = match &self.base {
-            Some(spec) => spec.load(frames)?.flow,
-            None => forecast.clone(),
+            Some(spec) => spec.load(frames, forecast.epoch)?.flow,
+            None => forecast.flow.clone(),
         };
         Ok(Perturbed::new(base, &self.perturbation))
     }

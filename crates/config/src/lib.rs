@@ -137,17 +137,18 @@ impl Config {
         Ok(())
     }
 
-    /// The validated config's flow, ready to run: a gridded file is opened (its epoch set in
-    /// `[frames]`), and the scenario's start and goal are checked to be in its water and its
-    /// start time inside its data.
-    pub fn load_flow(&mut self) -> Result<LoadedFlow, ConfigError> {
-        let loaded = self.flow.load(&mut self.frames)?;
+    /// The validated config's forecast `[flow]`, ready to run, with the epoch its times are
+    /// about: `[frames] epoch`, or a gridded file's first time when that is not set (the
+    /// config is not changed; [`LoadedFlow::epoch`] says which). The scenario's start and goal
+    /// are checked to be in its water and its start time inside its data.
+    pub fn load_flow(&self) -> Result<LoadedFlow, ConfigError> {
+        let loaded = self.flow.load(&self.frames, self.frames.epoch)?;
         if let Some((start, end)) = loaded.flow.data_span() {
             flow::check_water(&loaded.flow, "scenario.start", self.scenario.start)?;
             flow::check_water(&loaded.flow, "scenario.goal", self.scenario.goal)?;
             let t0 = self.scenario.t0;
             if !(t0 >= start && t0 <= end) {
-                let epoch = self.frames.epoch.expect("set by the load");
+                let epoch = loaded.epoch.expect("a gridded flow has an epoch");
                 let utc = |t: f64| self.frames.model_time_to_utc(epoch, t);
                 return Err(invalid(
                     "scenario.t0",
@@ -165,15 +166,16 @@ impl Config {
     }
 
     /// The truth the plant drifts in beside the loaded `forecast`, if `[plant_flow]` is set (a
-    /// file is opened in the forecast's frame; the start is checked to be in its water).
+    /// file is opened in the forecast's frame and read about the forecast's epoch, so both
+    /// share one model time; the start is checked to be in its water).
     pub fn load_plant_flow(
-        &mut self,
-        forecast: &Flow,
+        &self,
+        forecast: &LoadedFlow,
     ) -> Result<Option<Perturbed<Flow>>, ConfigError> {
         let Some(spec) = &self.plant_flow else {
             return Ok(None);
         };
-        let truth = spec.load(forecast, &mut self.frames)?;
+        let truth = spec.load(forecast, &self.frames)?;
         if truth.data_span().is_some() {
             flow::check_water(truth.base(), "plant_flow", self.scenario.start)?;
         }
@@ -182,10 +184,18 @@ impl Config {
 
     /// The current a vehicle drifts in: [`Config::load_plant_flow`]'s truth, or the `forecast`
     /// itself (bitwise: unperturbed) when `[plant_flow]` is not set.
-    pub fn load_vehicle_flow(&mut self, forecast: &Flow) -> Result<Perturbed<Flow>, ConfigError> {
+    pub fn load_vehicle_flow(&self, forecast: &LoadedFlow) -> Result<Perturbed<Flow>, ConfigError> {
         Ok(self
             .load_plant_flow(forecast)?
-            .unwrap_or_else(|| Perturbed::new(forecast.clone(), &Default::default())))
+            .unwrap_or_else(|| Perturbed::new(forecast.flow.clone(), &Default::default())))
+    }
+
+    /// `[frames]` with the epoch `loaded` was read about (what the run's UTC times are about).
+    pub fn frames_of(&self, loaded: &LoadedFlow) -> ModelFrame {
+        ModelFrame {
+            epoch: loaded.epoch.or(self.frames.epoch),
+            ..self.frames.clone()
+        }
     }
 
     /// What the guidance runs on.

@@ -2,8 +2,9 @@
 //!
 //! Gridded ocean currents in CF NetCDF files (HYCOM, Copernicus Marine, ROMS, RTOFS output),
 //! at the edge: the reader behind `[flow] kind = "gridded"`, the exporter of any flow to a
-//! CF file, and a synthetic regional ocean in HYCOM's layout. It links the system libnetcdf
-//! (Debian's `libnetcdf-dev`), so NetCDF-4 and NetCDF-3 files both read.
+//! CF file, and a synthetic regional ocean in HYCOM's layout. Pure Rust, no system library:
+//! `netcdf-reader` reads NetCDF-3 (classic, 64-bit offset) and NetCDF-4 (HDF5: chunked,
+//! deflate, shuffle), `netcdf3` writes NetCDF-3 in the 64-bit offset format.
 //!
 //! | module | what it does |
 //! |---|---|

@@ -269,8 +269,13 @@ fn length_unit(units: Option<&str>, dim: &str, path: &str) -> Result<f64, Netcdf
     }
 }
 
-/// Opens `spec.file` as a gridded current in the model frame `frames`.
-pub fn open(spec: &GriddedSpec, frames: &ModelFrame) -> Result<Opened, NetcdfError> {
+/// Opens `spec.file` as a gridded current in the model frame `frames`, its times read about
+/// `epoch` (model time 0), or about the file's own first time if `None`.
+pub fn open(
+    spec: &GriddedSpec,
+    frames: &ModelFrame,
+    epoch: Option<UtcTime>,
+) -> Result<Opened, NetcdfError> {
     let path = spec.file.display().to_string();
     let p: &str = &path;
     if !Path::new(&spec.file).exists() {
@@ -361,7 +366,7 @@ pub fn open(spec: &GriddedSpec, frames: &ModelFrame) -> Result<Opened, NetcdfErr
     }
     let first_time = tu.utc(tv0);
     let last_time = tu.utc(tvals[tlen - 1]);
-    let epoch = frames.epoch_or(first_time);
+    let epoch = epoch.unwrap_or(first_time);
     let t_axis = Axis {
         start: frames.utc_to_model_time(epoch, first_time),
         step: tstep * tu.unit_s / frames.time_scale_s,

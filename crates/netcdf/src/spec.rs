@@ -11,7 +11,8 @@
 //! # land_weight = 100.0       # ... and reaches this at the coast (1 / model time)
 //! ```
 //!
-//! The file's time axis is read about `[frames] epoch` (default: the file's first time), its
+//! The file's time axis is read about `[frames] epoch` (default: the file's first time; a
+//! `[plant_flow]` file about the `[flow]`'s epoch), its
 //! lat/lon or metres through `[frames]`'s origin and scales; see `docs/currents.md`.
 
 use std::path::PathBuf;

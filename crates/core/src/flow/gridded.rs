@@ -87,6 +87,12 @@ impl Axis {
         self.start + i as f64 * self.step
     }
 
+    /// Whether `x` is on the axis: between its ends, or outside by less than `AXIS_SLACK`
+    /// steps (an end computed from coordinates in other units rounds a little inside).
+    pub fn covers(&self, x: f64) -> bool {
+        self.locate(x).is_some()
+    }
+
     /// The cell `[i, i + 1]` holding `x` and the fraction in it, or `None` outside the axis.
     #[inline(always)]
     fn locate(&self, x: f64) -> Option<(usize, f64)> {
@@ -409,6 +415,13 @@ impl GriddedFlow {
     /// The layout.
     pub fn layout(&self) -> &Layout {
         &self.shared.layout
+    }
+
+    /// Whether `p` is on the grid: inside its nodes' rectangle, within rounding of its edges
+    /// (a tolerance relative to the grid step, [`Axis::covers`]).
+    pub fn covers(&self, p: Vec2) -> bool {
+        let l = &self.shared.layout;
+        l.x.covers(p[0]) && l.y.covers(p[1])
     }
 
     /// The planner's land cost settings.
