@@ -221,7 +221,7 @@ impl Sweep {
     /// Runs one point to its row.
     pub fn run_point(&self, p: &SweepPoint, clock: &dyn Clock) -> Row {
         let params = p.params();
-        let outcome = self.config(p).and_then(|mut cfg| {
+        let outcome = self.config(p).and_then(|cfg| {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 let cl = cfg
                     .run_closed_loop(clock, false, &mut |_, _| {})
