@@ -86,9 +86,6 @@ pub struct SynthArgs {
     /// The first frame's time (UTC).
     #[arg(long, default_value = "2024-01-01T00:00:00Z")]
     pub start: UtcTime,
-    /// Write NetCDF-3 (64-bit offset) instead of NetCDF-4.
-    #[arg(long)]
-    pub classic: bool,
     /// The NetCDF file to write.
     #[arg(long)]
     pub out: PathBuf,
@@ -147,8 +144,11 @@ fn run_export(a: &ExportArgs) -> Result<(), CliError> {
     cfg.frames.validate()?;
     let loaded = cfg
         .flow
-        .load(&mut cfg.frames)
+        .load(&cfg.frames, cfg.frames.epoch)
         .map_err(flowguide_config::ConfigError::from)?;
+    let epoch = loaded
+        .epoch
+        .unwrap_or(UtcTime::parse("2000-01-01").expect("static date"));
     let mut flow = loaded.flow;
     let d = flow.domain();
     let own = flow.as_gridded().map(|g| {
@@ -186,10 +186,6 @@ fn run_export(a: &ExportArgs) -> Result<(), CliError> {
         },
         double: a.double,
     };
-    let epoch = cfg
-        .frames
-        .epoch
-        .unwrap_or(UtcTime::parse("2000-01-01").expect("static date"));
     let title = match &loaded.file {
         Some(info) => format!("flowguide export of {}", info.path),
         None => format!("flowguide export of the {} flow (analytic)", flow.kind()),
@@ -243,10 +239,8 @@ fn run_synth(a: &SynthArgs) -> Result<(), CliError> {
     };
     let b = bar(a.frames, "frames");
     let tmp = a.out.with_extension("nc.partial");
-    let bytes = synth::write(&spec, &tmp, a.classic, &mut |k| {
-        b.set_position(k as u64 + 1)
-    })
-    .map_err(|e| CliError::Other(e.to_string()))?;
+    let bytes = synth::write(&spec, &tmp, &mut |k| b.set_position(k as u64 + 1))
+        .map_err(|e| CliError::Other(e.to_string()))?;
     std::fs::rename(&tmp, &a.out).map_err(|source| CliError::Io {
         context: format!("cannot write {}", a.out.display()),
         source,
@@ -271,7 +265,7 @@ fn run_info(a: &InfoArgs) -> Result<(), CliError> {
     cfg.frames.validate()?;
     let loaded = cfg
         .flow
-        .load(&mut cfg.frames)
+        .load(&cfg.frames, cfg.frames.epoch)
         .map_err(flowguide_config::ConfigError::from)?;
     let Some(g) = loaded.flow.as_gridded() else {
         return Err(CliError::Input(format!(
@@ -282,7 +276,7 @@ fn run_info(a: &InfoArgs) -> Result<(), CliError> {
     let l = g.layout();
     let doc = serde_json::json!({
         "file": loaded.file,
-        "epoch": cfg.frames.epoch,
+        "epoch": loaded.epoch,
         "model": {"x": l.x, "y": l.y, "time": l.t, "domain": loaded.flow.domain()},
         "keep_out": g.keep_out_settings(),
     });
