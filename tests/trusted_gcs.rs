@@ -104,6 +104,7 @@ fn with_signing_the_key_decides() {
     cfg.guidance.signing = Some(flowguide_guidance::SigningSettings {
         key_file: "unused-here.key".into(),
         link_id: 0,
+        accept_unsigned_vehicle: false,
     });
     let mut g = Inline::new(
         Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()),
@@ -180,4 +181,31 @@ fn mavsdk_is_obeyed_by_default_and_broadcast_parameter_requests_are_not_answered
         }),
     );
     assert!(out.iter().any(|m| matches!(m, MavMessage::PARAM_VALUE(_))));
+}
+
+#[test]
+fn with_signing_unsigned_reports_as_the_vehicle_are_refused_unless_it_cannot_sign() {
+    use flowguide_mavlink::codec::Auth;
+    use flowguide_mavlink::dialect::HEARTBEAT_DATA;
+    for accept_unsigned_vehicle in [false, true] {
+        let mut cfg = Config::default();
+        cfg.guidance.signing = Some(flowguide_guidance::SigningSettings {
+            key_file: "unused-here.key".into(),
+            link_id: 0,
+            accept_unsigned_vehicle,
+        });
+        let mut g = Inline::new(
+            Guidance::new(cfg.flow.model().unwrap().clone(), &cfg.guidance_config()),
+            None,
+            NoClock,
+        );
+        for auth in [Auth::Unsigned, Auth::Signed] {
+            let mut f = frame(1, 1, MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
+            f.auth = auth;
+            let out = g.on_frame(&f, 0.0);
+            assert!(out.is_empty(), "a refused report is never answered");
+        }
+        let refused = if accept_unsigned_vehicle { 0 } else { 1 };
+        assert_eq!(g.stats().unsigned_vehicle_refused, refused);
+    }
 }

@@ -22,7 +22,10 @@ def signed(tmp_path):
     key_file = tmp_path / "flowguide.key"
     key_file.write_text(KEY.hex() + "\n")
     os.chmod(key_file, 0o600)
-    s = Sitl(tmp_path, extra_config=f'[guidance.signing]\nkey_file = "{key_file}"\n')
+    # The bundled vehicle does not sign here: the guidance follows it as an autopilot that
+    # cannot sign (test_vehicle_signing.py signs both).
+    s = Sitl(tmp_path, extra_config=f'[guidance.signing]\nkey_file = "{key_file}"\n'
+                                    'accept_unsigned_vehicle = true\n')
     yield s
     s.close()
 

@@ -4,8 +4,10 @@ use std::path::Path;
 
 use flowguide_config::{load_config, Config, ConfigError};
 use flowguide_core::validate::InvalidField;
+use flowguide_mavlink::signing::Key;
 use flowguide_mavlink::udp::Endpoint;
 use flowguide_vehicle::faults::FaultSettings;
+use flowguide_vehicle::signing::SigningOptions;
 
 /// Where the vehicle serves a ground station when no `--gcs` is given (as ArduPilot SITL).
 pub const DEFAULT_GCS: &str = "udpout:127.0.0.1:14550";
@@ -18,6 +20,25 @@ pub fn config(path: Option<&Path>, speedup: Option<f64>) -> Result<Config, Confi
     }
     cfg.validate()?;
     Ok(cfg)
+}
+
+/// `[vehicle.signing]` as the vehicle takes it, its key read from `key_file`; the error names
+/// the field and the file, never the key.
+pub fn vehicle_signing(cfg: &Config) -> Result<SigningOptions, String> {
+    let Some(s) = &cfg.vehicle.signing else {
+        return Ok(SigningOptions::default());
+    };
+    let key = match &s.key_file {
+        None => None,
+        Some(f) => Some(
+            Key::load(Path::new(f))
+                .map_err(|e| format!("invalid `vehicle.signing.key_file`: {e}"))?,
+        ),
+    };
+    Ok(SigningOptions {
+        key,
+        allow_setup: s.allow_setup,
+    })
 }
 
 /// The `--gcs` endpoints, or [`DEFAULT_GCS`] if none.

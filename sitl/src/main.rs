@@ -87,6 +87,7 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
         .map_err(|e| (e.exit_code(), anyhow::anyhow!(e)))?;
     let gcs = args::gcs_endpoints(&args.gcs).map_err(input)?;
     let faults = args.faults.settings().map_err(|e| input(e.to_string()))?;
+    let signing = args::vehicle_signing(&cfg).map_err(input)?;
     let companion: Endpoint = args
         .companion
         .parse()
@@ -164,6 +165,7 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
                 faults: faults.clone(),
                 sys,
                 state_dir: Some(dir),
+                signing: signing.clone(),
             };
             let mut rx = stop_rx.clone();
             let shutdown = async move {
@@ -198,6 +200,12 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
                 report.setpoints_applied,
                 report.setpoint_timeouts
             );
+            for l in report.signing.iter().filter(|l| l.signed_out + l.refused() > 0) {
+                eprintln!(
+                    "{who} signing on {}: {} sent signed, {} accepted, refused {} unsigned, {} bad signatures, {} replays, {} SETUP_SIGNING",
+                    l.link, l.signed_out, l.accepted, l.unsigned_refused, l.bad_signature, l.replayed, l.setup_refused
+                );
+            }
         }
         Ok(())
     })

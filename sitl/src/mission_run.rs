@@ -28,7 +28,9 @@ use flowguide_core::sim::{StepRecord, StepStatus, Summary};
 use flowguide_core::validate::{check_min, InvalidField};
 use flowguide_guidance::ids::{GUIDANCE_COMP, MODE_GUIDED};
 use flowguide_guidance::store::Store;
-use flowguide_guidance::GuidanceStats;
+use flowguide_guidance::{GuidanceStats, Signing, SigningSettings};
+use flowguide_io::clock::unix_us;
+use flowguide_mavlink::signing::{sign, timestamp_from_unix_us, Key, SigningState};
 use flowguide_mavlink::codec::{decode, DecodeStats, Frame};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::{command_long, text_of, Identity};
@@ -38,6 +40,7 @@ use flowguide_plot::draw::trajectory_png;
 use flowguide_vehicle::autopilot as node;
 use flowguide_vehicle::faults::FaultSettings;
 use flowguide_vehicle::modes::Mode;
+use flowguide_vehicle::signing::SigningOptions;
 use flowguide_vehicle::{Links, RunOptions, VehicleReport};
 use serde::{Deserialize, Serialize};
 use tokio::sync::{mpsc, watch};
@@ -236,6 +239,9 @@ pub struct RunnerOptions {
     pub progress: bool,
     /// Faults on the link between the vehicle and the guidance.
     pub faults: FaultSettings,
+    /// The vehicle's signing ([`crate::args::vehicle_signing`]); with a key, the guidance and
+    /// the runner's ground station sign on it too.
+    pub signing: SigningOptions,
 }
 
 /// Who flies the mission: the autopilot alone (the baseline a user has without flowguide) or
@@ -600,6 +606,8 @@ struct Gcs {
     link: std::sync::Arc<UdpLink>,
     rx: mpsc::Receiver<Frame>,
     id: Identity,
+    /// With the vehicle's key: every frame sent is signed (link id 0).
+    signing: Option<(Key, SigningState)>,
     reached: Vec<(u16, f64)>,
     current: Option<MissionProgress>,
     statustext: Vec<String>,
@@ -608,7 +616,11 @@ struct Gcs {
 
 impl Gcs {
     async fn send(&mut self, msg: &MavMessage) -> Result<(), RunError> {
-        let b = self.id.frame(msg);
+        let mut b = self.id.frame(msg);
+        if let Some((key, st)) = self.signing.as_mut() {
+            let ts = st.next_outgoing(timestamp_from_unix_us(unix_us()));
+            sign(&mut b, key, 0, ts);
+        }
         self.link.send(&b).await.map_err(io("runner link"))?;
         Ok(())
     }
@@ -762,13 +774,20 @@ pub struct Flight {
 
 /// Refuses what the runner's own ground station cannot fly.
 pub fn check_runnable(cfg: &Config) -> Result<(), RunError> {
-    if cfg.guidance.signing.is_some() {
-        // Its built-in ground station does not sign, so every upload would be refused.
-        return Err(RunError::Other(
-            "invalid `guidance.signing`: flowguide-mission's own ground station does not sign; \
-             run `flowguide guide` with a signing ground station instead"
-                .into(),
-        ));
+    let vehicle_key = cfg
+        .vehicle
+        .signing
+        .as_ref()
+        .and_then(|s| s.key_file.as_deref());
+    if let Some(g) = &cfg.guidance.signing {
+        // Its built-in ground station and the guidance sign on the vehicle's key.
+        if vehicle_key != Some(g.key_file.as_str()) {
+            return Err(RunError::Other(
+                "invalid `guidance.signing.key_file`: flowguide-mission signs everything on \
+                 the vehicle's key; set `vehicle.signing.key_file` to the same file"
+                    .into(),
+            ));
+        }
     }
     Ok(())
 }
@@ -884,6 +903,7 @@ pub async fn fly_mission(
     let vcfg = cfg.clone();
     let vflow = truth.clone();
     let vfaults = opts.faults.clone();
+    let vsigning = opts.signing.clone();
     let vstop = stopped(stop_rx.clone());
     let (gcs_eps, comp_port) = (gcs_eps, companion_port);
     let vehicle = std::thread::spawn(move || {
@@ -903,6 +923,7 @@ pub async fn fly_mission(
             let options = RunOptions {
                 late_after_s: vcfg.mpc.dt * vcfg.frames.time_scale_s,
                 faults: vfaults,
+                signing: vsigning,
                 ..Default::default()
             };
             let vehicle = vcfg.vehicle_config();
@@ -916,8 +937,27 @@ pub async fn fly_mission(
         let gt = TlogWriter::create(&out.join("guidance.tlog"))
             .map_err(io("cannot create guidance.tlog"))?;
         let store = Store::open(&state_dir).map_err(|e| RunError::Other(e.to_string()))?;
+        // With the vehicle's key the guidance signs on it and wants the vehicle signed.
+        let mut gcfg = cfg.clone();
+        let signing = match &opts.signing.key {
+            Some(key) => {
+                let settings = gcfg.guidance.signing.get_or_insert(SigningSettings {
+                    key_file: String::new(),
+                    link_id: 0,
+                    accept_unsigned_vehicle: false,
+                });
+                Some(Signing {
+                    key: key.clone(),
+                    link_id: settings.link_id,
+                    state: store
+                        .load_signing()
+                        .map_err(|e| RunError::Other(e.to_string()))?,
+                })
+            }
+            None => None,
+        };
         let g = store
-            .restore(flow.clone(), &cfg.guidance_config())
+            .restore(flow.clone(), &gcfg.guidance_config())
             .map_err(|e| RunError::Other(e.to_string()))?;
         let gstop = stopped(stop_rx.clone());
         Some(std::thread::spawn(move || {
@@ -925,7 +965,7 @@ pub async fn fly_mission(
                 let glink = UdpLink::bind(local(&format!("udpout:127.0.0.1:{companion_port}")))
                     .await
                     .map_err(|e| RunError::Other(format!("guidance link: {e}")))?;
-                flowguide_guidance::run(g, Some(store), glink, Some(gt), None, gstop)
+                flowguide_guidance::run(g, Some(store), glink, Some(gt), signing, gstop)
                     .await
                     .map_err(|e| RunError::Other(e.to_string()))
             })
@@ -954,6 +994,7 @@ pub async fn fly_mission(
         link,
         rx,
         id: Identity::new(GCS_SYS, GCS_COMP),
+        signing: opts.signing.key.clone().map(|k| (k, SigningState::default())),
         reached: Vec::new(),
         current: None,
         statustext: Vec::new(),

@@ -224,13 +224,14 @@ fn closing_lines(sys: u8, several: bool, report: &RunReport, signing_on: bool) {
     if signing_on {
         let s = report.signing;
         eprintln!(
-            "signing: {} sent signed, {} accepted, {} unsigned ({} writes refused), {} bad signatures, {} replays",
+            "signing: {} sent signed, {} accepted, {} unsigned ({} writes refused), {} bad signatures, {} replays, {} unsigned vehicle reports refused",
             s.signed_out,
             s.accepted,
             s.unsigned,
             report.guidance.unsigned_refused,
             s.bad_signature,
-            s.replayed
+            s.replayed,
+            report.guidance.unsigned_vehicle_refused
         );
     }
 }

@@ -5,8 +5,8 @@
 //!
 //! | list | messages | obeyed from |
 //! |---|---|---|
-//! | [`VEHICLE_REPORTS`] | HEARTBEAT, LOCAL_POSITION_NED, MISSION_CURRENT, POSITION_TARGET_GLOBAL_INT, SYSTEM_TIME | the vehicle served, (sys, 1) |
-//! | [`VEHICLE_REPLIES`] | MISSION_COUNT, MISSION_ITEM_INT, MISSION_ACK (the mirror's download), COMMAND_ACK (rate requests), SET_POSITION_TARGET_GLOBAL_INT (NAV_GUIDED_ENABLE's point), addressed to (sys, 191) | the vehicle served, (sys, 1), signed or not (an autopilot does not sign) |
+//! | [`VEHICLE_REPORTS`] | HEARTBEAT, LOCAL_POSITION_NED, MISSION_CURRENT, POSITION_TARGET_GLOBAL_INT, SYSTEM_TIME | the vehicle served, (sys, 1); with signing, signed (unless `guidance.signing.accept_unsigned_vehicle`) |
+//! | [`VEHICLE_REPLIES`] | MISSION_COUNT, MISSION_ITEM_INT, MISSION_ACK (the mirror's download), COMMAND_ACK (rate requests), SET_POSITION_TARGET_GLOBAL_INT (NAV_GUIDED_ENABLE's point), addressed to (sys, 191) | the vehicle served, (sys, 1); with signing, signed (unless `guidance.signing.accept_unsigned_vehicle`) |
 //! | [`READS`] | PARAM_REQUEST_LIST, PARAM_REQUEST_READ, MISSION_REQUEST_LIST, MISSION_REQUEST_INT, MISSION_REQUEST, MISSION_ACK (a download's last word) | anyone: they change nothing |
 //! | [`WRITES`] | PARAM_SET, MISSION_COUNT, MISSION_ITEM_INT, MISSION_CLEAR_ALL, MISSION_SET_CURRENT, COMMAND_LONG, COMMAND_INT | without signing, a ground station in `guidance.trusted_gcs`; with signing, any signed sender |
 //!
@@ -23,6 +23,11 @@
 //! write because nobody listed it ([`Refusal::Unlisted`]): a handler added for a new message
 //! does nothing until the message is listed. Refusals are counted and answered with the
 //! protocol's refusal where it has one.
+//!
+//! The vehicle's reports and replies: with signing, the vehicle signs too (the bundled vehicle
+//! with `[vehicle.signing]`, ArduPilot with its key set), so an unsigned one is a forgery as
+//! (sys, 1) and refused ([`Refusal::UnsignedVehicle`], counted, never answered); an autopilot
+//! that cannot sign is followed unsigned only with `guidance.signing.accept_unsigned_vehicle`.
 //!
 //! Ignored (not refused, not counted): a message addressed to another system or component;
 //! a parameter or mission message to component 0 (the autopilot answers it); one broadcast
@@ -89,6 +94,9 @@ pub struct Policy<'a> {
     pub trusted_gcs: &'a [u8],
     /// The link signs: writes must be signed.
     pub signing: bool,
+    /// With signing, the vehicle's reports and replies are followed unsigned too (an
+    /// autopilot that cannot sign).
+    pub unsigned_vehicle: bool,
 }
 
 /// What to do with a frame.
@@ -112,14 +120,20 @@ pub enum Refusal {
     Untrusted,
     /// In no list, from a sender who may write.
     Unlisted,
+    /// A report or reply as the vehicle, unsigned, on a link that signs.
+    UnsignedVehicle,
 }
 
 /// The one check: what the guidance does with `f` under `policy`.
 pub fn authorize(f: &Frame, policy: &Policy) -> Verdict {
     let msg = &f.msg;
     let id = msg.message_id();
+    let from_vehicle = (f.sys(), f.comp()) == (policy.sys, VEHICLE_COMP);
+    let vehicle_unsigned = policy.signing && !policy.unsigned_vehicle && f.auth != Auth::Signed;
     if VEHICLE_REPORTS.contains(&id) {
-        return if (f.sys(), f.comp()) == (policy.sys, VEHICLE_COMP) {
+        return if from_vehicle && vehicle_unsigned {
+            Verdict::Refuse(Refusal::UnsignedVehicle)
+        } else if from_vehicle {
             Verdict::Obey
         } else {
             Verdict::Ignore
@@ -128,11 +142,13 @@ pub fn authorize(f: &Frame, policy: &Policy) -> Verdict {
     if msg.target_system_id().is_none() || !is_for(msg, policy.sys, GUIDANCE_COMP) {
         return Verdict::Ignore;
     }
-    if VEHICLE_REPLIES.contains(&id) && (f.sys(), f.comp()) == (policy.sys, VEHICLE_COMP) {
-        return if msg.target_component_id() == Some(GUIDANCE_COMP) {
-            Verdict::Obey
-        } else {
+    if VEHICLE_REPLIES.contains(&id) && from_vehicle {
+        return if msg.target_component_id() != Some(GUIDANCE_COMP) {
             Verdict::Ignore
+        } else if vehicle_unsigned {
+            Verdict::Refuse(Refusal::UnsignedVehicle)
+        } else {
+            Verdict::Obey
         };
     }
     let command = id == COMMAND_LONG_DATA::ID || id == COMMAND_INT_DATA::ID;

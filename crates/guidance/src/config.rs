@@ -63,8 +63,8 @@ pub struct GuidanceSettings {
 
 /// `[guidance.signing]`: MAVLink 2 message signing on the guidance's link. With it, frames
 /// with a wrong signature or a replayed timestamp are dropped and counted, unsigned writes
-/// (commands, mission uploads and edits, parameter sets) are refused and counted, and every
-/// frame the guidance sends is signed. The signing timestamps persist in the state directory.
+/// (commands, mission uploads and edits, parameter sets) and unsigned reports as the vehicle
+/// are refused and counted, and every frame the guidance sends is signed. The signing timestamps persist in the state directory.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SigningSettings {
@@ -75,6 +75,12 @@ pub struct SigningSettings {
     /// Link id put in the signatures this side sends (0-255). Default 0.
     #[serde(default)]
     pub link_id: u8,
+    /// Follow the vehicle's reports and replies unsigned too, for an autopilot that cannot
+    /// sign. Default false: the vehicle signs on the same key (`[vehicle.signing]`, or
+    /// ArduPilot with its key set), and an unsigned report as the vehicle is refused and
+    /// counted (`unsigned_vehicle_refused`).
+    #[serde(default)]
+    pub accept_unsigned_vehicle: bool,
 }
 
 /// The ground stations obeyed by default without signing: 255 (QGroundControl, MAVProxy,

@@ -1,8 +1,9 @@
 //! Who a received frame is for, and which job handles it.
 //!
 //! [`Guidance::on_frame`] asks [`authorize`] once. A frame it ignores does nothing; a refused
-//! one is counted (`untrusted_refused`, `unsigned_refused`, `unlisted_refused`) and answered
-//! with the protocol's refusal where there is one:
+//! one is counted (`untrusted_refused`, `unsigned_refused`, `unlisted_refused`,
+//! `unsigned_vehicle_refused`) and answered with the protocol's refusal where there is one (an
+//! unsigned report or reply as the vehicle is never answered):
 //!
 //! | refused | answer |
 //! |---|---|
@@ -42,6 +43,12 @@ impl<F: FlowField + Clone> Guidance<F> {
             sys: self.sys,
             trusted_gcs: &self.cfg.guidance.trusted_gcs,
             signing: self.cfg.guidance.signing.is_some(),
+            unsigned_vehicle: self
+                .cfg
+                .guidance
+                .signing
+                .as_ref()
+                .is_some_and(|s| s.accept_unsigned_vehicle),
         };
         match authorize(f, &policy) {
             Verdict::Ignore => {}
@@ -124,6 +131,12 @@ impl<F: FlowField + Clone> Guidance<F> {
                 self.stats.unlisted_refused += 1;
                 tracing::warn!(sys, comp, msg, "message the guidance does not take refused");
             }
+            Refusal::UnsignedVehicle => {
+                // A forgery as the vehicle: counted, never answered.
+                self.stats.unsigned_vehicle_refused += 1;
+                tracing::debug!(sys, comp, msg, "unsigned vehicle report refused");
+                return;
+            }
         }
         if let Some(m) = self.refusal(f, why) {
             out.send(m);
@@ -146,7 +159,9 @@ impl<F: FlowField + Clone> Guidance<F> {
                 from,
                 match why {
                     Refusal::Unlisted => MavMissionResult::MAV_MISSION_UNSUPPORTED,
-                    Refusal::Unsigned | Refusal::Untrusted => MavMissionResult::MAV_MISSION_DENIED,
+                    Refusal::Unsigned | Refusal::Untrusted | Refusal::UnsignedVehicle => {
+                        MavMissionResult::MAV_MISSION_DENIED
+                    }
                 },
             )),
             MavMessage::MISSION_SET_CURRENT(_) => Some(self.mission.current_message()),

@@ -17,6 +17,9 @@ pub struct GuidanceStats {
     pub untrusted_refused: u64,
     /// Writes refused because they were not signed, on a link that signs.
     pub unsigned_refused: u64,
+    /// Reports and replies as the vehicle refused because they were not signed, on a link
+    /// that signs (without `guidance.signing.accept_unsigned_vehicle`).
+    pub unsigned_vehicle_refused: u64,
     /// Messages addressed to this component that it neither reads nor obeys, refused although
     /// their sender may write (a stranger's count as `untrusted_refused`).
     pub unlisted_refused: u64,

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use flowguide_core::flow::FlowField;
 use flowguide_mavlink::params::index_of;
-use flowguide_mavlink::signing::SigningState;
+use flowguide_mavlink::signing::{SavedState, SigningState};
 
 use crate::config::GuidanceConfig as Config;
 use crate::effect::StateChange;
@@ -38,14 +38,6 @@ pub struct Store {
 const PARAMS_FILE: &str = "params.json";
 const MISSION_FILE: &str = "mission.json";
 const SIGNING_FILE: &str = "signing.json";
-
-/// [`SigningState`] as JSON: `streams` as `[system, component, link_id, timestamp]` rows.
-#[derive(serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct SavedSigning {
-    timestamp: u64,
-    streams: Vec<(u8, u8, u8, u64)>,
-}
 
 impl Store {
     /// Opens (creating) `dir`.
@@ -155,29 +147,14 @@ impl Store {
         let Some(text) = self.read(SIGNING_FILE)? else {
             return Ok(SigningState::default());
         };
-        let saved: SavedSigning =
+        let saved: SavedState =
             serde_json::from_str(&text).map_err(|e| self.damaged(SIGNING_FILE, e))?;
-        Ok(SigningState {
-            timestamp: saved.timestamp,
-            streams: saved
-                .streams
-                .into_iter()
-                .map(|(s, c, l, t)| ((s, c, l), t))
-                .collect(),
-        })
+        Ok(saved.into())
     }
 
     /// Persists the signing state.
     pub fn save_signing(&self, st: &SigningState) -> Result<(), StoreError> {
-        let saved = SavedSigning {
-            timestamp: st.timestamp,
-            streams: st
-                .streams
-                .iter()
-                .map(|(&(s, c, l), &t)| (s, c, l, t))
-                .collect(),
-        };
-        let text = serde_json::to_string(&saved).expect("numbers serialize");
+        let text = serde_json::to_string(&SavedState::from(st)).expect("numbers serialize");
         self.write(SIGNING_FILE, &text)
     }
 }

@@ -73,6 +73,21 @@ impl Key {
         Some(Key(k))
     }
 
+    /// The key's bytes (to hand to a peer in SETUP_SIGNING).
+    pub fn bytes(&self) -> [u8; 32] {
+        self.0
+    }
+
+    /// The all-zero key, which SETUP_SIGNING uses to turn signing off.
+    pub fn is_zero(&self) -> bool {
+        self.0 == [0u8; 32]
+    }
+
+    /// The key as 64 lower-case hexadecimal digits (the key file's format).
+    pub fn to_hex(&self) -> String {
+        self.0.iter().map(|b| format!("{b:02x}")).collect()
+    }
+
     /// Reads a key file of 64 hexadecimal digits.
     pub fn load(path: &Path) -> Result<Self, KeyError> {
         let p = path.display().to_string();
@@ -204,6 +219,41 @@ impl SigningState {
     }
 }
 
+/// [`SigningState`] as its state file holds it: `streams` as `[system, component, link_id,
+/// timestamp]` rows (JSON has no tuple keys).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SavedState {
+    pub timestamp: u64,
+    pub streams: Vec<(u8, u8, u8, u64)>,
+}
+
+impl From<&SigningState> for SavedState {
+    fn from(st: &SigningState) -> Self {
+        Self {
+            timestamp: st.timestamp,
+            streams: st
+                .streams
+                .iter()
+                .map(|(&(s, c, l), &t)| (s, c, l, t))
+                .collect(),
+        }
+    }
+}
+
+impl From<SavedState> for SigningState {
+    fn from(saved: SavedState) -> Self {
+        Self {
+            timestamp: saved.timestamp,
+            streams: saved
+                .streams
+                .into_iter()
+                .map(|(s, c, l, t)| ((s, c, l), t))
+                .collect(),
+        }
+    }
+}
+
 /// A signing timestamp from Unix microseconds (0 before the epoch).
 pub fn timestamp_from_unix_us(us: u64) -> u64 {
     us.saturating_sub(EPOCH_UNIX_S * 1_000_000) / 10
@@ -311,6 +361,19 @@ mod tests {
         assert!(Key::from_hex(&hex[..62]).is_none());
         assert!(Key::from_hex(&hex.replace('0', "g")).is_none());
         assert!(Key::from_hex("é".repeat(32).as_str()).is_none());
+        assert_eq!(Key::from_hex(&k.to_hex()), Some(k));
+        assert!(Key::new([0; 32]).is_zero());
+    }
+
+    #[test]
+    fn the_state_file_form_round_trips() {
+        let mut s = SigningState::default();
+        let mut f = frame(0);
+        sign(&mut f, &key(1), 4, 77);
+        s.check(&f, 255, 190, &key(1));
+        let text = serde_json::to_string(&SavedState::from(&s)).unwrap();
+        let back: SavedState = serde_json::from_str(&text).unwrap();
+        assert_eq!(SigningState::from(back), s);
     }
 
     #[test]

@@ -123,6 +123,25 @@ impl UdpLink {
         }
     }
 
+    /// Receives one datagram and its sender without taking the sender as the peer: the caller
+    /// decides ([`Self::learn_peer`]), e.g. only once a frame in it is authenticated.
+    pub async fn recv_from(&self, buf: &mut [u8]) -> std::io::Result<(usize, SocketAddr)> {
+        loop {
+            match self.sock.recv_from(buf).await {
+                Ok(r) => return Ok(r),
+                Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => continue,
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
+    /// An `udpin` link answers `from` from now on (an `udpout` link keeps its target).
+    pub fn learn_peer(&self, from: SocketAddr) {
+        if self.endpoint.mode == Mode::In {
+            *self.peer.lock().expect("peer lock") = Some(from);
+        }
+    }
+
     /// A datagram already waiting, if any (never blocks).
     pub fn try_recv(&self, buf: &mut [u8]) -> std::io::Result<Option<usize>> {
         loop {

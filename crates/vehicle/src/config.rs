@@ -58,6 +58,28 @@ pub struct VehicleSettings {
     /// Where `flowguide-sitl` keeps the mission across restarts (a `sysN` directory per
     /// vehicle when it runs several). Default `flowguide-sitl-state`.
     pub state_dir: String,
+    /// `[vehicle.signing]`: MAVLink 2 signing on every link. Default: off (no table), as
+    /// ArduPilot ships.
+    pub signing: Option<SigningSettings>,
+}
+
+/// `[vehicle.signing]`: MAVLink 2 signing on the vehicle's links ([`crate::signing`]). With a
+/// key, every frame sent is signed and unsigned, wrongly signed or replayed frames are refused
+/// (RADIO_STATUS excepted) and counted per link.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SigningSettings {
+    /// File holding the 32-byte key as 64 hexadecimal digits, as `[guidance.signing]
+    /// key_file` (relative paths are from the working directory). Default none: no key
+    /// until a SETUP_SIGNING sets one (with `allow_setup`). A key set by SETUP_SIGNING and
+    /// stored in the state directory overrides it.
+    #[serde(default)]
+    pub key_file: Option<String>,
+    /// Obey SETUP_SIGNING (MAVProxy's `signing setup`, QGroundControl's signing page): over a
+    /// link that does not sign yet, or signed with the current key. Default false: refused
+    /// and counted.
+    #[serde(default)]
+    pub allow_setup: bool,
 }
 
 /// AUTO's behaviour after the last mission item (ArduPilot's MIS_DONE_BEHAVE 0 and 1).
@@ -84,6 +106,7 @@ impl Default for VehicleSettings {
             mission_done: MissionDone::Hold,
             antenna_height_m: 1.0,
             state_dir: "flowguide-sitl-state".into(),
+            signing: None,
         }
     }
 }
@@ -126,6 +149,11 @@ impl VehicleSettings {
         )?;
         if self.state_dir.is_empty() {
             return Err(invalid("vehicle.state_dir", "must not be empty"));
+        }
+        if let Some(f) = self.signing.as_ref().and_then(|s| s.key_file.as_ref()) {
+            if f.trim().is_empty() {
+                return Err(invalid("vehicle.signing.key_file", "must name a key file"));
+            }
         }
         Ok(())
     }

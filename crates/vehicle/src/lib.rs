@@ -22,6 +22,7 @@
 //! | [`outbox`] | where outgoing messages go (a link, several, all) |
 //! | [`autopilot`] | the MAVLink side, sans-I/O: frames and time in, messages per link out |
 //! | [`store`] | the mission persisted in the state directory |
+//! | [`signing`] | MAVLink 2 signing on every link: the key, SETUP_SIGNING, refusals per link |
 //! | [`runner`] | sockets, routing, the clock, faults, the tlog around the autopilot |
 //! | [`faults`] | loss, latency, jitter and silent windows injected on the companion link (pure) |
 //!
@@ -42,6 +43,7 @@ pub mod outbox;
 pub mod params;
 pub mod physics;
 pub mod runner;
+pub mod signing;
 pub mod state;
 pub mod store;
 pub mod streams;

@@ -16,9 +16,16 @@
 //! from its bytes ([`flowguide_mavlink::command`]). Each link has its own sequence numbers; a
 //! message sent on several links is logged once. Faults ([`crate::faults`]) act on the
 //! companion link only.
+//!
+//! Signing ([`crate::signing`]): with a key, each frame received meets the signing check
+//! before anything else; a refused one is counted on its link and goes no further (not
+//! logged, routed or handled), and an `udpin` link takes a datagram's sender as its peer only
+//! when a frame in it passed (without a key, every datagram's sender, as before). Every frame
+//! the vehicle sends is signed; SETUP_SIGNING is handled here, not by the autopilot.
 
 use std::collections::BTreeMap;
 use std::future::Future;
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -27,7 +34,8 @@ use flowguide_core::flow::FlowField;
 use flowguide_io::clock::unix_us;
 use flowguide_mavlink::codec::{decode_raw, parse, DecodeStats, RawFrame};
 use flowguide_mavlink::command;
-use flowguide_mavlink::dialect::{MavResult, MavSeverity};
+use flowguide_mavlink::dialect::{MavMessage, MavResult, MavSeverity};
+use flowguide_mavlink::signing::timestamp_from_unix_us;
 use flowguide_mavlink::out::{statustext, Identity};
 use flowguide_mavlink::route::Routes;
 use flowguide_mavlink::tlog::TlogWriter;
@@ -39,6 +47,9 @@ use crate::autopilot::{Autopilot, COMP, SYS};
 use crate::config::VehicleConfig as Config;
 use crate::faults::{Direction, FaultCounts, FaultSettings, Faults};
 use crate::outbox::{Out, MAX_LINKS};
+use crate::signing::{
+    LinkSigningReport, Setup, SigningOptions, SigningStore, SigningStoreError, VehicleSigning,
+};
 use crate::state::SetpointCounts;
 use crate::store::{MissionStore, StoreError};
 
@@ -72,6 +83,8 @@ pub struct VehicleReport {
     pub slipped_s: f64,
     /// What the injected faults did.
     pub faults: FaultCounts,
+    /// What signing saw, per link (gcs links in order, then the companion).
+    pub signing: Vec<LinkSigningReport>,
 }
 
 /// The links a vehicle talks on.
@@ -92,6 +105,8 @@ pub struct RunOptions {
     pub sys: u8,
     /// Where the mission persists ([`crate::store`]); `None`: in memory only.
     pub state_dir: Option<PathBuf>,
+    /// MAVLink 2 signing (default off).
+    pub signing: SigningOptions,
 }
 
 impl Default for RunOptions {
@@ -101,6 +116,7 @@ impl Default for RunOptions {
             faults: FaultSettings::default(),
             sys: SYS,
             state_dir: None,
+            signing: SigningOptions::default(),
         }
     }
 }
@@ -110,6 +126,8 @@ impl Default for RunOptions {
 pub enum VehicleError {
     #[error("the stored mission: {0}")]
     Store(#[from] StoreError),
+    #[error("the stored signing state: {0}")]
+    Signing(#[from] SigningStoreError),
     #[error("{0} links: a vehicle has at most {MAX_LINKS}")]
     TooManyLinks(usize),
 }
@@ -117,7 +135,7 @@ pub enum VehicleError {
 /// A datagram held back by the link's latency.
 enum Held {
     /// To be received from link `.0`.
-    In(usize, Vec<u8>),
+    In(usize, Vec<u8>, SocketAddr),
     /// To be sent on link `.0`.
     Out(usize, Vec<u8>),
 }
@@ -141,6 +159,12 @@ struct Node<F: FlowField> {
     held: BTreeMap<(u64, u64), Held>,
     held_seq: u64,
     store: Option<MissionStore>,
+    signing: VehicleSigning,
+}
+
+/// The signing timestamp now (wall clock).
+fn sign_now() -> u64 {
+    timestamp_from_unix_us(unix_us())
 }
 
 impl<F: FlowField> Node<F> {
@@ -156,7 +180,8 @@ impl<F: FlowField> Node<F> {
                 if !o.dest.includes(link) {
                     continue;
                 }
-                let bytes = self.ids[link].frame(&o.msg);
+                let mut bytes = self.ids[link].frame(&o.msg);
+                self.signing.sign(link, &mut bytes, sign_now());
                 if !logged {
                     self.log(&bytes);
                     logged = true;
@@ -203,11 +228,11 @@ impl<F: FlowField> Node<F> {
     }
 
     /// A datagram received on `link`, through its faults.
-    async fn receive(&mut self, link: usize, bytes: Vec<u8>) {
+    async fn receive(&mut self, link: usize, bytes: Vec<u8>, from: SocketAddr) {
         match self.fate(link, Direction::In) {
             None => {}
-            Some(0) => self.on_datagram(link, &bytes).await,
-            Some(t) => self.hold(t, Held::In(link, bytes)),
+            Some(0) => self.on_datagram(link, &bytes, from).await,
+            Some(t) => self.hold(t, Held::In(link, bytes, from)),
         }
     }
 
@@ -218,7 +243,7 @@ impl<F: FlowField> Node<F> {
                 break;
             }
             match entry.remove() {
-                Held::In(link, bytes) => self.on_datagram(link, &bytes).await,
+                Held::In(link, bytes, from) => self.on_datagram(link, &bytes, from).await,
                 Held::Out(link, bytes) => self.send_now(link, &bytes).await,
             }
         }
@@ -245,10 +270,16 @@ impl<F: FlowField> Node<F> {
         }
     }
 
-    async fn on_datagram(&mut self, link: usize, bytes: &[u8]) {
+    async fn on_datagram(&mut self, link: usize, bytes: &[u8], from: SocketAddr) {
         let frames = decode_raw(bytes, &mut self.stats);
-        for f in frames {
+        let mut learn = !self.signing.on();
+        let now = sign_now();
+        for mut f in frames {
             self.report.frames_in += 1;
+            if !self.signing.admit(link, &mut f, now) {
+                continue;
+            }
+            learn = true;
             self.log(&f.raw);
             if !(f.sys() == self.sys && f.comp() == COMP) {
                 self.routes.learn(link, f.sys(), f.comp());
@@ -261,6 +292,10 @@ impl<F: FlowField> Node<F> {
             if target.includes(self.sys, COMP) {
                 match parse(f, &mut self.stats) {
                     Ok(f) => {
+                        if let MavMessage::SETUP_SIGNING(s) = &f.msg {
+                            self.setup_signing(link, s).await;
+                            continue;
+                        }
                         let outs = self.ap.on_frame(link, &f, self.wall_s());
                         self.send(outs).await;
                     }
@@ -268,7 +303,24 @@ impl<F: FlowField> Node<F> {
                 }
             }
         }
+        if learn {
+            self.links[link].learn_peer(from);
+        }
         self.persist().await;
+    }
+
+    /// SETUP_SIGNING received on `link` (it passed the signing check): said on that link.
+    async fn setup_signing(&mut self, link: usize, s: &flowguide_mavlink::dialect::SETUP_SIGNING_DATA) {
+        let (severity, text) = match self.signing.setup(link, s) {
+            Setup::Accepted { on: true } => (MavSeverity::MAV_SEVERITY_INFO, "Signing key set"),
+            Setup::Accepted { on: false } => (MavSeverity::MAV_SEVERITY_INFO, "Signing off"),
+            Setup::Refused => (
+                MavSeverity::MAV_SEVERITY_WARNING,
+                "SETUP_SIGNING refused: vehicle.signing.allow_setup is off",
+            ),
+        };
+        tracing::info!(link = %self.links[link].endpoint, text, "SETUP_SIGNING");
+        self.send(vec![Out::to(link, statustext(severity, text))]).await;
     }
 
     /// A command addressed to the vehicle that does not decode (a command id, or a COMMAND_INT
@@ -277,7 +329,8 @@ impl<F: FlowField> Node<F> {
         if let Some(c) = command::read(raw) {
             tracing::debug!(command = c.command, "undecodable command: unsupported");
             let ack = command::ack(c.from, c.command, MavResult::MAV_RESULT_UNSUPPORTED);
-            let bytes = self.ids[link].frame_raw(&ack);
+            let mut bytes = self.ids[link].frame_raw(&ack);
+            self.signing.sign(link, &mut bytes, sign_now());
             self.log(&bytes);
             self.send_raw(link, &bytes).await;
         }
@@ -328,16 +381,25 @@ pub async fn run<F: FlowField + Sync + Clone>(
     if let Some(s) = &store {
         tracing::info!(items = items.len(), file = %s.path().display(), "stored mission");
     }
-    let (tx, mut rx) = mpsc::channel::<(usize, Vec<u8>)>(4096);
+    let signing = VehicleSigning::new(
+        &options.signing,
+        options.state_dir.as_deref().map(SigningStore::open),
+        all.iter().map(|l| l.endpoint.to_string()).collect(),
+        sign_now(),
+    )?;
+    if signing.on() {
+        tracing::info!("MAVLink signing on");
+    }
+    let (tx, mut rx) = mpsc::channel::<(usize, Vec<u8>, SocketAddr)>(4096);
     let mut readers = Vec::new();
     for (i, l) in all.iter().enumerate() {
         let (l, tx) = (l.clone(), tx.clone());
         readers.push(tokio::spawn(async move {
             let mut buf = vec![0u8; 65_536];
             loop {
-                match l.recv(&mut buf).await {
-                    Ok(n) => {
-                        if tx.send((i, buf[..n].to_vec())).await.is_err() {
+                match l.recv_from(&mut buf).await {
+                    Ok((n, from)) => {
+                        if tx.send((i, buf[..n].to_vec(), from)).await.is_err() {
                             break;
                         }
                     }
@@ -381,6 +443,7 @@ pub async fn run<F: FlowField + Sync + Clone>(
         held: BTreeMap::new(),
         held_seq: 0,
         store,
+        signing,
     };
     let speedup = cfg.vehicle.speedup;
     let max_catch_up_us = MAX_CATCH_UP_STEPS * node.ap.step_us();
@@ -388,6 +451,7 @@ pub async fn run<F: FlowField + Sync + Clone>(
     let mut slipped_us: u64 = 0;
     let mut tick = tokio::time::interval(Duration::from_millis(1));
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let mut last_signing_save = Duration::ZERO;
     tokio::pin!(shutdown);
     tracing::info!(speedup, links = node.links.len(), "vehicle running");
     loop {
@@ -395,10 +459,14 @@ pub async fn run<F: FlowField + Sync + Clone>(
             // Frames first: whatever has arrived is applied before vehicle time moves on.
             biased;
             _ = &mut shutdown => break,
-            Some((link, bytes)) = rx.recv() => node.receive(link, bytes).await,
+            Some((link, bytes, from)) = rx.recv() => node.receive(link, bytes, from).await,
             _ = tick.tick() => {
-                while let Ok((link, bytes)) = rx.try_recv() {
-                    node.receive(link, bytes).await;
+                while let Ok((link, bytes, from)) = rx.try_recv() {
+                    node.receive(link, bytes, from).await;
+                }
+                if node.wall0.elapsed() >= last_signing_save + Duration::from_secs(1) {
+                    node.signing.save();
+                    last_signing_save = node.wall0.elapsed();
                 }
                 let outs = node.ap.on_timer(node.wall_s());
                 node.send(outs).await;
@@ -418,6 +486,7 @@ pub async fn run<F: FlowField + Sync + Clone>(
     for r in readers {
         r.abort();
     }
+    node.signing.save();
     if let Some(t) = node.tlog.as_mut() {
         if let Err(e) = t.flush() {
             tracing::error!(error = %e, "tlog flush failed");
@@ -443,6 +512,7 @@ pub async fn run<F: FlowField + Sync + Clone>(
     report.max_setpoint_lag_s = node.ap.lag.max_s;
     report.late_setpoints = node.ap.lag.late;
     report.faults = node.faults.as_ref().map(|f| f.counts).unwrap_or_default();
+    report.signing = std::mem::take(&mut node.signing.reports);
     tracing::info!(report = ?report, "vehicle stopped");
     Ok(report)
 }

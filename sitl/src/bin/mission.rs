@@ -74,6 +74,7 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
         out_dir: args.out.clone(),
         progress: !args.no_progress,
         faults: args.faults.settings().map_err(|e| input(e.to_string()))?,
+        signing: args::vehicle_signing(&cfg).map_err(input)?,
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

@@ -236,6 +236,7 @@ pub fn fly(
         out_dir: out_dir.to_path_buf(),
         progress: false,
         faults,
+        signing: flowguide_sitl::args::vehicle_signing(cfg).unwrap(),
     };
     let rt = tokio::runtime::Runtime::new().unwrap();
     rt.block_on(flowguide_sitl::mission_run::run(cfg, mission, &opts))
