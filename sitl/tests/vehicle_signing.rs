@@ -122,7 +122,7 @@ fn cmd(comp: u8, c: MavCmd, p: [f32; 7]) -> MavMessage {
 }
 
 /// Every state-changing message the vehicle handles, addressed to (1, `comp`).
-#[allow(deprecated)]
+#[allow(deprecated)] // MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, as ground stations send it.
 fn writes(comp: u8) -> Vec<MavMessage> {
     use MavCmd::*;
     let custom = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;
@@ -150,7 +150,7 @@ fn writes(comp: u8) -> Vec<MavMessage> {
         MavMessage::SET_MODE(SET_MODE_DATA {
             custom_mode: 15,
             target_system: 1,
-            base_mode: MavMode::from_bits_truncate(1),
+            ..Default::default()
         }),
         MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
             count: 1,
@@ -196,8 +196,8 @@ fn writes(comp: u8) -> Vec<MavMessage> {
             req_message_rate: 10,
             target_system: 1,
             target_component: comp,
-            req_stream_id: 0,
             start_stop: 1,
+            ..Default::default()
         }),
         MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
             vx: 1.0,
@@ -227,6 +227,7 @@ fn writes(comp: u8) -> Vec<MavMessage> {
 }
 
 /// A signing vehicle holding a one-waypoint mission, and a ground station that has heard it.
+#[allow(deprecated)] // MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, as ground stations send it.
 fn start(dir: &std::path::Path, allow_setup: bool) -> (Vehicle, Gcs) {
     let cfg = quiet_config();
     let (lat, lon) = cfg.frames.model_to_global([1.0, 0.5]);
