@@ -151,3 +151,59 @@ def test_mavproxy_loads_a_waypoint_file_flies_it_in_auto_goes_guided_and_sets_a_
     mp.until("param set MPC_R_OVER_Q 3\nparam show MPC_R_OVER_Q", r"MPC_R_OVER_Q\s+3\.0\b")
     mp.until("vehicle 1:1", r"Set vehicle 1:1")
     mp.until("disarm", LINE + "DISARMED$")
+
+
+PASSPHRASE = "flowguide sea trial"
+
+
+@pytest.fixture
+def signing_sitl(tmp_path):
+    """Vehicle + guidance as `client_sitl`; the vehicle takes SETUP_SIGNING (it has no key
+    yet), the guidance signs on the key MAVProxy derives from PASSPHRASE (its SHA-256)."""
+    import hashlib
+
+    from conftest import CLIENT_CONFIG, CLIENT_SPEEDUP, Sitl
+    key_file = tmp_path / "flowguide-signing.key"
+    key_file.write_text(hashlib.sha256(PASSPHRASE.encode()).hexdigest() + "\n")
+    extra = (f'[vehicle.signing]\nallow_setup = true\n'
+             f'[guidance.signing]\nkey_file = "{key_file}"\n')
+    s = Sitl(tmp_path, speedup=CLIENT_SPEEDUP, base_config=CLIENT_CONFIG, extra_config=extra)
+    yield s
+    s.close()
+
+
+def test_mavproxy_signing_setup_then_flies_a_mission_signed_end_to_end(signing_sitl):
+    """`signing setup PASSPHRASE` as the ArduPilot docs give it: the vehicle takes the key over
+    the link that does not sign yet, signs from then on (its STATUSTEXT arrives signed with the
+    new key), and MAVProxy, the vehicle and the guidance fly a mission all signed."""
+    mp = MavProxy(signing_sitl.url, signing_sitl.tmp / "mavproxy.log")
+    try:
+        mp.until(None, r"Detected vehicle 1:1 on link 0")
+        mp.until(f"signing setup {PASSPHRASE}", r"Signing key set", resend=False)
+        home = lat_lon(START_EAST_M, START_NORTH_M)
+        wps = [lat_lon(START_EAST_M + 8.0, START_NORTH_M)]
+        write_waypoints(signing_sitl.tmp / "mission.txt", home, wps)
+        mp.until("wp load mission.txt", r"Sent all 2 waypoints", resend=False)
+        mp.until("arm throttle", LINE + "ARMED$")
+        mp.until("mode AUTO", r"Mode AUTO")
+        mp.until("status MISSION_CURRENT",
+                 rf"MISSION_CURRENT \{{seq : 1, total : 1, mission_state : {MISSION_COMPLETE}")
+        wait_near(mp, wps[0])
+        mp.until("mode GUIDED", r"Mode GUIDED")
+        goal = lat_lon(START_EAST_M, START_NORTH_M)
+        mp.until(f"guided {goal[0]:.8f} {goal[1]:.8f} 0", r"Got COMMAND_ACK: DO_REPOSITION: ACCEPTED")
+        wait_near(mp, goal, GOTO_TIMEOUT_S)
+        mp.until("disarm", LINE + "DISARMED$")
+    finally:
+        mp.close()
+        print("".join(f"mavproxy: {line}\n" for line in mp.lines))
+    signing_sitl.close()
+    log = (signing_sitl.tmp / "vehicle.log").read_text()
+    links = re.findall(r"vehicle signing on (\S+): (\d+) sent signed, (\d+) accepted, refused "
+                       r"(\d+) unsigned, (\d+) bad signatures, (\d+) replays", log)
+    assert len(links) == 2, log[-2000:]  # the ground station's link and the companion's
+    for link, signed_out, accepted, _unsigned, bad, replays in links:
+        assert int(signed_out) > 0 and int(accepted) > 0, link
+        assert (int(bad), int(replays)) == (0, 0), link
+    guide = (signing_sitl.tmp / "guidance.log").read_text()
+    assert re.search(r"signing: \d+ sent signed, [1-9]\d* accepted", guide), guide[-2000:]

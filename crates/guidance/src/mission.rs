@@ -59,6 +59,18 @@ impl MissionItem {
         default_radius_m: f64,
     ) -> Result<Self, MavMissionResult> {
         use MavMissionResult::*;
+        if matches!(
+            d.command,
+            MavCmd::MAV_CMD_NAV_WAYPOINT
+                | MavCmd::MAV_CMD_NAV_LOITER_TIME
+                | MavCmd::MAV_CMD_NAV_LOITER_UNLIM
+        ) {
+            // NaN only where MAVLink defines it (the shared mission model's rule).
+            flowguide_mission::item::check_params(
+                d.command,
+                &[d.param1, d.param2, d.param3, d.param4],
+            )?;
+        }
         let target = if numbers::is_global(d.frame) {
             frames.global_to_model(d.x as f64 * 1e-7, d.y as f64 * 1e-7)
         } else if d.frame == MavFrame::MAV_FRAME_LOCAL_NED {

@@ -13,8 +13,12 @@
 //! (x north, y east: metres x 1e4 in MISSION_ITEM_INT, metres in MISSION_ITEM). Others are
 //! `MAV_MISSION_UNSUPPORTED_FRAME`. Items without a point take any frame.
 //!
-//! Checks, in order, with ArduPilot's codes: the command; param1..4 finite
-//! (`INVALID_PARAM1..4`; NaN allowed in a waypoint's param4, the yaw); the command's own
+//! Checks, in order, with ArduPilot's codes: the command; param1..4 ([`check_params`]): finite,
+//! or NaN where the command's MAVLink definition gives NaN a meaning ([`nan_allowed`]: param4 of
+//! NAV_WAYPOINT and NAV_LOITER_UNLIM, the yaw, "NaN to use the current system yaw heading
+//! mode", and of NAV_LOITER_TIME, the exit track, "NaN to use the current system default xtrack
+//! behaviour"; a boat has no heading to hold nor a loiter circle to leave, so NaN there means
+//! what 0 means); anything else not finite is `INVALID_PARAM1..4`; the command's own
 //! ranges (negative hold or radius: `INVALID_PARAM1` / `INVALID_PARAM2`); the frame; z finite
 //! and below 83 km (`INVALID_PARAM7`); latitude in [-90, 90] and the point north / south of the
 //! flow domain (`INVALID_PARAM5_X`); longitude in [-180, 180] and east / west of the domain
@@ -97,6 +101,29 @@ const INVALID_PARAMS: [MavMissionResult; 4] = [
     MAV_MISSION_INVALID_PARAM3,
     MAV_MISSION_INVALID_PARAM4,
 ];
+
+/// Whether the MAVLink definition (`common.xml`) of mission command `command` gives NaN a
+/// meaning in parameter `index` (1..=4): the yaw of NAV_WAYPOINT and NAV_LOITER_UNLIM and the
+/// exit track of NAV_LOITER_TIME (param4). Nowhere else among the supported commands.
+pub fn nan_allowed(command: MavCmd, index: usize) -> bool {
+    use MavCmd::*;
+    index == 4
+        && matches!(
+            command,
+            MAV_CMD_NAV_WAYPOINT | MAV_CMD_NAV_LOITER_UNLIM | MAV_CMD_NAV_LOITER_TIME
+        )
+}
+
+/// param1..4 of an item of `command`: each finite, or NaN where [`nan_allowed`]; infinities
+/// never. The error is `INVALID_PARAMn` of the first that is not.
+pub fn check_params(command: MavCmd, params: &[f32; 4]) -> Result<(), MavMissionResult> {
+    for (i, v) in params.iter().enumerate() {
+        if !v.is_finite() && !(v.is_nan() && nan_allowed(command, i + 1)) {
+            return Err(INVALID_PARAMS[i]);
+        }
+    }
+    Ok(())
+}
 
 impl WireItem {
     /// The fields of a MISSION_ITEM_INT.
@@ -240,12 +267,7 @@ impl MissionItem {
         use MavCmd::*;
         let command = numbers::command(wire.command).ok_or(MAV_MISSION_UNSUPPORTED)?;
         let p = wire.params;
-        for (i, v) in p.iter().enumerate() {
-            let nan_yaw_ok = i == 3 && command == MAV_CMD_NAV_WAYPOINT && v.is_nan();
-            if !v.is_finite() && !nan_yaw_ok {
-                return Err(INVALID_PARAMS[i]);
-            }
-        }
+        check_params(command, &p)?;
         let non_negative = |v: f32, bad| if v >= 0.0 { Ok(v as f64) } else { Err(bad) };
         let (cmd, located) = match command {
             MAV_CMD_NAV_WAYPOINT => {
@@ -376,11 +398,11 @@ mod tests {
         let mut high = wire(MavCmd::MAV_CMD_NAV_WAYPOINT, local, 0, 0);
         high.z = 1e5;
         assert_eq!(code(high), MAV_MISSION_INVALID_PARAM7);
-        // A waypoint's yaw may be NaN ("keep the heading"); a loiter's may not.
+        // A waypoint's yaw may be NaN ("keep the heading"), but not infinite.
         let mut yaw = wire(MavCmd::MAV_CMD_NAV_WAYPOINT, local, 0, 0);
         yaw.param4 = f32::NAN;
         assert!(check(&yaw).is_ok());
-        yaw.command = MavCmd::MAV_CMD_NAV_LOITER_UNLIM;
+        yaw.param4 = f32::INFINITY;
         assert_eq!(code(yaw), MAV_MISSION_INVALID_PARAM4);
         // Latitude beyond the pole.
         assert_eq!(
