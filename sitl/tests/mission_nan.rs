@@ -71,6 +71,7 @@ const INVALID: [MavMissionResult; 4] = [
 
 /// A valid item of `command` (a point inside the flow domain; param1 1 where it switches on)
 /// with `value` in parameter `index` (1..4).
+#[allow(deprecated)] // MAV_FRAME_GLOBAL_INT, as ground stations send it.
 fn item(command: MavCmd, index: usize, value: f32, f: &ModelFrame) -> MISSION_ITEM_INT_DATA {
     let (lat, lon) = f.model_to_global([1.0, 0.5]);
     let mut d = MISSION_ITEM_INT_DATA {

@@ -272,14 +272,17 @@ impl<F: FlowField> Node<F> {
 
     async fn on_datagram(&mut self, link: usize, bytes: &[u8], from: SocketAddr) {
         let frames = decode_raw(bytes, &mut self.stats);
-        let mut learn = !self.signing.on();
+        if !self.signing.on() {
+            self.links[link].learn_peer(from);
+        }
         let now = sign_now();
         for mut f in frames {
             self.report.frames_in += 1;
             if !self.signing.admit(link, &mut f, now) {
                 continue;
             }
-            learn = true;
+            // Replies go to whoever got a frame through (before it is handled).
+            self.links[link].learn_peer(from);
             self.log(&f.raw);
             if !(f.sys() == self.sys && f.comp() == COMP) {
                 self.routes.learn(link, f.sys(), f.comp());
@@ -302,9 +305,6 @@ impl<F: FlowField> Node<F> {
                     Err(raw) => self.answer_undecodable(link, &raw).await,
                 }
             }
-        }
-        if learn {
-            self.links[link].learn_peer(from);
         }
         self.persist().await;
     }
