@@ -199,12 +199,18 @@ fn with_signing_unsigned_reports_as_the_vehicle_are_refused_unless_it_cannot_sig
             None,
             NoClock,
         );
-        for auth in [Auth::Unsigned, Auth::Signed] {
-            let mut f = frame(1, 1, MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
-            f.auth = auth;
-            let out = g.on_frame(&f, 0.0);
+        let mut f = frame(1, 1, MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()));
+        f.auth = Auth::Unsigned;
+        let out = g.on_frame(&f, 0.0);
+        if accept_unsigned_vehicle {
+            assert_eq!(g.stats().unsigned_vehicle_refused, 0);
+        } else {
             assert!(out.is_empty(), "a refused report is never answered");
+            assert_eq!(g.stats().unsigned_vehicle_refused, 1);
         }
+        // Signed, it is the vehicle's.
+        f.auth = Auth::Signed;
+        g.on_frame(&f, 0.0);
         let refused = if accept_unsigned_vehicle { 0 } else { 1 };
         assert_eq!(g.stats().unsigned_vehicle_refused, refused);
     }
