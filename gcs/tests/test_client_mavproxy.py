@@ -153,7 +153,7 @@ def test_mavproxy_loads_a_waypoint_file_flies_it_in_auto_goes_guided_and_sets_a_
     mp.until("disarm", LINE + "DISARMED$")
 
 
-PASSPHRASE = "flowguide sea trial"
+PASSPHRASE = "flowguide-sea-trial"  # one word: MAVProxy takes the first
 
 
 @pytest.fixture
