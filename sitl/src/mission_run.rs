@@ -30,10 +30,10 @@ use flowguide_guidance::ids::{GUIDANCE_COMP, MODE_GUIDED};
 use flowguide_guidance::store::Store;
 use flowguide_guidance::{GuidanceStats, Signing, SigningSettings};
 use flowguide_io::clock::unix_us;
-use flowguide_mavlink::signing::{sign, timestamp_from_unix_us, Key, SigningState};
 use flowguide_mavlink::codec::{decode, DecodeStats, Frame};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::{command_long, text_of, Identity};
+use flowguide_mavlink::signing::{sign, timestamp_from_unix_us, Key, SigningState};
 use flowguide_mavlink::tlog::{self, TlogWriter};
 use flowguide_mavlink::udp::{Endpoint, UdpLink};
 use flowguide_plot::draw::trajectory_png;
@@ -994,7 +994,11 @@ pub async fn fly_mission(
         link,
         rx,
         id: Identity::new(GCS_SYS, GCS_COMP),
-        signing: opts.signing.key.clone().map(|k| (k, SigningState::default())),
+        signing: opts
+            .signing
+            .key
+            .clone()
+            .map(|k| (k, SigningState::default())),
         reached: Vec::new(),
         current: None,
         statustext: Vec::new(),

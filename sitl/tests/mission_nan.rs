@@ -108,11 +108,7 @@ fn the_vehicle_takes_nan_exactly_where_the_definition_gives_it_a_meaning() {
             if text.contains("NaN") {
                 assert!(got.is_ok(), "{command:?} param{index} NaN: {got:?}");
             } else {
-                assert_eq!(
-                    got.unwrap_err(),
-                    INVALID[i],
-                    "{command:?} param{index} NaN"
-                );
+                assert_eq!(got.unwrap_err(), INVALID[i], "{command:?} param{index} NaN");
             }
             let inf = MissionItem::from_int(&item(*command, index, f32::INFINITY, &f), &geo);
             assert_eq!(inf.unwrap_err(), INVALID[i], "{command:?} param{index} inf");
@@ -133,7 +129,8 @@ fn the_guidance_takes_nan_where_the_vehicle_does_for_the_commands_it_flies() {
     for (command, params) in DEFINITIONS.iter().filter(|(c, _)| flies.contains(c)) {
         for (i, text) in params.iter().enumerate() {
             let index = i + 1;
-            let got = GuidanceItem::from_wire(&item(*command, index, f32::NAN, &f), &f, &domain, 5.0);
+            let got =
+                GuidanceItem::from_wire(&item(*command, index, f32::NAN, &f), &f, &domain, 5.0);
             if text.contains("NaN") {
                 assert!(got.is_ok(), "{command:?} param{index} NaN: {got:?}");
             } else {

@@ -129,13 +129,25 @@ fn writes(comp: u8) -> Vec<MavMessage> {
     let (lat, lon) = (-353_632_610, 1_491_652_300);
     vec![
         cmd(comp, MAV_CMD_DO_SET_MODE, [custom, 15., 0., 0., 0., 0., 0.]),
-        cmd(comp, MAV_CMD_COMPONENT_ARM_DISARM, [1., 0., 0., 0., 0., 0., 0.]),
+        cmd(
+            comp,
+            MAV_CMD_COMPONENT_ARM_DISARM,
+            [1., 0., 0., 0., 0., 0., 0.],
+        ),
         cmd(comp, MAV_CMD_MISSION_START, [0.; 7]),
         cmd(comp, MAV_CMD_NAV_RETURN_TO_LAUNCH, [0.; 7]),
-        cmd(comp, MAV_CMD_DO_CHANGE_SPEED, [1., 0.05, 0., 0., 0., 0., 0.]),
+        cmd(
+            comp,
+            MAV_CMD_DO_CHANGE_SPEED,
+            [1., 0.05, 0., 0., 0., 0., 0.],
+        ),
         cmd(comp, MAV_CMD_DO_SET_MISSION_CURRENT, [0.; 7]),
         cmd(comp, MAV_CMD_DO_SET_HOME, [1., 0., 0., 0., 0., 0., 0.]),
-        cmd(comp, MAV_CMD_SET_MESSAGE_INTERVAL, [33., 1e5, 0., 0., 0., 0., 0.]),
+        cmd(
+            comp,
+            MAV_CMD_SET_MESSAGE_INTERVAL,
+            [33., 1e5, 0., 0., 0., 0., 0.],
+        ),
         MavMessage::COMMAND_INT(COMMAND_INT_DATA {
             target_system: 1,
             target_component: comp,
@@ -262,10 +274,9 @@ fn a_stranger_without_the_key_changes_nothing_and_every_refusal_is_counted() {
     let dir = tempfile::tempdir().unwrap();
     let (v, mut g) = start(dir.path(), false);
     // Everything the vehicle sends is signed with the key.
-    let f = g
-        .c
-        .wait(WAIT, |f| matches!(f.msg, MavMessage::HEARTBEAT(_)))
-        .unwrap();
+    let f =
+        g.c.wait(WAIT, |f| matches!(f.msg, MavMessage::HEARTBEAT(_)))
+            .unwrap();
     let mut check = SigningState::default();
     assert_eq!(
         check.check(&f.raw, 1, 1, &Key::new(KEY)),
@@ -304,12 +315,20 @@ fn a_stranger_without_the_key_changes_nothing_and_every_refusal_is_counted() {
     );
     // The same messages signed with the key are obeyed: a mode, a parameter, the mission.
     let custom = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;
-    let set_guided = cmd(1, MavCmd::MAV_CMD_DO_SET_MODE, [custom, 15., 0., 0., 0., 0., 0.]);
+    let set_guided = cmd(
+        1,
+        MavCmd::MAV_CMD_DO_SET_MODE,
+        [custom, 15., 0., 0., 0., 0., 0.],
+    );
     let ack = g.ask(&set_guided, |f| matches!(f.msg, MavMessage::COMMAND_ACK(_)));
     assert!(
         matches!(ack.msg, MavMessage::COMMAND_ACK(a) if a.result == MavResult::MAV_RESULT_ACCEPTED)
     );
-    let arm = cmd(1, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1., 0., 0., 0., 0., 0., 0.]);
+    let arm = cmd(
+        1,
+        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+        [1., 0., 0., 0., 0., 0., 0.],
+    );
     let ack = g.ask(&arm, |f| matches!(&f.msg, MavMessage::COMMAND_ACK(a) if a.command == MavCmd::MAV_CMD_COMPONENT_ARM_DISARM));
     assert!(
         matches!(ack.msg, MavMessage::COMMAND_ACK(a) if a.result == MavResult::MAV_RESULT_ACCEPTED)

@@ -35,9 +35,9 @@ use flowguide_io::clock::unix_us;
 use flowguide_mavlink::codec::{decode_raw, parse, DecodeStats, RawFrame};
 use flowguide_mavlink::command;
 use flowguide_mavlink::dialect::{MavMessage, MavResult, MavSeverity};
-use flowguide_mavlink::signing::timestamp_from_unix_us;
 use flowguide_mavlink::out::{statustext, Identity};
 use flowguide_mavlink::route::Routes;
+use flowguide_mavlink::signing::timestamp_from_unix_us;
 use flowguide_mavlink::tlog::TlogWriter;
 use flowguide_mavlink::udp::UdpLink;
 use flowguide_mission::Geo;
@@ -310,7 +310,11 @@ impl<F: FlowField> Node<F> {
     }
 
     /// SETUP_SIGNING received on `link` (it passed the signing check): said on that link.
-    async fn setup_signing(&mut self, link: usize, s: &flowguide_mavlink::dialect::SETUP_SIGNING_DATA) {
+    async fn setup_signing(
+        &mut self,
+        link: usize,
+        s: &flowguide_mavlink::dialect::SETUP_SIGNING_DATA,
+    ) {
         let (severity, text) = match self.signing.setup(link, s) {
             Setup::Accepted { on: true } => (MavSeverity::MAV_SEVERITY_INFO, "Signing key set"),
             Setup::Accepted { on: false } => (MavSeverity::MAV_SEVERITY_INFO, "Signing off"),
@@ -320,7 +324,8 @@ impl<F: FlowField> Node<F> {
             ),
         };
         tracing::info!(link = %self.links[link].endpoint, text, "SETUP_SIGNING");
-        self.send(vec![Out::to(link, statustext(severity, text))]).await;
+        self.send(vec![Out::to(link, statustext(severity, text))])
+            .await;
     }
 
     /// A command addressed to the vehicle that does not decode (a command id, or a COMMAND_INT

@@ -346,7 +346,10 @@ mod tests {
         let mut good = raw(&hb, Some((&key, NOW + 1)));
         assert!(s.admit(0, &mut good, NOW));
         assert_eq!(good.auth, Auth::Signed);
-        assert!(!s.admit(0, &mut good, NOW), "the same frame again is a replay");
+        assert!(
+            !s.admit(0, &mut good, NOW),
+            "the same frame again is a replay"
+        );
         let r = &s.reports[0];
         assert_eq!(
             (
@@ -383,7 +386,8 @@ mod tests {
             key: None,
             allow_setup: true,
         };
-        let mut s = VehicleSigning::new(&allow, Some(store.clone()), vec!["a".into()], NOW).unwrap();
+        let mut s =
+            VehicleSigning::new(&allow, Some(store.clone()), vec!["a".into()], NOW).unwrap();
         assert_eq!(s.setup(0, &setup), Setup::Accepted { on: true });
         // A restart comes back with the key and a timestamp no earlier than the one set.
         let back = VehicleSigning::new(&allow, Some(store.clone()), vec!["a".into()], 0).unwrap();
