@@ -118,7 +118,8 @@ pub fn nan_allowed(command: MavCmd, index: usize) -> bool {
 /// never. The error is `INVALID_PARAMn` of the first that is not.
 pub fn check_params(command: MavCmd, params: &[f32; 4]) -> Result<(), MavMissionResult> {
     for (i, v) in params.iter().enumerate() {
-        if !v.is_finite() && !(v.is_nan() && nan_allowed(command, i + 1)) {
+        let meaningful_nan = v.is_nan() && nan_allowed(command, i + 1);
+        if !(v.is_finite() || meaningful_nan) {
             return Err(INVALID_PARAMS[i]);
         }
     }
