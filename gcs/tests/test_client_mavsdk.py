@@ -4,6 +4,7 @@ uploaded and started in AUTO, then `goto_location` in GUIDED. Unmodified: MAVSDK
 autopilot (component 1) as it always does, with its own system id 245."""
 
 import asyncio
+import math
 import socket
 import subprocess
 from pathlib import Path
@@ -23,7 +24,7 @@ TIMEOUT_S = 60.0
 # position reports.
 ARRIVED_M = 3.0
 FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT_INT = 0, 6
-NAV_WAYPOINT = 16
+NAV_WAYPOINT, NAV_LOITER_UNLIM = 16, 17
 AMSL_M = 1.0  # GLOBAL_POSITION_INT's altitude: the origin's 0 m + the antenna's 1 m
 
 
@@ -33,8 +34,9 @@ def free_tcp_port():
         return s.getsockname()[1]
 
 
-def item(seq, lat, lon, frame=FRAME_GLOBAL_RELATIVE_ALT_INT, current=0):
-    return MissionItem(seq, frame, NAV_WAYPOINT, current, 1, 0.0, 0.0, 0.0, float("nan"),
+def item(seq, lat, lon, frame=FRAME_GLOBAL_RELATIVE_ALT_INT, current=0, command=NAV_WAYPOINT):
+    """An item as MAVSDK's mission plugin makes it: yaw (param4) NaN, "keep the heading"."""
+    return MissionItem(seq, frame, command, current, 1, 0.0, 0.0, 0.0, float("nan"),
                        int(round(lat * 1e7)), int(round(lon * 1e7)), 0.0, 0)
 
 
@@ -81,6 +83,13 @@ async def fly(drone, out):
     start = (pos.latitude_deg, pos.longitude_deg)
     wp1 = lat_lon(START_EAST_M + 8.0, START_NORTH_M)
     wp2 = lat_lon(START_EAST_M + 8.0, START_NORTH_M + 8.0)
+    # A waypoint and a loiter with NaN yaws, as MAVSDK and QGC send them: taken.
+    loiter = [item(0, *start, frame=FRAME_GLOBAL, current=1), item(1, *wp1),
+              item(2, *wp2, command=NAV_LOITER_UNLIM)]
+    await drone.mission_raw.upload_mission(loiter)
+    back = await drone.mission_raw.download_mission()
+    out(f"mission_raw.download_mission: {len(back)} items, item 2 command {back[2].command}")
+    assert len(back) == 3 and back[2].command == NAV_LOITER_UNLIM and math.isnan(back[2].param4)
     plan = [item(0, *start, frame=FRAME_GLOBAL, current=1), item(1, *wp1), item(2, *wp2)]
     await drone.mission_raw.upload_mission(plan)
     out("mission_raw.upload_mission: 3 items")
