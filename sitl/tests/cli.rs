@@ -62,3 +62,40 @@ fn mission_runner_bad_mission() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("/nonexistent/mission.toml"), "{err}");
 }
+
+#[test]
+fn a_bad_vehicle_key_file_is_named_never_shown() {
+    let dir = tempfile::tempdir().unwrap();
+    let key = dir.path().join("k.key");
+    let cfg = dir.path().join("c.toml");
+    let secret = "sesame-opens-the-door-0123456789";
+    std::fs::write(&key, format!("{secret}\n")).unwrap();
+    std::fs::write(
+        &cfg,
+        format!(
+            "[vehicle.signing]\nkey_file = {:?}\n",
+            key.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let m = dir.path().join("m.toml");
+    std::fs::write(
+        &m,
+        "duration = 1.0\n[[item]]\ncommand = \"loiter_unlim\"\nmodel = [0.5, 0.5]\n",
+    )
+    .unwrap();
+    let c = cfg.to_str().unwrap();
+    let mission_args = [m.to_str().unwrap(), "--config", c, "--no-progress"];
+    for (bin, args) in [
+        (env!("CARGO_BIN_EXE_flowguide-sitl"), &["--config", c][..]),
+        (env!("CARGO_BIN_EXE_flowguide-mission"), &mission_args[..]),
+    ] {
+        let (code, err) = run(bin, args);
+        assert_eq!(code, 2, "{bin}: {err}");
+        assert!(err.contains("vehicle.signing.key_file"), "{bin}: {err}");
+        assert!(
+            !err.contains(secret),
+            "{bin}: the key's text is never shown"
+        );
+    }
+}
