@@ -134,6 +134,17 @@ def set_guided_and_arm(m, timeout=10.0):
     raise GcsError("the vehicle did not show GUIDED and ARMED")
 
 
+def tlog_sent(path, types, comp=GUIDANCE):
+    """The messages of `types` a .tlog holds from component `comp` of this system, in order (for
+    a component's own .tlog: what it sent, lost on the wire or not)."""
+    log = mavutil.mavlink_connection(str(path))
+    sent = []
+    while (msg := log.recv_match(type=types)) is not None:
+        if msg.get_srcComponent() == comp:
+            sent.append(msg)
+    return sent
+
+
 def tlog_statustexts(path):
     """The STATUSTEXT texts a component's .tlog holds, in order (what it sent, lost or not)."""
     log = mavutil.mavlink_connection(str(path))

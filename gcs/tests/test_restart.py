@@ -1,6 +1,7 @@
 """Mission and parameters survive a guidance restart, even a SIGKILL mid-mission; a
 restarted vehicle is re-synchronised."""
 
+import json
 import math
 
 import fgcs
@@ -20,6 +21,10 @@ def test_params_and_mission_survive_a_restart(sitl, gcs):
     assert [(i.command, i.x, i.y) for i in down] == [(wire[1], wire[4], wire[5])]
 
 
+# Wall seconds for a restarted guidance to answer, asked once a second (a busy host).
+RESTART_TIMEOUT_S = 10.0
+
+
 def test_a_killed_guidance_resumes_the_mission_from_its_current_item(sitl, gcs):
     """SIGKILL mid-mission (no chance to save anything then): the restarted guidance comes back
     with the persisted parameters and mission, at the item it was flying, and flies on."""
@@ -31,18 +36,30 @@ def test_a_killed_guidance_resumes_the_mission_from_its_current_item(sitl, gcs):
         == mav.MAV_MISSION_ACCEPTED
     fgcs.set_guided_and_arm(gcs)
     assert fgcs.command_long(gcs, fgcs.GUIDANCE, mav.MAV_CMD_MISSION_START) == mav.MAV_RESULT_ACCEPTED
+    # Past item 0, a state that lasts: item 1 can be reached at the very next report (its
+    # circle overlaps item 0's), and the mission then stays at the unlimited loiter.
     # MISSION_CURRENT repeats every second, so a lost datagram does not lose the news.
-    fgcs.wait(gcs, "MISSION_CURRENT", lambda c: fgcs.from_guidance(c) and c.seq == 1, timeout=60)
+    fgcs.wait(gcs, "MISSION_CURRENT", lambda c: fgcs.from_guidance(c) and c.seq >= 1, timeout=60)
     sitl.guidance.kill()
     sitl.guidance.wait(timeout=10)
+    # The item it was flying when killed is the one it saved: a report read here can be older
+    # than the guidance's last step. It saves before it reports, so it is past item 0.
+    flying = json.loads((sitl.state_dir / "mission.json").read_text())["current"]
+    assert flying >= 1
     sitl.start_guidance()
-    fgcs.wait(gcs, "HEARTBEAT", fgcs.from_guidance, timeout=10, what="the restarted guidance")
-    cur = fgcs.wait(gcs, "MISSION_CURRENT", fgcs.from_guidance, timeout=10)
-    assert cur.seq == 1
-    assert fgcs.param_get(gcs, "MPC_R_OVER_Q") == 3.0
+    # Asked until the restarted guidance answers (the killed one cannot): the vehicle forwards
+    # component 191's frames in order, so every later one comes from the new process.
+    assert fgcs.param_get(gcs, "MPC_R_OVER_Q", timeout=RESTART_TIMEOUT_S,
+                          tries=int(RESTART_TIMEOUT_S)) == 3.0
     # It plans again (its solve-time report) and flies on to the last item.
     fgcs.named(gcs, "MPC_MS", timeout=10)
     fgcs.wait(gcs, "MISSION_CURRENT", lambda c: fgcs.from_guidance(c) and c.seq == 2, timeout=60)
+    # Its first word on the mission is about the item it was flying: MISSION_CURRENT for it, or
+    # MISSION_ITEM_REACHED for it if the vehicle was already there at the first position report
+    # (never item 0 again). Read from its own .tlog, which the restart began anew.
+    sitl.stop_guidance()
+    reports = fgcs.tlog_sent(sitl.tmp / "guidance.tlog", ["MISSION_CURRENT", "MISSION_ITEM_REACHED"])
+    assert reports and reports[0].seq == flying, (flying, reports[:3])
 
 
 # Vehicle time the old boot runs before it is killed (ms).
