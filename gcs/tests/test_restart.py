@@ -59,7 +59,7 @@ def test_a_killed_guidance_resumes_the_mission_from_its_current_item(sitl, gcs):
     # (never item 0 again). Read from its own .tlog, which the restart began anew.
     sitl.stop_guidance()
     reports = fgcs.tlog_sent(sitl.tmp / "guidance.tlog", ["MISSION_CURRENT", "MISSION_ITEM_REACHED"])
-    assert reports and reports[0].seq == flying, (flying, reports[:3])
+    assert reports and reports[0].seq == flying, (flying, [(r.get_type(), r.seq) for r in reports[:3]])
 
 
 # Vehicle time the old boot runs before it is killed (ms).
