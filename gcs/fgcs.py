@@ -135,7 +135,7 @@ def set_guided_and_arm(m, timeout=10.0):
 
 
 def tlog_sent(path, types, comp=GUIDANCE):
-    """The messages of `types` a .tlog holds from component `comp` of this system, in order (for
+    """The messages of `types` a .tlog holds from component `comp`, in order (for
     a component's own .tlog: what it sent, lost on the wire or not)."""
     log = mavutil.mavlink_connection(str(path))
     sent = []
