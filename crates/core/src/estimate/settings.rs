@@ -153,8 +153,9 @@ pub struct GuardSettings {
     pub margin: f64,
     /// Fixes learned from before the guard leaves the forecast. Default 5.
     pub min_fixes: usize,
-    /// Which estimators the guard may choose beside the forecast. Defaults: `phase` and
-    /// `kalman` (chosen on the tuning seeds, docs/forecast.md); `bias` and `field` off.
+    /// Which estimators the guard may choose beside the forecast. Default: `phase` alone
+    /// (chosen on the tuning seeds, docs/forecast.md: the local estimators, carried over a
+    /// whole horizon, planned worse than the forecast itself).
     pub bias: bool,
     pub kalman: bool,
     pub phase: bool,
@@ -169,7 +170,7 @@ impl Default for GuardSettings {
             margin: 0.1,
             min_fixes: 5,
             bias: false,
-            kalman: true,
+            kalman: false,
             phase: true,
             field: false,
         }
