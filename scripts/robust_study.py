@@ -18,6 +18,8 @@ cell and mode:
   conditional distribution of the rank sum, average ranks for ties, zero differences dropped);
 - the median final error.
 
+`--compact`: one row a cell, each mode as "median [interval], settled, p".
+
 The error's size is given as % of the gyre's peak speed (pi A = 0.3142) and of its domain RMS
 speed (0.224). Standard library only (matplotlib, the test venv's, for the figure)."""
 import argparse
@@ -203,6 +205,27 @@ def table(res):
     return "\n".join(lines)
 
 
+def compact(res):
+    """One row a cell: each mode's median [interval], settled count and p against off."""
+    modes = [m for m in MODES if any(r["mode"] == m for r in res)]
+    cells = list(dict.fromkeys(r["cell"] for r in res))
+    by = {(r["cell"], r["mode"]): r for r in res}
+    head = "| truth | perfect settled | " + " | ".join(modes) + " |"
+    lines = [head, "|---|---|" + "---|" * len(modes)]
+    for c in cells:
+        first = by[(c, modes[0])]
+        row = [c, f"{first['perfect_settled']} of {first['n']}"]
+        for mo in modes:
+            r = by.get((c, mo))
+            if r is None:
+                row.append("")
+                continue
+            p = "" if r["p"] is None else f", p {r['p']:.2g}"
+            row.append(f"{r['median']:.3f} [{r['lo']:.3f}, {r['hi']:.3f}], {r['settled']}{p}")
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def goals(res, ratio_goal):
     """The issue's goals for mode `on`: median <= goal, settled >= 90 % of perfect's, not worse than off."""
     lines = []
@@ -223,12 +246,14 @@ def main():
     ap.add_argument("--sweep", action="append", default=[],
                     help="a sweep file with named cases (their errors are measured for the table)")
     ap.add_argument("--goal", type=float, default=1.10, help="the median ratio goal for `on`")
+    ap.add_argument("--compact", action="store_true",
+                    help="one row a cell, the modes side by side")
     a = ap.parse_args()
     if len(a.files) % 2:
         sys.exit("give the rows files in pairs: ROWS PERFECT")
     rng = random.Random(20261224)
     res = study(list(zip(a.files[::2], a.files[1::2])), rng, a.sweep)
-    text = table(res)
+    text = compact(res) if a.compact else table(res)
     g = goals(res, a.goal)
     met = sum(all(x[1:]) for x in g)
     text += f"\n\n`on` meets all three goals (median <= {a.goal:g}, settled >= 90 % of the perfect " \

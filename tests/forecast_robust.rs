@@ -60,7 +60,14 @@ fn a_late_forecast_is_found_and_planned_through() {
             ..Perturbation::default()
         },
     );
-    let perfect = simulate(&truth, &cfg.mpc, &cfg.scenario, &NoClock, false, &mut |_, _| {});
+    let perfect = simulate(
+        &truth,
+        &cfg.mpc,
+        &cfg.scenario,
+        &NoClock,
+        false,
+        &mut |_, _| {},
+    );
     let report = on.summary.correction.expect("correction is on");
     assert_eq!(report.selected, Some(Candidate::Phase), "{report:?}");
     let shift = report.shift.unwrap();
@@ -81,7 +88,12 @@ fn with_no_error_on_plans_as_off() {
     let on = lagged(CorrectionMode::On, 0.0).summary;
     let off = lagged(CorrectionMode::Off, 0.0).summary;
     let rel = (on.j_total - off.j_total).abs() / off.j_total;
-    assert!(rel < NO_ERROR_TOL, "J on {}, off {}", on.j_total, off.j_total);
+    assert!(
+        rel < NO_ERROR_TOL,
+        "J on {}, off {}",
+        on.j_total,
+        off.j_total
+    );
 }
 
 /// Noisy fixes every 10 steps: the same seed gives the same run bitwise, another seed another

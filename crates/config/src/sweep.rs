@@ -422,12 +422,20 @@ mod tests {
         )
         .unwrap();
         assert_eq!(c.mpc.correction.kalman.bias_noise, 0.2);
-        let c = set_param(&cfg, "scenario.sensing.fix_every", &toml::Value::Integer(10)).unwrap();
+        let c = set_param(
+            &cfg,
+            "scenario.sensing.fix_every",
+            &toml::Value::Integer(10),
+        )
+        .unwrap();
         assert_eq!(c.scenario.sensing.fix_every, 10);
         let c = set_param(&cfg, "plant_flow.time_shift", &toml::Value::Float(0.5)).unwrap();
         assert_eq!(c.plant_flow.unwrap().perturbation.time_shift, 0.5);
         let e = set_param(&cfg, "mpc.correction.nonsense", &toml::Value::Float(1.0)).unwrap_err();
-        assert!(e.contains("`mpc.correction.nonsense` is not a config field"), "{e}");
+        assert!(
+            e.contains("`mpc.correction.nonsense` is not a config field"),
+            "{e}"
+        );
     }
 
     fn spec(text: &str) -> SweepSpec {

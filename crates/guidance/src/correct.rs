@@ -5,11 +5,12 @@
 //! first LOCAL_POSITION_NED report at `t_1 >= t_0 + dt` (vehicle `time_boot_ms` through
 //! [`flowguide_core::frames`]), which becomes the next anchor. Spanning a step rather than one
 //! report interval (0.2 s at 5 Hz) divides a position error's effect on the innovation by the
-//! ratio of the two (40 at the default frames). The thrust held over the span is the setpoint
-//! in force when the report at `t_1` comes (the one planned at the anchor, once its answer is
-//! out); every estimator dead-reckons the span through its model with the MPC's substeps
-//! ([`flowguide_core::dynamics::step`]) and learns from where the report says the vehicle is.
-//! Reports that come slowly (sparse fixes) give longer spans.
+//! ratio of the two (40 at the default frames). The span is made of pieces of held thrust:
+//! when the guidance plans from a prediction between reports (sparse fixes) the thrust held
+//! until then is one piece ([`Correction::held`]), and the setpoint in force when the report
+//! at `t_1` comes is the last; every estimator dead-reckons the pieces through its model with
+//! the MPC's substeps ([`flowguide_core::dynamics::step`]) and learns from where the report
+//! says the vehicle is.
 //!
 //! Fixes are only made while the guidance streams setpoints (otherwise the thrust is not
 //! known) and the dead reckoning is forgotten when streaming stops or the vehicle's clock goes
@@ -26,10 +27,13 @@ use flowguide_core::estimate::{
 use flowguide_core::flow::{FlowField, Vec2};
 use flowguide_core::mpc::MpcSettings;
 
-/// The report the next fix's span starts from: when it was.
+/// The report the next fix's span starts from, and how far its pieces reach.
 #[derive(Debug, Clone, Copy)]
 struct Last {
+    /// Model time of the report.
     t: f64,
+    /// Model time up to which the thrusts since are pieces of the span.
+    at: f64,
 }
 
 /// The estimators and the report before.
@@ -89,6 +93,27 @@ impl Correction {
             .predict(forecast, x, u, t0, t1 - t0, mpc.model_substeps)
     }
 
+    /// The thrust `u` (model velocity) was held until model time `t`, when another takes over
+    /// before the next report: a piece of the open span.
+    pub fn held<F: FlowField + ?Sized>(
+        &mut self,
+        forecast: &F,
+        mpc: &MpcSettings,
+        t: f64,
+        u: Vec2,
+    ) {
+        if !self.est.is_on() {
+            return;
+        }
+        if let Some(l) = &mut self.last {
+            if t > l.at && u.iter().all(|v| v.is_finite()) {
+                self.est
+                    .advance(forecast, u, l.at, t - l.at, mpc.model_substeps);
+                l.at = t;
+            }
+        }
+    }
+
     /// The report of the vehicle at `pos` (model) at model time `t`, with the thrust `u`
     /// (model velocity) in force until now. Returns what became of the fix the report made,
     /// if it made one (a report less than `mpc.dt` after the anchor makes none).
@@ -113,10 +138,10 @@ impl Correction {
             if t < l.t + mpc.dt * (1.0 - 1e-9) && t >= l.t {
                 return None;
             }
-            if t > l.t {
+            if t > l.at {
                 self.est
-                    .advance(forecast, u, l.t, t - l.t, mpc.model_substeps);
-            } else {
+                    .advance(forecast, u, l.at, t - l.at, mpc.model_substeps);
+            } else if t < l.t {
                 // The clock went back: start afresh from this report.
                 self.est.forget();
             }
@@ -124,7 +149,7 @@ impl Correction {
         let seen = self.est.fix(forecast, pos, t);
         // The next fix's span starts here, accepted or not (a real jump costs one rejection,
         // not all the ones after it).
-        self.last = Some(Last { t });
+        self.last = Some(Last { t, at: t });
         match seen {
             Observation::Anchored => None,
             o => Some(o),

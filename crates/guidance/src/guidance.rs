@@ -210,6 +210,9 @@ impl<F: FlowField + Clone> Guidance<F> {
                 );
                 tracing::warn!(tau, "{text}");
                 out.send(statustext(MavSeverity::MAV_SEVERITY_WARNING, &text));
+                let held = self.schedule.setpoint().map_or([0.0, 0.0], |s| s.u);
+                let t = self.cfg.frames.model_time(tau);
+                self.correction.held(&self.flow, &self.cfg.mpc, t, held);
                 let sp = self.schedule.stop(ms(tau));
                 out.send(sp.message(&self.cfg.frames, self.sys));
                 self.pace.sent(tau);
@@ -232,9 +235,9 @@ impl<F: FlowField + Clone> Guidance<F> {
                     self.schedule
                         .due(&self.cfg, &mut self.flow, x, goal, ms(tau), &mut self.stats);
                 self.pace.planned_from(Anchor { pos: x, tau });
-                // The thrust changes within the span of the correction's observation: it
-                // starts afresh at the next report rather than take one thrust for the span.
-                self.correction.forget();
+                // The thrust changes within the span of the correction's fix: the thrust
+                // held so far is one piece of the span, the new one the next.
+                self.correction.held(&self.flow, &self.cfg.mpc, t1, held);
                 if job.is_some() {
                     self.stats.predicted_steps += 1;
                     tracing::debug!(tau, from = anchor.tau, "step planned from a prediction");

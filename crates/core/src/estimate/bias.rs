@@ -10,7 +10,7 @@
 //! with distance and along the horizon ([`super::Fade`]). Units: model velocity.
 
 use super::track::Track;
-use super::{Correction, Corrected, Fade};
+use super::{Corrected, Correction, Fade};
 use crate::flow::{FlowField, Vec2};
 
 /// The bias and its dead reckoning.

@@ -19,7 +19,7 @@
 use std::collections::VecDeque;
 
 use super::track::Track;
-use super::{Correction, Corrected, FieldMean, FieldSettings};
+use super::{Corrected, Correction, FieldMean, FieldSettings};
 use crate::flow::{FlowField, Vec2};
 
 /// One innovation: where, when, what, how uncertain.
@@ -179,7 +179,10 @@ mod tests {
             fit.fix(&g, x, t + h);
         }
         let m = fit.correction().offset(&g, x, t + h);
-        assert!((m[0] - ERROR[0]).abs() < TOL && (m[1] - ERROR[1]).abs() < TOL, "{m:?}");
+        assert!(
+            (m[0] - ERROR[0]).abs() < TOL && (m[1] - ERROR[1]).abs() < TOL,
+            "{m:?}"
+        );
     }
 
     #[test]

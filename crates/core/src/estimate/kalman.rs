@@ -18,7 +18,7 @@
 //! `horizon_decay`). Noise settings: [`super::KalmanSettings`] (`fix_noise` = `sigma`,
 //! `bias_noise` = `q_b`, `position_noise` = `q_x`, `initial_bias` the prior of `b`).
 
-use super::{Correction, Corrected, Fade, KalmanSettings};
+use super::{Corrected, Correction, Fade, KalmanSettings};
 use crate::dynamics::linearize;
 use crate::flow::{FlowField, Vec2};
 
@@ -104,7 +104,10 @@ impl Kalman {
             fm[i + 2][i + 2] = 1.0;
         }
         let mut p = mul(&mul(&fm, &self.p), &transpose(&fm));
-        let (qx, qb) = (self.s.position_noise.powi(2) * h, self.s.bias_noise.powi(2) * h);
+        let (qx, qb) = (
+            self.s.position_noise.powi(2) * h,
+            self.s.bias_noise.powi(2) * h,
+        );
         p[0][0] += qx;
         p[1][1] += qx;
         p[2][2] += qb;
@@ -209,6 +212,9 @@ mod tests {
             k.fix(x, t + h);
         }
         let b = k.bias();
-        assert!((b[0] - ERROR[0]).abs() < TOL && (b[1] - ERROR[1]).abs() < TOL, "{b:?}");
+        assert!(
+            (b[0] - ERROR[0]).abs() < TOL && (b[1] - ERROR[1]).abs() < TOL,
+            "{b:?}"
+        );
     }
 }

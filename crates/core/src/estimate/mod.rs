@@ -44,8 +44,7 @@ mod track;
 
 pub use correction::{Corrected, Correction, Fade, FieldMean};
 pub use settings::{
-    CorrectionMode, CorrectionSettings, FieldSettings, GuardSettings, KalmanSettings,
-    PhaseSettings,
+    CorrectionMode, CorrectionSettings, FieldSettings, GuardSettings, KalmanSettings, PhaseSettings,
 };
 
 use std::collections::VecDeque;
@@ -410,11 +409,8 @@ impl Estimator {
     /// Keeps the fix and every candidate's model now, for scoring `lead` later; drops what is
     /// older than the oldest fix within `lead` of now.
     fn remember(&mut self, z: Vec2, t: f64) {
-        let models = Candidate::ALL.map(|c| {
-            self.settings
-                .runs(c)
-                .then(|| self.correction_of(c, z, t))
-        });
+        let models =
+            Candidate::ALL.map(|c| self.settings.runs(c).then(|| self.correction_of(c, z, t)));
         self.past.push_back(Past { z, t, models });
         let lead = self.settings.guard.lead;
         while self.past.len() > 1 && self.past[1].t <= t - lead {

@@ -23,7 +23,7 @@
 use std::collections::VecDeque;
 
 use super::track::{Segment, Track};
-use super::{Correction, Corrected, PhaseSettings};
+use super::{Corrected, Correction, PhaseSettings};
 use crate::flow::{FlowField, Vec2};
 
 /// Weight of the shift's prior (model velocity squared).

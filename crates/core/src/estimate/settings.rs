@@ -28,7 +28,6 @@ pub enum CorrectionMode {
 }
 
 impl CorrectionMode {
-
     /// MPC_CORR's value of each mode (0 off, 1 on, 2 bias, 3 kalman, 4 phase, 5 field).
     pub const PARAM: [(CorrectionMode, u8); 6] = [
         (Self::Off, 0),
@@ -269,7 +268,10 @@ impl CorrectionSettings {
         nonneg("phase.max_shift", ph.max_shift)?;
         pos("phase.grid_step", ph.grid_step)?;
         if ph.search_every == 0 {
-            return Err(invalid(&format!("{p}.phase.search_every"), "must be at least 1"));
+            return Err(invalid(
+                &format!("{p}.phase.search_every"),
+                "must be at least 1",
+            ));
         }
         if ph.max_shift / ph.grid_step > 10_000.0 {
             return Err(invalid(

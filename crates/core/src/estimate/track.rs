@@ -39,7 +39,10 @@ impl Segment {
     /// The segment's middle, in place and time (where its mean velocity error belongs).
     pub fn middle(&self) -> (Vec2, f64) {
         (
-            [0.5 * (self.z0[0] + self.z1[0]), 0.5 * (self.z0[1] + self.z1[1])],
+            [
+                0.5 * (self.z0[0] + self.z1[0]),
+                0.5 * (self.z0[1] + self.z1[1]),
+            ],
             self.t0 + 0.5 * self.duration,
         )
     }
