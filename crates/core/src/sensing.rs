@@ -70,7 +70,7 @@ impl Sensor {
 
     /// The fix of the vehicle at `x` at control step `m`, if one comes then.
     pub fn fix(&mut self, m: usize, x: Vec2) -> Option<Vec2> {
-        if m % self.s.fix_every != 0 {
+        if !m.is_multiple_of(self.s.fix_every) {
             return None;
         }
         if self.s.noise == 0.0 {

@@ -13,6 +13,9 @@ use crate::mission::MissionState;
 use crate::schedule::SolveJob;
 
 /// One thing for the runner to do.
+// Send is the hot path (every setpoint and report): a message is kept inline rather than
+// allocated per send; the rare, larger states are boxed.
+#[allow(clippy::large_enum_variant)]
 pub enum Effect<F> {
     /// Send this message as this component.
     Send(MavMessage),
@@ -24,13 +27,11 @@ pub enum Effect<F> {
 
 /// State that changed and is to be persisted: the whole of it, as it now stands.
 #[derive(Debug, Clone, PartialEq)]
-// Made once per parameter or mission change, never in a loop: boxing buys nothing.
-#[allow(clippy::large_enum_variant)]
 pub enum StateChange {
     /// The mission (items, current item, progress).
     Mission(MissionState),
-    /// The parameters: the configuration in force.
-    Params(GuidanceConfig),
+    /// The parameters: the configuration in force (boxed: it is the largest state by far).
+    Params(Box<GuidanceConfig>),
 }
 
 impl StateChange {

@@ -166,7 +166,7 @@ pub fn on_message<F>(cfg: &mut Config, msg: &MavMessage, out: &mut Vec<Effect<F>
         )),
         SetOutcome::Taken(i) => {
             tracing::info!(param = NAMES[*i], value, "parameter set");
-            out.persist(StateChange::Params(cfg.clone()));
+            out.persist(StateChange::Params(Box::new(cfg.clone())));
         }
         SetOutcome::Refused(i, why) => {
             tracing::warn!(param = NAMES[*i], value, %why, "parameter refused");

@@ -434,7 +434,7 @@ impl Estimator {
     ) -> Option<(f64, [Option<Vec2>; 5])> {
         let from = self.past.front()?;
         let span = t - from.t;
-        if !(span > 0.0) {
+        if span.is_nan() || span <= 0.0 {
             return None;
         }
         let residuals = from.models.clone().map(|m| {

@@ -140,7 +140,7 @@ impl PhaseFit {
         if !best.is_finite() {
             return;
         }
-        if self.fixes % self.s.search_every == 0 && self.s.max_shift > 0.0 {
+        if self.fixes.is_multiple_of(self.s.search_every) && self.s.max_shift > 0.0 {
             let steps = (self.s.max_shift / self.s.grid_step).floor() as i64;
             for i in -steps..=steps {
                 let c = i as f64 * self.s.grid_step;
