@@ -126,7 +126,8 @@ def label(cell):
     params = {k: json.loads(v) for k, v in cell}
     if "case" in params:
         case = dict(CASES.get(params["case"], {}))
-        e = math.hypot(gyre_error_rms(case), params.get("plant_flow.eddies.rms", 0.0))
+        rms = case.get("plant_flow.eddies.rms", params.get("plant_flow.eddies.rms", 0.0))
+        e = math.hypot(gyre_error_rms(case), rms)
         parts.append(f"error {100 * e / PEAK_SPEED:.0f} % of peak ({100 * e / RMS_SPEED:.0f} % of RMS)")
     for k, v in cell:
         v = json.loads(v)

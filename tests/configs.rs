@@ -29,15 +29,25 @@ fn paper_toml_spells_out_the_defaults() {
     assert_eq!(cfg, Config::default());
 }
 
+/// The `.toml` files under `dir`, its subfolders' too.
+fn toml_files(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            out.extend(toml_files(&path));
+        } else if path.extension().and_then(|e| e.to_str()) == Some("toml") {
+            out.push(path);
+        }
+    }
+    out
+}
+
 #[test]
 fn every_sweep_file_loads_with_its_base() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/sweeps");
     let mut seen = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
-            continue;
-        }
+    for path in toml_files(&dir) {
         let sweep = flowguide::cli::sweep::load_sweep(&path)
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         // Every point's config validates.
