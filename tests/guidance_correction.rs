@@ -1,5 +1,5 @@
 //! The guidance learns its forecast's error on a vehicle: switched on by a parameter
-//! (MPC_CORR = 1), it measures from the position reports of a vehicle drifting in the
+//! (MPC_CORR = 2, the filtered bias), it measures from the position reports of a vehicle drifting in the
 //! forecast plus a uniform current that current, reports it (NAMED_VALUE_FLOAT CORR_N /
 //! CORR_E), and a NaN or teleported position report does not move the estimate.
 
@@ -41,10 +41,10 @@ fn guidance(cfg: &Config) -> G {
         NoClock,
     );
     let send = |g: &mut G, m: MavMessage| g.on_frame(&from_gcs(m), 0.0);
-    let out = send(&mut g, param_set("MPC_CORR", 1.0));
+    let out = send(&mut g, param_set("MPC_CORR", 2.0));
     assert!(
         out.iter().any(|m| matches!(m, MavMessage::PARAM_VALUE(v)
-            if text_of(&v.param_id[..]) == "MPC_CORR" && v.param_value == 1.0)),
+            if text_of(&v.param_id[..]) == "MPC_CORR" && v.param_value == 2.0)),
         "{out:?}"
     );
     send(&mut g, mission_count(1));
@@ -97,7 +97,7 @@ fn the_guidance_learns_a_missed_current_from_position_reports() {
     let (mut p, mut ms) = ([1.0, 0.5], 10_000u32);
     // 20 model times (1600 vehicle s): 80 time constants of the default filter.
     let out = fly(&mut g, &cfg, &mut p, &mut ms, 1600);
-    let report = g.stats().correction.expect("MPC_CORR = 1 turned it on");
+    let report = g.stats().correction.expect("MPC_CORR = 2 turned it on");
     let b = report.bias;
     let err = (b[0] - MISSED[0]).hypot(b[1] - MISSED[1]);
     assert!(
