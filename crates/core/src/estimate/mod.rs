@@ -327,7 +327,7 @@ impl Estimator {
         let check = if !finite {
             Err(Observation::NotFinite)
         } else {
-            match self.forecast.segment_time(t) {
+            match self.forecast.segment_time() {
                 None => Ok(None),
                 Some(h) if !(h > 0.0 && h.is_finite()) => Err(Observation::NotFinite),
                 Some(h) => {

@@ -76,9 +76,9 @@ impl Track {
         self.x
     }
 
-    /// The time dead-reckoned since the fix, if there is one (a fix at `t` would close a
-    /// segment of this length).
-    pub fn segment_time(&self, _t: f64) -> Option<f64> {
+    /// The time dead-reckoned since the fix, if there is one (a fix now would close a segment
+    /// of this length).
+    pub fn segment_time(&self) -> Option<f64> {
         self.anchor.map(|_| self.elapsed)
     }
 
