@@ -2,12 +2,12 @@
 //! finding the lag and planning nearly as well as with the truth; with no error, `on` plans as
 //! the uncorrected MPC does; noisy, sparse fixes are seeded and deterministic.
 
-use flowguide_config::Config;
+use flowguide_config::{Config, PlantFlowSpec};
 use flowguide_core::estimate::{Candidate, CorrectionMode};
-use flowguide_core::flow::{Perturbation, Perturbed};
+use flowguide_core::flow::Perturbation;
 use flowguide_core::mpc::NoClock;
 use flowguide_core::sensing::SensingSettings;
-use flowguide_core::sim::{simulate, simulate_in, Run};
+use flowguide_core::sim::Run;
 
 /// The truth runs this far ahead of the forecast (model time; a tenth of the gyre's period).
 const LAG: f64 = 1.0;
@@ -18,56 +18,36 @@ const RATIO_TOL: f64 = 1.05;
 /// With no forecast error, `on`'s J against `off`'s: relative difference at most.
 const NO_ERROR_TOL: f64 = 1e-3;
 
-/// The seed's case at T_H = 4, R/Q = 3.
-fn config(mode: CorrectionMode) -> Config {
+/// The seed's case at T_H = 4, R/Q = 3, in a truth `lag` ahead of the forecast (`known`: the
+/// planner told it).
+fn lagged(mode: CorrectionMode, lag: f64, known: bool) -> Config {
     let mut cfg = Config::default();
     cfg.mpc.r_over_q = 3.0;
     cfg.mpc.correction.mode = mode;
-    cfg.validate().unwrap();
-    cfg
-}
-
-fn lagged(mode: CorrectionMode, lag: f64) -> Run {
-    let cfg = config(mode);
-    let flow = cfg.flow.model().unwrap().clone();
-    let truth = Perturbed::new(
-        flow.clone(),
-        &Perturbation {
+    cfg.plant_flow = Some(PlantFlowSpec {
+        base: None,
+        perturbation: Perturbation {
             time_shift: lag,
             ..Perturbation::default()
         },
-    );
-    simulate_in(
-        &flow,
-        Some(&truth),
-        &cfg.mpc,
-        &cfg.scenario,
-        &NoClock,
-        false,
-        &mut |_, _| {},
-    )
+        known,
+    });
+    cfg
+}
+
+/// The config's closed loop (the forecast `[flow]`, the truth `[plant_flow]`).
+fn run(cfg: Config) -> Run {
+    cfg.validate().unwrap();
+    cfg.run_closed_loop(&NoClock, false, &mut |_, _| {})
+        .unwrap()
+        .run
 }
 
 #[test]
 fn a_late_forecast_is_found_and_planned_through() {
-    let on = lagged(CorrectionMode::On, LAG);
-    let off = lagged(CorrectionMode::Off, LAG);
-    let cfg = config(CorrectionMode::Off);
-    let truth = Perturbed::new(
-        cfg.flow.model().unwrap().clone(),
-        &Perturbation {
-            time_shift: LAG,
-            ..Perturbation::default()
-        },
-    );
-    let perfect = simulate(
-        &truth,
-        &cfg.mpc,
-        &cfg.scenario,
-        &NoClock,
-        false,
-        &mut |_, _| {},
-    );
+    let on = run(lagged(CorrectionMode::On, LAG, false));
+    let off = run(lagged(CorrectionMode::Off, LAG, false));
+    let perfect = run(lagged(CorrectionMode::Off, LAG, true));
     let report = on.summary.correction.expect("correction is on");
     assert_eq!(report.selected, Some(Candidate::Phase), "{report:?}");
     let shift = report.shift.unwrap();
@@ -85,8 +65,8 @@ fn a_late_forecast_is_found_and_planned_through() {
 
 #[test]
 fn with_no_error_on_plans_as_off() {
-    let on = lagged(CorrectionMode::On, 0.0).summary;
-    let off = lagged(CorrectionMode::Off, 0.0).summary;
+    let on = run(lagged(CorrectionMode::On, 0.0, false)).summary;
+    let off = run(lagged(CorrectionMode::Off, 0.0, false)).summary;
     let rel = (on.j_total - off.j_total).abs() / off.j_total;
     assert!(
         rel < NO_ERROR_TOL,
@@ -100,8 +80,8 @@ fn with_no_error_on_plans_as_off() {
 /// run; the controller planned from dead reckoning between fixes.
 #[test]
 fn noisy_sparse_fixes_are_seeded() {
-    let run = |seed: u64| {
-        let mut cfg = config(CorrectionMode::On);
+    let sparse = |seed: u64| {
+        let mut cfg = lagged(CorrectionMode::On, LAG, false);
         cfg.scenario.duration = 10.0;
         cfg.scenario.sensing = SensingSettings {
             noise: 0.01,
@@ -109,26 +89,9 @@ fn noisy_sparse_fixes_are_seeded() {
             seed,
         };
         cfg.mpc.correction.kalman.fix_noise = 0.01;
-        cfg.validate().unwrap();
-        let flow = cfg.flow.model().unwrap().clone();
-        let truth = Perturbed::new(
-            flow.clone(),
-            &Perturbation {
-                time_shift: LAG,
-                ..Perturbation::default()
-            },
-        );
-        simulate_in(
-            &flow,
-            Some(&truth),
-            &cfg.mpc,
-            &cfg.scenario,
-            &NoClock,
-            false,
-            &mut |_, _| {},
-        )
+        run(cfg)
     };
-    let (a, b, c) = (run(4), run(4), run(5));
+    let (a, b, c) = (sparse(4), sparse(4), sparse(5));
     assert_eq!(a.records, b.records);
     assert_ne!(a.records, c.records);
     // 100 steps, a fix every 10: the first anchors, nine are learned from.

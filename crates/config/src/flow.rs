@@ -160,11 +160,12 @@ impl<'de> Deserialize<'de> for FlowSpec {
 
 /// `[plant_flow]`: the truth the vehicle drifts in, when it is not the forecast `[flow]`.
 ///
-/// The table is a flow table of its own (any kind, the same keys as `[flow]`) plus two keys
-/// of [`Perturbation`], `time_shift` (model time) and `[plant_flow.eddies]`, and `known`
+/// The table is a flow table of its own (any kind, the same keys as `[flow]`) plus the keys
+/// of [`Perturbation`] (`time_shift`, `displacement`, `drift`, `speed_scale`,
+/// `[plant_flow.eddies]`: [`Perturbation::KEYS`]), and `known`
 /// (default false): `true` tells the planner the truth, the perfect-forecast run a study
-/// measures a wrong forecast against. A table with no flow keys (only `time_shift` /
-/// `eddies` / `known`) perturbs the `[flow]` itself:
+/// measures a wrong forecast against. A table with no flow keys (only perturbation keys and
+/// `known`) perturbs the `[flow]` itself:
 ///
 /// ```toml
 /// [plant_flow]            # the truth: the forecast's gyre, 10 % faster, one time unit late
