@@ -37,25 +37,18 @@ fn metadata() -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
 }
 
-/// Every workspace member's direct normal dependencies, by package name.
-fn actual(meta: &serde_json::Value) -> Deps {
+/// Every package's direct normal dependencies (not dev, not build), by package name.
+fn graph(meta: &serde_json::Value) -> Deps {
     let names: BTreeMap<&str, &str> = meta["packages"]
         .as_array()
         .expect("cargo metadata lists packages")
         .iter()
         .map(|p| (p["id"].as_str().unwrap(), p["name"].as_str().unwrap()))
         .collect();
-    let members: BTreeSet<&str> = meta["workspace_members"]
-        .as_array()
-        .expect("cargo metadata lists the workspace members")
-        .iter()
-        .map(|m| m.as_str().unwrap())
-        .collect();
     meta["resolve"]["nodes"]
         .as_array()
         .expect("cargo metadata resolves the graph")
         .iter()
-        .filter(|n| members.contains(n["id"].as_str().unwrap()))
         .map(|n| {
             let normal = n["deps"]
                 .as_array()
@@ -70,9 +63,52 @@ fn actual(meta: &serde_json::Value) -> Deps {
                 })
                 .map(|d| names[d["pkg"].as_str().unwrap()].to_string())
                 .collect();
-            (names[n["id"].as_str().unwrap()].to_string(), normal)
+            let name = names[n["id"].as_str().unwrap()].to_string();
+            (name, normal)
         })
+        .fold(
+            Deps::new(),
+            |mut g, (name, normal): (String, BTreeSet<String>)| {
+                // Two versions of one crate: one node by name, the union of their dependencies.
+                g.entry(name).or_default().extend(normal);
+                g
+            },
+        )
+}
+
+/// Every workspace member's direct normal dependencies, by package name.
+fn actual(meta: &serde_json::Value) -> Deps {
+    let members: BTreeSet<String> = meta["workspace_members"]
+        .as_array()
+        .expect("cargo metadata lists the workspace members")
+        .iter()
+        .map(|id| {
+            let p = meta["packages"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|p| &p["id"] == id)
+                .expect("a workspace member is a package");
+            p["name"].as_str().unwrap().to_string()
+        })
+        .collect();
+    graph(meta)
+        .into_iter()
+        .filter(|(name, _)| members.contains(name))
         .collect()
+}
+
+/// Everything `root` compiles: its normal dependencies, transitively (`root` included).
+fn tree(graph: &Deps, root: &str) -> BTreeSet<String> {
+    let mut seen = BTreeSet::new();
+    let mut todo = vec![root.to_string()];
+    while let Some(name) = todo.pop() {
+        if let Some(deps) = graph.get(&name) {
+            todo.extend(deps.iter().filter(|d| !seen.contains(*d)).cloned());
+        }
+        seen.insert(name);
+    }
+    seen
 }
 
 /// The names in backticks in one table cell (`—` or no backticks: none).
@@ -112,6 +148,66 @@ fn allowed(doc: &str) -> Deps {
     rows
 }
 
+/// The floors of the document's diagram: crate -> floor. A line `floor N  a  b (gloss)  c`
+/// puts a, b and c on floor N, and so do the indented lines after it; text in parentheses is
+/// a gloss, not a crate.
+fn floors(doc: &str) -> BTreeMap<String, u32> {
+    let mut out = BTreeMap::new();
+    let mut floor = None;
+    for line in doc.lines() {
+        let rest = if let Some(rest) = line.strip_prefix("floor ") {
+            let (n, rest) = rest.split_once(' ').unwrap_or((rest, ""));
+            floor = Some(n.parse::<u32>().expect("a floor's number"));
+            rest
+        } else if floor.is_some() && line.starts_with("  ") {
+            line
+        } else {
+            floor = None;
+            continue;
+        };
+        let mut depth = 0;
+        let bare: String = rest
+            .chars()
+            .filter(|c| {
+                match c {
+                    '(' => depth += 1,
+                    ')' => depth -= 1,
+                    _ => return depth == 0,
+                }
+                false
+            })
+            .collect();
+        for name in bare.split_whitespace() {
+            assert!(
+                out.insert(name.to_string(), floor.unwrap()).is_none(),
+                "{name} is on two floors in {DOC}"
+            );
+        }
+    }
+    out
+}
+
+/// Dependencies between workspace crates that do not point down a floor, one message each.
+fn upward(floors: &BTreeMap<String, u32>, actual: &Deps) -> Vec<String> {
+    let mut out = Vec::new();
+    for (krate, deps) in actual {
+        let Some(&here) = floors.get(krate) else {
+            out.push(format!("{krate} is on no floor of {DOC}"));
+            continue;
+        };
+        for d in deps {
+            if let Some(&there) = floors.get(d) {
+                if there >= here {
+                    out.push(format!(
+                        "{krate} (floor {here}) depends on {d} (floor {there}): dependencies point down"
+                    ));
+                }
+            }
+        }
+    }
+    out
+}
+
 /// What differs between the table and the crates, one message per difference (empty: they agree).
 fn violations(allowed: &Deps, actual: &Deps) -> Vec<String> {
     let mut out = Vec::new();
@@ -149,8 +245,42 @@ fn every_crate_depends_on_what_the_architecture_table_allows() {
     assert!(actual.len() >= 10, "{actual:?}");
     assert!(actual["flowguide-mavlink"].contains("tokio"), "{actual:?}");
     assert!(actual["flowguide-plot"].contains("plotters"), "{actual:?}");
-    let bad = violations(&allowed, &actual);
+    let mut bad = violations(&allowed, &actual);
+    bad.extend(upward(&floors(&doc), &actual));
     assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
+/// The crates that compose or hold settings, and what none of them may compile: the runtime,
+/// MAVLink, and the layers that do I/O.
+const NO_IO: &[&str] = &[
+    "flowguide-config",
+    "flowguide-guidance-settings",
+    "flowguide-vehicle-settings",
+];
+const IO_CRATES: &[&str] = &[
+    "tokio",
+    "mavlink",
+    "flowguide-mavlink",
+    "flowguide-io",
+    "flowguide-guidance",
+    "flowguide-vehicle",
+];
+
+#[test]
+fn the_config_and_the_settings_compile_no_runtime_and_no_mavlink() {
+    let g = graph(&metadata());
+    // The check sees the trees: the guidance's holds tokio and MAVLink.
+    let guidance = tree(&g, "flowguide-guidance");
+    assert!(
+        guidance.contains("tokio") && guidance.contains("mavlink"),
+        "{guidance:?}"
+    );
+    for krate in NO_IO {
+        let t = tree(&g, krate);
+        assert!(t.contains("flowguide-core"), "{krate}: {t:?}");
+        let bad: Vec<&&str> = IO_CRATES.iter().filter(|c| t.contains(**c)).collect();
+        assert!(bad.is_empty(), "{krate} compiles {bad:?}");
+    }
 }
 
 fn set(names: &[&str]) -> BTreeSet<String> {
@@ -159,6 +289,12 @@ fn set(names: &[&str]) -> BTreeSet<String> {
 
 const PLANTED_DOC: &str = "\
 # Architecture
+
+```
+floor 1  flowguide-mission (mission items)
+         flowguide-io (files)
+floor 0  flowguide-core (pure)
+```
 
 | crate | path | what it holds | workspace crates it uses | other crates it uses |
 |---|---|---|---|---|
@@ -203,6 +339,46 @@ fn a_forbidden_dependency_would_be_caught() {
             format!(
                 "flowguide-mission depends on flowguide-guidance, which its row in {DOC} does not allow"
             ),
+        ]
+    );
+}
+
+#[test]
+fn the_floors_are_read_as_drawn() {
+    let f = floors(PLANTED_DOC);
+    let expected: BTreeMap<String, u32> = [
+        ("flowguide-mission", 1),
+        ("flowguide-io", 1),
+        ("flowguide-core", 0),
+    ]
+    .into_iter()
+    .map(|(n, k)| (n.to_string(), k))
+    .collect();
+    assert_eq!(f, expected);
+}
+
+#[test]
+fn a_dependency_pointing_up_or_sideways_would_be_caught() {
+    let f = floors(PLANTED_DOC);
+    let mut actual = Deps::new();
+    actual.insert("flowguide-core".into(), set(&["serde"]));
+    actual.insert("flowguide-mission".into(), set(&["flowguide-core"]));
+    assert!(upward(&f, &actual).is_empty());
+    // The core importing upwards, the mission sideways, and a crate the diagram lacks.
+    actual.insert("flowguide-core".into(), set(&["flowguide-mission"]));
+    actual.insert(
+        "flowguide-mission".into(),
+        set(&["flowguide-core", "flowguide-io"]),
+    );
+    actual.insert("flowguide-extra".into(), set(&["flowguide-core"]));
+    assert_eq!(
+        upward(&f, &actual),
+        vec![
+            "flowguide-core (floor 0) depends on flowguide-mission (floor 1): dependencies point down"
+                .to_string(),
+            format!("flowguide-extra is on no floor of {DOC}"),
+            "flowguide-mission (floor 1) depends on flowguide-io (floor 1): dependencies point down"
+                .to_string(),
         ]
     );
 }

@@ -31,8 +31,8 @@ use flowguide_core::frames::ModelFrame;
 use flowguide_core::mpc::MpcSettings;
 use flowguide_core::sim::Scenario;
 pub use flowguide_core::validate::{check_min, invalid, InvalidField};
-use flowguide_guidance::{GuidanceConfig, GuidanceSettings};
-use flowguide_vehicle::{VehicleConfig, VehicleSettings};
+use flowguide_guidance_settings::{GuidanceConfig, GuidanceSettings};
+use flowguide_vehicle_settings::{VehicleConfig, VehicleSettings};
 
 /// Why a configuration could not be loaded.
 #[derive(Debug, thiserror::Error)]

@@ -145,11 +145,11 @@ impl<F: FlowField + Clone> Guidance<F> {
 
     /// The protocol's answer to a refused `f`, where it has one.
     #[allow(deprecated)]
-    fn refusal(&self, f: &Frame, why: Refusal) -> Option<MavMessage> {
+    fn refusal(&mut self, f: &Frame, why: Refusal) -> Option<MavMessage> {
         let from = (f.sys(), f.comp());
         match &f.msg {
             // The parameter protocol answers a refused write with the unchanged value.
-            MavMessage::PARAM_SET(s) => protocol::unchanged(&self.cfg, s),
+            MavMessage::PARAM_SET(s) => protocol::unchanged(&params::Table(&mut self.cfg), s),
             MavMessage::MISSION_COUNT(_)
             | MavMessage::MISSION_ITEM_INT(_)
             | MavMessage::MISSION_CLEAR_ALL(_)

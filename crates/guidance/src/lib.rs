@@ -7,7 +7,7 @@
 //!
 //! | module | what it does |
 //! |---|---|
-//! | [`config`] | its settings (`[guidance]`, signing) and what it runs on (MPC, frames) |
+//! | [`config`] | its settings (`[guidance]`, signing) and what it runs on (MPC, frames), from `flowguide-guidance-settings` |
 //! | [`ids`] | the vehicle's and this component's MAVLink ids, the GUIDED mode number |
 //! | [`guidance`] | the state machine's state, and the supervision on each position report |
 //! | [`dispatch`] | who a received frame is for, and which job handles it ([`Guidance::on_frame`]) |

@@ -126,17 +126,21 @@ pub fn set(cfg: &Config, i: usize, value: f64) -> Result<Config, String> {
     Ok(c)
 }
 
-impl ParamTable for Config {
+/// The guidance's config as the protocol's table: [`NAMES`], read by [`get`], written by
+/// [`set`] (a refused value leaves the config as it was).
+pub struct Table<'a>(pub &'a mut Config);
+
+impl ParamTable for Table<'_> {
     fn names(&self) -> &'static [&'static str] {
         NAMES
     }
 
     fn get(&self, i: usize) -> f64 {
-        get(self, i)
+        get(self.0, i)
     }
 
     fn set(&mut self, i: usize, value: f64) -> Result<(), String> {
-        *self = set(self, i, value)?;
+        *self.0 = set(self.0, i, value)?;
         Ok(())
     }
 }
@@ -145,7 +149,8 @@ impl ParamTable for Config {
 /// true if a parameter changed (the change is persisted before its PARAM_VALUE goes out). A
 /// set of an unknown name is answered with a STATUSTEXT.
 pub fn on_message<F>(cfg: &mut Config, msg: &MavMessage, out: &mut Vec<Effect<F>>) -> bool {
-    let Some(answer) = protocol::answer(cfg, msg) else {
+    let mut table = Table(cfg);
+    let Some(answer) = protocol::answer(&mut table, msg) else {
         return false;
     };
     let outcome = match answer {
@@ -166,13 +171,13 @@ pub fn on_message<F>(cfg: &mut Config, msg: &MavMessage, out: &mut Vec<Effect<F>
         )),
         SetOutcome::Taken(i) => {
             tracing::info!(param = NAMES[*i], value, "parameter set");
-            out.persist(StateChange::Params(Box::new(cfg.clone())));
+            out.persist(StateChange::Params(Box::new(table.0.clone())));
         }
         SetOutcome::Refused(i, why) => {
             tracing::warn!(param = NAMES[*i], value, %why, "parameter refused");
         }
     }
-    protocol::replies(cfg, &outcome)
+    protocol::replies(&table, &outcome)
         .into_iter()
         .for_each(|m| out.send(m));
     matches!(outcome, SetOutcome::Taken(_))
@@ -198,7 +203,9 @@ mod tests {
     #[test]
     fn bad_values_are_refused_with_a_reason() {
         let cfg = Config::default();
-        let index_of = |name| protocol::index_of(&cfg, name);
+        let mut table_cfg = cfg.clone();
+        let table = Table(&mut table_cfg);
+        let index_of = |name| protocol::index_of(&table, name);
         let h = index_of("MPC_HORIZON").unwrap();
         assert!(set(&cfg, h, f64::NAN).unwrap_err().contains("finite"));
         assert!(set(&cfg, h, -1.0).unwrap_err().contains("MPC_HORIZON"));

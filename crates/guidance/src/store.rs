@@ -106,7 +106,7 @@ impl Store {
             serde_json::from_str(&text).map_err(|e| self.damaged(PARAMS_FILE, e))?;
         let mut c = cfg.clone();
         for (name, v) in saved {
-            let i = index_of(cfg, &name)
+            let i = index_of(&params::Table(&mut c), &name)
                 .ok_or_else(|| self.damaged(PARAMS_FILE, format!("unknown parameter {name}")))?;
             if params::read_only(i) {
                 continue;

@@ -7,7 +7,7 @@
 //!
 //! | module | what it does |
 //! |---|---|
-//! | [`config`] | its settings (`[vehicle]`) and what it runs on (frames, thrust limit, start) |
+//! | [`config`] | its settings (`[vehicle]`) and what it runs on (frames, thrust limit, start), from `flowguide-vehicle-settings` |
 //! | [`physics`] | the boat: flow + thrust by the core's RK4 at a fixed step (pure) |
 //! | [`modes`] | Rover's modes: numbers, names, HEARTBEAT flags |
 //! | [`nav`] | the autopilot's own navigation: straight to a point, arrival, station-keeping (NED, pure) |

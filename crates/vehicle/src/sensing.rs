@@ -21,55 +21,12 @@
 //! With the defaults (`noise_m = 0`, `fix_interval_s = 0`) every report is the exact state,
 //! bit for bit as without this module, and no draws are made.
 
-use serde::{Deserialize, Serialize};
-
 use flowguide_core::frames::Ned;
 use flowguide_core::random::SplitMix64;
-use flowguide_core::validate::{check_min, InvalidField};
+pub use flowguide_vehicle_settings::SensingSettings;
 
 /// The messages that carry a fix: GPS_RAW_INT, LOCAL_POSITION_NED, GLOBAL_POSITION_INT.
 pub const FIX_MESSAGES: [u32; 3] = [24, 32, 33];
-
-/// `[vehicle.sensing]`: the vehicle's position fixes. Default: exact, in every report.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SensingSettings {
-    /// Standard deviation of a fix's error per horizontal axis (m). Default 0 (exact).
-    pub noise_m: f64,
-    /// Vehicle seconds between fixes; 0 = a fix at every report. Default 0.
-    pub fix_interval_s: f64,
-    /// Seed of the noise draws. Default 1.
-    pub seed: u64,
-}
-
-impl Default for SensingSettings {
-    fn default() -> Self {
-        Self {
-            noise_m: 0.0,
-            fix_interval_s: 0.0,
-            seed: 1,
-        }
-    }
-}
-
-impl SensingSettings {
-    /// Checks every field; the error names the first bad one.
-    pub fn validate(&self) -> Result<(), InvalidField> {
-        check_min("vehicle.sensing.noise_m", self.noise_m, 0.0, false)?;
-        check_min(
-            "vehicle.sensing.fix_interval_s",
-            self.fix_interval_s,
-            0.0,
-            false,
-        )?;
-        Ok(())
-    }
-
-    /// Whether every report is the exact state (the defaults).
-    pub fn exact(&self) -> bool {
-        self.noise_m == 0.0 && self.fix_interval_s == 0.0
-    }
-}
 
 /// The receiver in action.
 #[derive(Debug, Clone)]
