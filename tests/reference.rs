@@ -6,7 +6,9 @@ use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
 use flowguide_core::sim::simulate;
 
-/// Relative `j_total` difference allowed against IPOPT (the 1%).
+/// Relative `j_total` difference allowed against IPOPT, either way (the 1%): a cost
+/// much below IPOPT's would be as suspect as one above (a different problem solved, or a
+/// constraint dropped). A NaN fails it.
 const J_TOTAL_REL_TOL: f64 = 0.01;
 
 #[test]
@@ -34,6 +36,7 @@ fn closed_loop_cost_matches_ipopt() {
         .summary
         .j_total;
         let reference = c["j_total_ipopt"].as_f64().unwrap();
+        assert!(reference > 0.0, "IPOPT's j_total {reference} is not a cost");
         let rel = (ours - reference) / reference;
         eprintln!(
             "T_H {} R/Q {}: ours {ours:.6} ipopt {reference:.6} ({:+.4}%)",
@@ -42,10 +45,12 @@ fn closed_loop_cost_matches_ipopt() {
             rel * 100.0
         );
         assert!(
-            rel <= J_TOTAL_REL_TOL,
-            "T_H {} R/Q {}: {ours} vs IPOPT {reference}",
+            rel.abs() <= J_TOTAL_REL_TOL,
+            "T_H {} R/Q {}: {ours} vs IPOPT {reference} ({:+.4}%, allowed ±{}%)",
             cfg.mpc.horizon,
-            cfg.mpc.r_over_q
+            cfg.mpc.r_over_q,
+            rel * 100.0,
+            J_TOTAL_REL_TOL * 100.0
         );
     }
 }
