@@ -16,6 +16,7 @@
 //! | [`validate`] | `InvalidField` and the range checks every layer's settings use (a leaf) |
 //! | [`flow`] | current models behind one seam: `FlowField` (velocity, Jacobian, Hessian), `Flow` (the kinds), `DoubleGyre` |
 //! | [`integrate`] | the one RK4 integrator (values, jets, drifter batches) |
+//! | [`catmull_rom`] | the Catmull-Rom cubic weights the gridded current and the composed flow maps interpolate with |
 //! | [`dynamics`] | the discrete vehicle dynamics `x+ = Phi(x, u, t)` and its exact derivatives |
 //! | [`mpc`] | the MPC problem, SQP / RTI with an active-set Riccati QP path and Clarabel, the receding-horizon controller |
 //! | [`metrics`] | the one metrics function of a trajectory (state error, energy, costs) |
@@ -53,6 +54,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod analysis;
+pub mod catmull_rom;
 pub mod dynamics;
 pub mod estimate;
 pub mod flow;

@@ -58,6 +58,7 @@ use std::sync::{Arc, Mutex, Weak};
 use rayon::prelude::*;
 
 use super::{DataEnd, Domain, FlowField, Hess2, Mat2, Place, Vec2};
+use crate::catmull_rom;
 use crate::integrate::{rk4_step, rk4_steps, Stage};
 use crate::validate::{check_min, invalid, InvalidField};
 
@@ -267,38 +268,12 @@ impl PartialEq for GriddedFlow {
     }
 }
 
-/// Catmull-Rom weights and their first and second derivatives at fraction `f`.
-#[inline(always)]
-fn cr_weights(f: f64) -> ([f64; 4], [f64; 4], [f64; 4]) {
-    let (f2, f3) = (f * f, f * f * f);
-    (
-        [
-            0.5 * (-f3 + 2.0 * f2 - f),
-            0.5 * (3.0 * f3 - 5.0 * f2 + 2.0),
-            0.5 * (-3.0 * f3 + 4.0 * f2 + f),
-            0.5 * (f3 - f2),
-        ],
-        [
-            0.5 * (-3.0 * f2 + 4.0 * f - 1.0),
-            0.5 * (9.0 * f2 - 10.0 * f),
-            0.5 * (-9.0 * f2 + 8.0 * f + 1.0),
-            0.5 * (3.0 * f2 - 2.0 * f),
-        ],
-        [
-            0.5 * (-6.0 * f + 4.0),
-            0.5 * (18.0 * f - 10.0),
-            0.5 * (-18.0 * f + 8.0),
-            0.5 * (6.0 * f - 2.0),
-        ],
-    )
-}
-
 /// The four frames (first index) and weights of a Catmull-Rom time interpolation at `t`,
 /// ghost frames at the ends folded into the real ones; `None` outside the axis.
 #[inline(always)]
 fn time_stencil(a: &Axis, t: f64) -> Option<(usize, [f64; 4])> {
     let (k, f) = a.locate(t)?;
-    let (w, _, _) = cr_weights(f);
+    let w = catmull_rom::weights(f);
     let n = a.len;
     // Ghost -1 = 3 v0 - 3 v1 + v2; ghost n = 3 v_{n-1} - 3 v_{n-2} + v_{n-3}.
     Some(if k == 0 {
@@ -343,8 +318,8 @@ fn patch<const ORDER: u8>(
     dx: f64,
     dy: f64,
 ) -> (Vec2, Mat2, Hess2) {
-    let (wx, dwx, ddwx) = cr_weights(fx);
-    let (wy, dwy, ddwy) = cr_weights(fy);
+    let (wx, dwx, ddwx) = catmull_rom::weights_and_derivatives(fx);
+    let (wy, dwy, ddwy) = catmull_rom::weights_and_derivatives(fy);
     let mut v = [0.0; 2];
     let mut jac = [[0.0; 2]; 2];
     let mut hess = [[[0.0; 2]; 2]; 2];

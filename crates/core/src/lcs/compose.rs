@@ -38,6 +38,7 @@
 
 use rayon::prelude::*;
 
+use crate::catmull_rom;
 use crate::flow::FlowField;
 use crate::lcs::ftle::{flow_map, ftle_from_map, FlowMap, FtleField, Grid};
 use crate::validate::{invalid, InvalidField};
@@ -204,19 +205,6 @@ fn validate_grid<F: FlowField + ?Sized>(flow: &F, grid: &Grid) -> Result<(), Inv
     Ok(())
 }
 
-/// Catmull-Rom weights for the fractional offset `f` in [0, 1).
-#[inline(always)]
-fn weights(f: f64) -> [f64; 4] {
-    let f2 = f * f;
-    let f3 = f2 * f;
-    [
-        0.5 * (-f3 + 2.0 * f2 - f),
-        0.5 * (3.0 * f3 - 5.0 * f2 + 2.0),
-        0.5 * (-3.0 * f3 + 4.0 * f2 + f),
-        0.5 * (f3 - f2),
-    ]
-}
-
 /// Bicubic (Catmull-Rom) evaluation of a flow map between its nodes, with the grid's
 /// constants hoisted out of the per-point work.
 struct Sampler<'a> {
@@ -263,7 +251,10 @@ impl<'a> Sampler<'a> {
         let u = ((x - self.x_min) * self.inv_dx).clamp(0.0, self.u_max);
         let v = ((y - self.y_min) * self.inv_dy).clamp(0.0, self.v_max);
         let (i, j) = ((u as usize).min(nx - 2), (v as usize).min(ny - 2));
-        let (wu, wv) = (weights(u - i as f64), weights(v - j as f64));
+        let (wu, wv) = (
+            catmull_rom::weights(u - i as f64),
+            catmull_rom::weights(v - j as f64),
+        );
         let (mx, my) = (&self.map.x, &self.map.y);
         let third = |r: [f64; 4]| (r[0] - 3.0 * r[1] + 3.0 * r[2] - r[3]).abs();
         let dot = |w: &[f64; 4], r: [f64; 4]| w[0] * r[0] + w[1] * r[1] + w[2] * r[2] + w[3] * r[3];
@@ -316,7 +307,10 @@ impl Sampler<'_> {
         if !(i >= 1 && i + 2 < nx && j >= 1 && j + 2 < ny) {
             return self.at_spread(x, y);
         }
-        let (wu, wv) = (weights(u - i as f64), weights(v - j as f64));
+        let (wu, wv) = (
+            catmull_rom::weights(u - i as f64),
+            catmull_rom::weights(v - j as f64),
+        );
         let (mx, my) = (&self.map.x, &self.map.y);
         let k0 = (j - 1) * nx + i - 1;
         // The last row's four nodes end inside both arrays (i + 2 < nx, j + 2 < ny).
