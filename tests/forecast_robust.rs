@@ -88,7 +88,7 @@ fn noisy_sparse_fixes_are_seeded() {
             fix_every: 10,
             seed,
         };
-        cfg.mpc.correction.kalman.fix_noise = 0.01;
+        cfg.mpc.correction.fix_noise = 0.01;
         run(cfg)
     };
     let (a, b, c) = (sparse(4), sparse(4), sparse(5));

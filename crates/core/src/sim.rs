@@ -406,10 +406,11 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
             (Feedback::Prediction, Some(p)) => p,
             _ => estimator.state().unwrap_or(x),
         };
-        let plan: Plan = if estimator.is_on() {
-            ctl.plan(&estimator.model(flow, told, t), told, t, clock)
-        } else {
-            ctl.plan(flow, told, t, clock)
+        // The model planned in, built once a step (the record's estimate is its offset).
+        let model = estimator.is_on().then(|| estimator.model(flow, told, t));
+        let plan: Plan = match &model {
+            Some(m) => ctl.plan(m, told, t, clock),
+            None => ctl.plan(flow, told, t, clock),
         };
         let u = plan.first_control();
         // The flow the vehicle drifts in: the truth, or the forecast itself.
@@ -439,7 +440,7 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
             vx: v[0],
             vy: v[1],
             forecast,
-            correction: estimator.offset(flow, told, t),
+            correction: model.as_ref().map(|m| m.correction.offset(flow, told, t)),
             iterations: plan.iterations,
             solve_ms: plan.solve_time_s * 1e3,
             status: StepStatus::from(&plan.status),

@@ -3,17 +3,17 @@
 //! ```text
 //! None:     v = v_f(x, t)
 //! Bias:     v = v_f(x, t) + b w(x, t),   w = exp(-|x - x_0|^2 / (2 L^2)) exp(-(t - t_0) / T_d)
-//! Retimed:  v = k v_f(x, t + s) + b
+//! Retimed:  v = k v_f(x - d, t + s) + b
 //! Field:    v = v_f(x, t) + m(x, t),     m = sum_i alpha_i exp(-|x - x_i|^2 / (2 L^2) - (t - t_i)^2 / (2 T^2))
 //! ```
 //!
 //! `Bias` fades about the vehicle's state `x_0` at the planning time `t_0` with `L = length`
 //! and `T_d = horizon_decay` (either 0: no fading in that direction); `Retimed` is a forecast
-//! late by `s` with speeds `1 / k` of the truth's; `Field` is a Gaussian-process mean
+//! late by `s` with speeds `1 / k` of the truth's and its features `d` from the truth's; `Field` is a Gaussian-process mean
 //! ([`super::field`]). The Jacobian and Hessian carry each term's exact derivatives:
 //! `d(b_i w)/dx_j = -b_i w (x - x_0)_j / L^2`,
 //! `d^2(b_i w)/dx_j dx_k = b_i w ((x - x_0)_j (x - x_0)_k / L^4 - delta_jk / L^2)`, and the
-//! same for each Gaussian of `m`; `Retimed`'s are the forecast's at `t + s`, times `k`.
+//! same for each Gaussian of `m`; `Retimed`'s are the forecast's at `(x - d, t + s)`, times `k`.
 //!
 //! Units: model length, time, velocity; frame: the model frame.
 
@@ -115,8 +115,13 @@ pub enum Correction {
     None,
     /// The forecast plus a bias, fading as `fade` says.
     Bias { bias: Vec2, fade: Fade },
-    /// The forecast at `t + shift`, times `scale`, plus a uniform `bias`.
-    Retimed { shift: f64, scale: f64, bias: Vec2 },
+    /// The forecast at `(x - displacement, t + shift)`, times `scale`, plus a uniform `bias`.
+    Retimed {
+        shift: f64,
+        scale: f64,
+        displacement: Vec2,
+        bias: Vec2,
+    },
     /// The forecast plus a Gaussian-process mean.
     Field(FieldMean),
 }
@@ -175,22 +180,22 @@ impl<F: FlowField + ?Sized> Corrected<'_, F> {
     /// Velocity and derivatives to `order` (0, 1, 2); the forecast's Hessian only for order 2
     /// (the expensive part of a gridded flow).
     fn eval(&self, p: Vec2, t: f64, order: u8) -> (Vec2, Mat2, Hess2) {
-        let base = |ts: f64| match order {
+        let base = |q: Vec2, ts: f64| match order {
             0 => (
-                self.forecast.velocity(p, ts),
+                self.forecast.velocity(q, ts),
                 [[0.0; 2]; 2],
                 [[[0.0; 2]; 2]; 2],
             ),
             1 => {
-                let (v, j) = self.forecast.velocity_jacobian(p, ts);
+                let (v, j) = self.forecast.velocity_jacobian(q, ts);
                 (v, j, [[[0.0; 2]; 2]; 2])
             }
-            _ => self.forecast.velocity_jacobian_hessian(p, ts),
+            _ => self.forecast.velocity_jacobian_hessian(q, ts),
         };
         match &self.correction {
-            Correction::None => base(t),
+            Correction::None => base(p, t),
             Correction::Bias { bias, fade } => {
-                let (mut v, mut j, mut h) = base(t);
+                let (mut v, mut j, mut h) = base(p, t);
                 let (w, g, hw) = fade.weight(p, t);
                 for i in 0..2 {
                     v[i] += bias[i] * w;
@@ -203,8 +208,13 @@ impl<F: FlowField + ?Sized> Corrected<'_, F> {
                 }
                 (v, j, h)
             }
-            Correction::Retimed { shift, scale, bias } => {
-                let (mut v, mut j, mut h) = base(t + shift);
+            Correction::Retimed {
+                shift,
+                scale,
+                displacement: d,
+                bias,
+            } => {
+                let (mut v, mut j, mut h) = base([p[0] - d[0], p[1] - d[1]], t + shift);
                 for i in 0..2 {
                     v[i] = scale * v[i] + bias[i];
                     for a in 0..2 {
@@ -217,7 +227,7 @@ impl<F: FlowField + ?Sized> Corrected<'_, F> {
                 (v, j, h)
             }
             Correction::Field(m) => {
-                let (mut v, mut j, mut h) = base(t);
+                let (mut v, mut j, mut h) = base(p, t);
                 let (mv, mj, mh) = m.eval(p, t, order);
                 for i in 0..2 {
                     v[i] += mv[i];
@@ -305,6 +315,7 @@ mod tests {
             Correction::Retimed {
                 shift: 0.7,
                 scale: 1.2,
+                displacement: [0.05, -0.03],
                 bias: [0.01, 0.02],
             },
             Correction::Field(FieldMean {

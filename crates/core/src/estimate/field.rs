@@ -4,7 +4,7 @@
 //! Each segment between fixes gives one innovation of the forecast alone,
 //! `e_i = (z_1 - Phi_f(z_0)) / h` (model velocity), the segment-mean of `v_true - v_f`,
 //! placed at the segment's middle `(x_i, t_i)`, with variance
-//! `sigma_i^2 = noise^2 + 2 fix_noise^2 / h^2`. With the prior `m ~ GP(0, p^2 k)`,
+//! `sigma_i^2 = noise^2 + 2 fix_noise^2 / h^2` (`fix_noise`: `[mpc.correction]`'s). With the prior `m ~ GP(0, p^2 k)`,
 //! `k = exp(-|x - x'|^2 / (2 L^2) - (t - t')^2 / (2 T^2))`, per axis, the posterior mean is
 //!
 //! ```text
@@ -36,15 +36,19 @@ struct Point {
 pub struct FieldFit {
     pub(crate) track: Track,
     s: FieldSettings,
+    /// A fix's standard deviation per axis (model length).
+    fix_noise: f64,
     points: VecDeque<Point>,
     mean: FieldMean,
 }
 
 impl FieldFit {
-    pub fn new(s: &FieldSettings) -> Self {
+    /// The estimate from fixes of standard deviation `fix_noise` per axis (model length).
+    pub fn new(s: &FieldSettings, fix_noise: f64) -> Self {
         Self {
             track: Track::default(),
             s: *s,
+            fix_noise,
             points: VecDeque::new(),
             mean: FieldMean {
                 centres: Vec::new(),
@@ -76,7 +80,7 @@ impl FieldFit {
         let e = [(seg.z1[0] - plain[0]) / h, (seg.z1[1] - plain[1]) / h];
         if e[0].is_finite() && e[1].is_finite() {
             let (x, tm) = seg.middle();
-            let var = self.s.noise.powi(2) + 2.0 * self.s.fix_noise.powi(2) / (h * h);
+            let var = self.s.noise.powi(2) + 2.0 * self.fix_noise.powi(2) / (h * h);
             self.points.push_back(Point { x, t: tm, e, var });
             while self.points.len() > self.s.points {
                 self.points.pop_front();
@@ -166,9 +170,10 @@ mod tests {
     fn learns_the_error_along_the_track() {
         const ERROR: Vec2 = [0.04, 0.01];
         const TOL: f64 = 5e-3;
+        const FIX_NOISE: f64 = 0.001;
         let g = DoubleGyre::default();
         let truth = Corrected::uniform(&g, ERROR);
-        let mut fit = FieldFit::new(&FieldSettings::default());
+        let mut fit = FieldFit::new(&FieldSettings::default(), FIX_NOISE);
         let (mut x, u, h) = ([1.5, 0.5], [0.0, 0.02], 0.1);
         fit.track.anchor(x, 0.0);
         let mut t = 0.0;

@@ -1,4 +1,5 @@
-//! The guard: plan in whichever model has predicted the vehicle best over a planning span.
+//! The guard: plan in a correction only while it explains the fixes and predicts the vehicle
+//! over a planning span no worse than the forecast.
 //!
 //! A plan uses its model far ahead, not for one step: a local bias predicts the next fix well
 //! and the next two time units badly where the error's correlation length is short. So at
@@ -12,22 +13,36 @@
 //! S_c <- S_c exp(-dt / W) + |r_c|^2 / (t - t_a)      (model length^2 / model time)
 //! ```
 //!
-//! (`W` = `window`, `dt` the time since the last fix), and plans in
-//! the candidate of the lowest score; it leaves the one in use only for a score below
-//! `(1 - margin)` times its own, and stays with the forecast for the first `min_fixes` fixes.
-//! So the correction is used only while it predicts the vehicle's motion better than the
-//! forecast does: when an estimator is wrong for the error at hand (a bias under a phase
-//! lag, a shift under eddies), the plan is the forecast's or another estimator's.
+//! (`W` = `window`, `dt` the time since the last fix). Those scores judge a model fitted
+//! some time ago; a fit that can say how much of the forecast's error it explains (the phase
+//! fit: the fraction `e` of the forecast's residual power over its window beyond the fixes'
+//! noise) is also judged by that, now. The choice, after the first `min_fixes` fixes:
+//!
+//! - a candidate with such evidence is *admissible* while its gate is open (it opens at
+//!   `e >= evidence_enter` and closes below `evidence_leave`) and its score is not above the
+//!   forecast's by the margin: `(1 - margin) S_c <= S_f`;
+//! - a candidate without it is admissible while its score is below the forecast's by the
+//!   margin: `S_c < (1 - margin) S_f`;
+//! - the plan uses the admissible candidate of the lowest score, keeping the one in use
+//!   unless another's is below `(1 - margin)` times its own; with none admissible, the
+//!   forecast.
+//!
+//! So a correction is used only while it explains the fixes and has not predicted the
+//! vehicle's motion worse than the forecast: when an estimator is wrong for the error at
+//! hand (a bias under a phase lag, a shift under eddies), the plan is the forecast's. When a
+//! fit jumps to another basin, its earlier models are another fit's: the estimator replaces
+//! them by the new one and its score restarts from the forecast's ([`Guard::restart`]).
 
 use super::{Candidate, GuardSettings};
 use crate::flow::Vec2;
 
-/// The scores and the choice ([module](self)).
+/// The scores, the evidence gates and the choice ([module](self)).
 #[derive(Debug, Clone)]
 pub struct Guard {
     s: GuardSettings,
     score: [f64; 5],
     seen: [bool; 5],
+    open: [bool; 5],
     t_last: Option<f64>,
     selected: Candidate,
     fixes: usize,
@@ -40,6 +55,7 @@ impl Guard {
             s: *s,
             score: [0.0; 5],
             seen: [false; 5],
+            open: [false; 5],
             t_last: None,
             selected: Candidate::Forecast,
             fixes: 0,
@@ -55,9 +71,24 @@ impl Guard {
         self.switches
     }
 
-    /// The residuals of predictions `h` ahead scored at `t`, in [`Candidate::ALL`]'s order
-    /// (`None`: that candidate does not run).
-    pub fn observe(&mut self, t: f64, h: f64, residuals: &[Option<Vec2>; 5]) {
+    /// Candidate `c`'s model changed in kind: its score starts again from the forecast's.
+    pub fn restart(&mut self, c: Candidate) {
+        if let Some(i) = Candidate::ALL.iter().position(|a| *a == c) {
+            self.score[i] = self.score[0];
+        }
+    }
+
+    /// The residuals of predictions `h` ahead scored at `t`, and each candidate's in-sample
+    /// evidence (the fraction of the forecast's residual power it explains; `None`: it has
+    /// no such measure), in [`Candidate::ALL`]'s order (`None` residuals: that candidate does
+    /// not run).
+    pub fn observe(
+        &mut self,
+        t: f64,
+        h: f64,
+        residuals: &[Option<Vec2>; 5],
+        evidence: &[Option<f64>; 5],
+    ) {
         let decay = self
             .t_last
             .map_or(1.0, |t0| (-(t - t0).max(0.0) / self.s.window).exp());
@@ -73,22 +104,46 @@ impl Guard {
                 }
             }
         }
+        for (open, e) in self.open.iter_mut().zip(evidence) {
+            *open = match e {
+                None => true,
+                Some(e) if *open => *e >= self.s.evidence_leave,
+                Some(e) => *e >= self.s.evidence_enter,
+            };
+        }
         self.fixes += 1;
         if self.fixes < self.s.min_fixes {
             return;
         }
-        let mut best = 0;
-        for i in 1..5 {
-            if self.seen[i] && self.score[i] < self.score[best] {
-                best = i;
-            }
-        }
+        let keep = 1.0 - self.s.margin;
+        let forecast = self.score[0];
+        // A candidate with evidence of its own needs it (its gate open) and must not predict
+        // worse than the forecast by the margin; one without must predict better by it.
+        let admissible = |i: usize| {
+            self.seen[i]
+                && self.open[i]
+                && if evidence[i].is_some() {
+                    keep * self.score[i] <= forecast
+                } else {
+                    self.score[i] < keep * forecast
+                }
+        };
         let cur = Candidate::ALL
             .iter()
             .position(|c| *c == self.selected)
             .unwrap_or(0);
-        if best != cur && self.score[best] < (1.0 - self.s.margin) * self.score[cur] {
-            self.selected = Candidate::ALL[best];
+        let best = (1..5)
+            .filter(|&i| admissible(i))
+            .min_by(|&a, &b| self.score[a].total_cmp(&self.score[b]));
+        let next = match best {
+            None => 0,
+            Some(b) if cur != 0 && admissible(cur) && self.score[b] >= keep * self.score[cur] => {
+                cur
+            }
+            Some(b) => b,
+        };
+        if next != cur {
+            self.selected = Candidate::ALL[next];
             self.switches += 1;
         }
     }
@@ -98,21 +153,64 @@ impl Guard {
 mod tests {
     use super::*;
 
+    /// A candidate with evidence of its own is chosen while its gate is open (on a tie of
+    /// scores too), left when the evidence falls below the leaving level, and vetoed when it
+    /// predicts worse than the forecast by the margin.
+    #[test]
+    fn follows_the_evidence_gate_with_hysteresis() {
+        let s = GuardSettings::default();
+        let mut g = Guard::new(&s);
+        let res = |f: f64, p: f64| [Some([f, 0.0]), None, None, Some([p, 0.0]), None];
+        let ev = |e: f64| [None, None, None, Some(e), None];
+        let between = 0.5 * (s.evidence_enter + s.evidence_leave);
+        let mut t = 0.0;
+        let mut step = |g: &mut Guard, f: f64, p: f64, e: f64| {
+            t += 0.1;
+            g.observe(t, 0.1, &res(f, p), &ev(e));
+            g.selected()
+        };
+        for _ in 0..s.min_fixes {
+            step(&mut g, 0.01, 0.01, between);
+        }
+        assert_eq!(g.selected(), Candidate::Forecast, "the gate has not opened");
+        assert_eq!(step(&mut g, 0.01, 0.01, s.evidence_enter), Candidate::Phase);
+        assert_eq!(
+            step(&mut g, 0.01, 0.01, between),
+            Candidate::Phase,
+            "hysteresis"
+        );
+        assert_eq!(
+            step(&mut g, 0.01, 0.01, 0.99 * s.evidence_leave),
+            Candidate::Forecast
+        );
+        assert_eq!(step(&mut g, 0.01, 0.01, 1.0), Candidate::Phase);
+        for _ in 0..20 {
+            step(&mut g, 0.001, 0.01, 1.0);
+        }
+        assert_eq!(
+            g.selected(),
+            Candidate::Forecast,
+            "vetoed by its predictions"
+        );
+    }
+
     /// The candidate that predicts better is chosen after the first fixes; one only
     /// marginally better is not.
     #[test]
     fn chooses_the_better_prediction_with_a_margin() {
-        let mut g = Guard::new(&GuardSettings::default());
+        let s = GuardSettings::default();
+        let mut g = Guard::new(&s);
         let res = |f: f64, b: f64| [Some([f, 0.0]), Some([b, 0.0]), None, None, None];
-        for m in 0..4 {
-            g.observe(0.1 * m as f64, 0.1, &res(0.01, 0.001));
+        let none = [None; 5];
+        for m in 0..s.min_fixes - 1 {
+            g.observe(0.1 * m as f64, 0.1, &res(0.01, 0.001), &none);
             assert_eq!(g.selected(), Candidate::Forecast);
         }
-        g.observe(0.4, 0.1, &res(0.01, 0.001));
+        g.observe(0.1 * s.min_fixes as f64, 0.1, &res(0.01, 0.001), &none);
         assert_eq!(g.selected(), Candidate::Bias);
         let mut g = Guard::new(&GuardSettings::default());
         for m in 0..20 {
-            g.observe(0.1 * m as f64, 0.1, &res(0.01, 0.0099));
+            g.observe(0.1 * m as f64, 0.1, &res(0.01, 0.0099), &none);
         }
         assert_eq!(g.selected(), Candidate::Forecast);
     }

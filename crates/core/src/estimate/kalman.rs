@@ -15,8 +15,8 @@
 //! [`crate::dynamics::linearize`]; updated at every fix with `H = [I 0]` in Joseph form.
 //! Between fixes it dead-reckons; the planner plans from the filtered position and in
 //! `v_f + b` (fading along the horizon and with distance as the bias does: `length`,
-//! `horizon_decay`). Noise settings: [`super::KalmanSettings`] (`fix_noise` = `sigma`,
-//! `bias_noise` = `q_b`, `position_noise` = `q_x`, `initial_bias` the prior of `b`).
+//! `horizon_decay`). Noise settings: `[mpc.correction] fix_noise` = `sigma` and
+//! [`super::KalmanSettings`] (`bias_noise` = `q_b`, `position_noise` = `q_x`, `initial_bias` the prior of `b`).
 
 use super::{Corrected, Correction, Fade, KalmanSettings};
 use crate::dynamics::linearize;
@@ -28,6 +28,8 @@ type M4 = [[f64; 4]; 4];
 #[derive(Debug, Clone)]
 pub struct Kalman {
     s: KalmanSettings,
+    /// A fix's standard deviation per axis (model length).
+    fix_noise: f64,
     x: Option<Vec2>,
     b: Vec2,
     p: M4,
@@ -35,9 +37,11 @@ pub struct Kalman {
 }
 
 impl Kalman {
-    pub fn new(s: &KalmanSettings) -> Self {
+    /// The filter with fixes of standard deviation `fix_noise` per axis (model length).
+    pub fn new(s: &KalmanSettings, fix_noise: f64) -> Self {
         Self {
             s: *s,
+            fix_noise,
             x: None,
             b: [0.0, 0.0],
             p: [[0.0; 4]; 4],
@@ -46,11 +50,11 @@ impl Kalman {
     }
 
     fn r(&self) -> f64 {
-        self.s.fix_noise.max(1e-9).powi(2)
+        self.fix_noise.max(1e-9).powi(2)
     }
 
     /// Starts from the fix `z` (the error's estimate and its uncertainty kept, after the first).
-    pub fn anchor(&mut self, z: Vec2, _t: f64) {
+    pub fn anchor(&mut self, z: Vec2) {
         self.x = Some(z);
         let r = self.r();
         if !self.started {
@@ -117,9 +121,9 @@ impl Kalman {
     }
 
     /// The update at the fix `z`; its one-fix-ahead residual `z - x̂`, if it had a position.
-    pub fn fix(&mut self, z: Vec2, t: f64) -> Option<Vec2> {
+    pub fn fix(&mut self, z: Vec2) -> Option<Vec2> {
         let Some(x) = self.x else {
-            self.anchor(z, t);
+            self.anchor(z);
             return None;
         };
         let innov = [z[0] - x[0], z[1] - x[1]];
@@ -130,7 +134,7 @@ impl Kalman {
         ];
         let det = s[0][0] * s[1][1] - s[0][1] * s[1][0];
         if !(det.is_finite() && det > 0.0) {
-            self.anchor(z, t);
+            self.anchor(z);
             return Some(innov);
         }
         let si = [
@@ -200,16 +204,17 @@ mod tests {
     fn learns_a_constant_error() {
         const ERROR: Vec2 = [0.03, -0.02];
         const TOL: f64 = 2e-3;
+        const FIX_NOISE: f64 = 0.001;
         let g = DoubleGyre::default();
         let truth = Corrected::uniform(&g, ERROR);
-        let mut k = Kalman::new(&KalmanSettings::default());
+        let mut k = Kalman::new(&KalmanSettings::default(), FIX_NOISE);
         let (mut x, u, h) = ([1.5, 0.5], [0.02, 0.0], 0.1);
-        k.fix(x, 0.0);
+        k.fix(x);
         for m in 0..100 {
             let t = m as f64 * h;
             k.advance(&g, u, t, h, 4);
             x = step(&truth, x, u, t, h, 4);
-            k.fix(x, t + h);
+            k.fix(x);
         }
         let b = k.bias();
         assert!(

@@ -18,7 +18,7 @@
 //! | `off` | `v_f(x, t)` | nothing | |
 //! | `bias` | `v_f + b w(x, t)` | a filtered local bias | [`bias`] |
 //! | `kalman` | `v_f + b` | `[x, b]` by an augmented-state Kalman filter (offset-free MPC) | [`kalman`] |
-//! | `phase` | `k v_f(x, t + s)` | the forecast's time shift `s` and speed scale `k` over a window | [`phase`] |
+//! | `phase` | `k v_f(x - d, t + s)` | the forecast's time shift `s`, speed scale `k` and displacement `d` over a window | [`phase`] |
 //! | `field` | `v_f + m(x, t)` | a Gaussian-process mean of the error field from the track's innovations | [`field`] |
 //! | `on` | the candidate the [`guard`] selects | all of the above, side by side | [`guard`] |
 //!
@@ -124,6 +124,9 @@ pub struct CorrectionReport {
     pub shift: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub scale: Option<f64>,
+    /// The `phase` estimator's displacement `d` (model length), when it runs.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub displacement: Option<Vec2>,
     /// How often the guard changed its choice.
     #[serde(skip_serializing_if = "is_zero", default)]
     pub switches: u64,
@@ -174,9 +177,9 @@ impl Estimator {
         let s = &self.settings;
         let runs = |c: Candidate| s.runs(c);
         self.bias = runs(Candidate::Bias).then(|| BiasFilter::new(s.time_constant));
-        self.kalman = runs(Candidate::Kalman).then(|| Kalman::new(&s.kalman));
-        self.phase = runs(Candidate::Phase).then(|| PhaseFit::new(&s.phase));
-        self.field = runs(Candidate::Field).then(|| FieldFit::new(&s.field));
+        self.kalman = runs(Candidate::Kalman).then(|| Kalman::new(&s.kalman, s.fix_noise));
+        self.phase = runs(Candidate::Phase).then(|| PhaseFit::new(&s.phase, s.fix_noise));
+        self.field = runs(Candidate::Field).then(|| FieldFit::new(&s.field, s.fix_noise));
         self.guard = Guard::new(&s.guard);
         self.forecast.forget();
         self.past.clear();
@@ -354,7 +357,7 @@ impl Estimator {
                 self.forget();
                 if finite {
                     // The dead reckoning restarts from this fix.
-                    self.anchor_all(forecast, z, t);
+                    self.anchor_all(z, t);
                 }
                 if self.is_on() {
                     why
@@ -363,7 +366,7 @@ impl Estimator {
                 }
             }
             Ok(None) => {
-                self.anchor_all(forecast, z, t);
+                self.anchor_all(z, t);
                 if self.settings.mode == CorrectionMode::On {
                     self.remember(z, t);
                 }
@@ -375,23 +378,43 @@ impl Estimator {
             }
             Ok(Some(_)) => {
                 let on = self.settings.mode == CorrectionMode::On;
-                if on {
-                    if let Some((span, residuals)) = self.lead_residuals(forecast, z, t) {
-                        self.guard.observe(t, span, &residuals);
-                    }
-                }
+                // The models as they were predict this fix before anyone learns from it.
+                let lead = if on {
+                    self.lead_residuals(forecast, z, t)
+                } else {
+                    None
+                };
                 self.forecast.fix(z, t);
                 if let Some(b) = &mut self.bias {
                     b.fix(z, t);
                 }
                 if let Some(k) = &mut self.kalman {
-                    k.fix(z, t);
+                    k.fix(z);
                 }
                 if let Some(p) = &mut self.phase {
                     p.fix(forecast, z, t);
                 }
                 if let Some(f) = &mut self.field {
                     f.fix(forecast, z, t);
+                }
+                if let Some((span, residuals)) = lead {
+                    let evidence = Candidate::ALL.map(|c| match c {
+                        Candidate::Phase => self.phase.as_ref().map(PhaseFit::explained),
+                        _ => None,
+                    });
+                    self.guard.observe(t, span, &residuals, &evidence);
+                }
+                if let Some(p) = self.phase.as_ref().filter(|p| on && p.jumped()) {
+                    // The phase fit moved to another basin: its earlier models are another
+                    // fit's, and its score starts again from the forecast's.
+                    let i = Candidate::ALL.iter().position(|c| *c == Candidate::Phase);
+                    let now = p.correction();
+                    for past in &mut self.past {
+                        if let Some(m) = i.and_then(|i| past.models[i].as_mut()) {
+                            *m = now.clone();
+                        }
+                    }
+                    self.guard.restart(Candidate::Phase);
                 }
                 if on {
                     self.remember(z, t);
@@ -454,16 +477,16 @@ impl Estimator {
         Some((span, residuals))
     }
 
-    fn anchor_all<F: FlowField + ?Sized>(&mut self, forecast: &F, z: Vec2, t: f64) {
+    fn anchor_all(&mut self, z: Vec2, t: f64) {
         self.forecast.anchor(z, t);
         if let Some(b) = &mut self.bias {
             b.track.anchor(z, t);
         }
         if let Some(k) = &mut self.kalman {
-            k.anchor(z, t);
+            k.anchor(z);
         }
         if let Some(p) = &mut self.phase {
-            p.anchor(forecast, z, t);
+            p.anchor(z, t);
         }
         if let Some(f) = &mut self.field {
             f.track.anchor(z, t);
@@ -495,6 +518,7 @@ impl Estimator {
             selected: self.is_on().then_some(selected),
             shift: self.phase.as_ref().map(|p| p.shift()),
             scale: self.phase.as_ref().map(|p| p.scale()),
+            displacement: self.phase.as_ref().map(|p| p.displacement()),
             switches: self.guard.switches(),
         }
     }

@@ -1,102 +1,146 @@
-//! The forecast's timing and strength, fitted on line: a forecast late by `s` with speeds
-//! `1 / k` of the truth's.
+//! The forecast's timing, strength and placement, fitted on line: a forecast late by `s`,
+//! with speeds `1 / k` of the truth's and its features displaced by `-d`.
 //!
 //! Over the fixes of the last `window` model time (segments `z_0 -> z_1` with their thrusts),
 //! the fit minimises
 //!
 //! ```text
-//! J(s, k) = (1 / n) sum_seg |z_1 - Phi_{s,k}(z_0)|^2 / h_seg^2 + lambda (s / s_prior)^2,
-//! Phi_{s,k}: the dead reckoning in  k v_f(x, t + s)
+//! J(s, k, d) = (1 / n) sum_seg |z_1 - Phi_{s,k,d}(z_0)|^2 / h_seg^2
+//!              + lambda ((s / s_prior)^2 + |d / d_max|^2),
+//! Phi_{s,k,d}: the dead reckoning in  k v_f(x - d, t + s)
 //! ```
 //!
-//! (`lambda = 1e-4` model velocity squared: a weak pull toward the forecast's own timing), by
-//! a global search over `s` in `[-s_max, s_max]` every `search_every` fixes and two damped
-//! Gauss-Newton steps in `(s, k)` at every fix, with `k` kept in `[1 - e, 1 + e]`. The fit
-//! integrates one RK4 step per thrust piece (the MPC's own discretisation at the seed's step).
-//! No bias is added: a local bias carried over the whole horizon is what plans badly where the
-//! error's correlation length is short; the guard combines estimators by choosing.
+//! (`lambda = 1e-4` model velocity squared: a weak pull toward the forecast's own timing and
+//! placement), by a global search over `s` in `[-s_max, s_max]` every `search_every` fixes
+//! once the window holds `search_segments` segments, and two damped Gauss-Newton steps in `(s, k, d)` at
+//! every fix, with `k` kept in
+//! `[1 - e, 1 + e]` and each component of `d` in `[-d_max, d_max]` (`d_max = 0`: no
+//! displacement fitted). The fit integrates one RK4 step per thrust piece (the MPC's own
+//! discretisation at the seed's step). No bias is added: a local bias carried over the whole
+//! horizon is what plans badly where the error's correlation length is short; the guard
+//! combines estimators by choosing.
 //!
-//! Why: a lagged forecast's error is a structured field that changes sign along the horizon,
-//! which no bias can represent; a shift of the forecast's clock represents it exactly, and the
-//! guard ([`super::guard`]) keeps it out of the plan when it does not predict better.
+//! Its evidence, for the guard: the fraction of the forecast's residual power over the window
+//! beyond the fixes' noise that the fit explains,
+//!
+//! ```text
+//! e = 1 - max(P(s, k, d) - P_n, 0) / (P(0, 1, 0) - P_n),   P_n = sum_seg 4 sigma^2 / h_seg^2
+//! ```
+//!
+//! (`P`: the residuals' summed squares, `sigma` = `[mpc.correction] fix_noise`; `e = 0` while
+//! the forecast's own residuals are within twice the noise: nothing to explain).
+//!
+//! Why: a lagged or displaced forecast's error is a structured field that changes sign along
+//! the horizon, which no bias can represent; a shift of the forecast's clock and of its
+//! features represents it exactly, and the guard ([`super::guard`]) keeps it out of the plan
+//! when it does not explain the fixes.
 
 use std::collections::VecDeque;
+
+use nalgebra::{Matrix4, Vector4};
 
 use super::track::{Segment, Track};
 use super::{Corrected, Correction, PhaseSettings};
 use crate::flow::{FlowField, Vec2};
 
-/// Weight of the shift's prior (model velocity squared).
+/// Weight of the priors (model velocity squared).
 const PRIOR_WEIGHT: f64 = 1e-4;
-/// Finite-difference steps of the Gauss-Newton Jacobian (model time, ratio).
-const DS: f64 = 1e-4;
-const DK: f64 = 1e-4;
+/// Finite-difference steps of the Gauss-Newton Jacobian (model time, ratio, model length).
+const STEPS: [f64; 4] = [1e-4, 1e-4, 1e-5, 1e-5];
+
+/// A change of the shift in one fit that counts as a jump to another basin (model time).
+const JUMP: f64 = 0.5;
+
+/// The fitted parameters `(s, k, d_x, d_y)`.
+type Params = [f64; 4];
 
 /// The fit ([module](self)).
 #[derive(Debug, Clone)]
 pub struct PhaseFit {
     pub(crate) track: Track,
     s: PhaseSettings,
+    /// A fix's standard deviation per axis (model length).
+    fix_noise: f64,
     segs: VecDeque<Segment>,
-    shift: f64,
-    scale: f64,
+    p: Params,
+    explained: f64,
+    jumped: bool,
     fixes: usize,
 }
 
 impl PhaseFit {
-    /// No shift, no scale error.
-    pub fn new(s: &PhaseSettings) -> Self {
+    /// No shift, no scale error, no displacement; fixes of standard deviation `fix_noise`
+    /// per axis (model length).
+    pub fn new(s: &PhaseSettings, fix_noise: f64) -> Self {
         Self {
             track: Track::default(),
             s: *s,
+            fix_noise,
             segs: VecDeque::new(),
-            shift: 0.0,
-            scale: 1.0,
+            p: [0.0, 1.0, 0.0, 0.0],
+            explained: 0.0,
+            jumped: false,
             fixes: 0,
         }
     }
 
     pub fn shift(&self) -> f64 {
-        self.shift
+        self.p[0]
     }
 
     pub fn scale(&self) -> f64 {
-        self.scale
+        self.p[1]
+    }
+
+    /// `d` (model length): the truth's features are where the forecast's are plus `d`.
+    pub fn displacement(&self) -> Vec2 {
+        [self.p[2], self.p[3]]
+    }
+
+    /// The fraction of the forecast's residual power over the window that the fit explains
+    /// (0 before the first fit, never below 0).
+    pub fn explained(&self) -> f64 {
+        self.explained
     }
 
     pub fn correction(&self) -> Correction {
+        Self::correction_of(&self.p)
+    }
+
+    /// Whether the last fit jumped to another shift's basin (by more than `JUMP`): its
+    /// models before then belong to another fit.
+    pub fn jumped(&self) -> bool {
+        self.jumped
+    }
+
+    fn correction_of(p: &Params) -> Correction {
         Correction::Retimed {
-            shift: self.shift,
-            scale: self.scale,
+            shift: p[0],
+            scale: p[1],
+            displacement: [p[2], p[3]],
             bias: [0.0, 0.0],
         }
     }
 
-    fn model_with<'a, F: ?Sized>(&self, f: &'a F, shift: f64, scale: f64) -> Corrected<'a, F> {
-        Corrected {
-            forecast: f,
-            correction: Correction::Retimed {
-                shift,
-                scale,
-                bias: [0.0, 0.0],
-            },
-        }
-    }
-
-    pub fn anchor<F: FlowField + ?Sized>(&mut self, _f: &F, z: Vec2, t: f64) {
+    pub fn anchor(&mut self, z: Vec2, t: f64) {
         self.track.anchor(z, t);
     }
 
     /// Dead-reckons `u` held from `t` for `h` in the fitted model.
     pub fn advance<F: FlowField + ?Sized>(&mut self, f: &F, u: Vec2, t: f64, h: f64, n: usize) {
-        let model = self.model_with(f, self.shift, self.scale);
+        let model = Corrected {
+            forecast: f,
+            correction: self.correction(),
+        };
         self.track.advance(&model, u, t, h, n);
     }
 
-    /// Learns from the fix `z` at `t`; its one-fix-ahead residual, if it closed a segment.
-    pub fn fix<F: FlowField + ?Sized>(&mut self, f: &F, z: Vec2, t: f64) -> Option<Vec2> {
-        let seg = self.track.fix(z, t)?;
-        let r = seg.residual;
+    /// Learns from the fix `z` at `t`.
+    pub fn fix<F: FlowField + ?Sized>(&mut self, f: &F, z: Vec2, t: f64) {
+        self.jumped = false;
+        let Some(seg) = self.track.fix(z, t) else {
+            return;
+        };
         self.segs.push_back(seg);
         while self.segs.len() > 2 && self.segs[0].t0 < t - self.s.window {
             self.segs.pop_front();
@@ -105,12 +149,14 @@ impl PhaseFit {
             self.refit(f);
         }
         self.fixes += 1;
-        Some(r)
     }
 
-    /// The residuals `(z_1 - Phi_{s,k}(z_0)) / h` of the window, stacked.
-    fn residuals<F: FlowField + ?Sized>(&self, f: &F, shift: f64, scale: f64) -> Vec<f64> {
-        let model = self.model_with(f, shift, scale);
+    /// The residuals `(z_1 - Phi_p(z_0)) / h` of the window, stacked.
+    fn residuals<F: FlowField + ?Sized>(&self, f: &F, p: &Params) -> Vec<f64> {
+        let model = Corrected {
+            forecast: f,
+            correction: Self::correction_of(p),
+        };
         let mut out = Vec::with_capacity(2 * self.segs.len());
         for seg in &self.segs {
             let x = seg.predict(&model, Some(1));
@@ -120,71 +166,114 @@ impl PhaseFit {
         out
     }
 
-    fn objective(&self, r: &[f64], shift: f64) -> f64 {
-        let n = (r.len() / 2).max(1) as f64;
-        r.iter().map(|v| v * v).sum::<f64>() / n
-            + PRIOR_WEIGHT * (shift / self.s.shift_prior).powi(2)
+    /// The prior's weights on `(s, k, d_x, d_y)` (none on `k`, which is bounded).
+    fn prior(&self) -> [f64; 4] {
+        let wd = if self.s.max_displacement > 0.0 {
+            PRIOR_WEIGHT / self.s.max_displacement.powi(2)
+        } else {
+            0.0
+        };
+        [PRIOR_WEIGHT / self.s.shift_prior.powi(2), 0.0, wd, wd]
     }
 
-    fn clamp(&self, shift: f64, scale: f64) -> (f64, f64) {
-        let e = self.s.max_scale_error;
-        (
-            shift.clamp(-self.s.max_shift, self.s.max_shift),
-            scale.clamp(1.0 - e, 1.0 + e),
-        )
+    fn objective(&self, r: &[f64], p: &Params) -> f64 {
+        let n = (r.len() / 2).max(1) as f64;
+        let w = self.prior();
+        let base = [0.0, 1.0, 0.0, 0.0];
+        r.iter().map(|v| v * v).sum::<f64>() / n
+            + (0..4).map(|i| w[i] * (p[i] - base[i]).powi(2)).sum::<f64>()
+    }
+
+    fn clamp(&self, p: Params) -> Params {
+        let (e, d) = (self.s.max_scale_error, self.s.max_displacement);
+        [
+            p[0].clamp(-self.s.max_shift, self.s.max_shift),
+            p[1].clamp(1.0 - e, 1.0 + e),
+            p[2].clamp(-d, d),
+            p[3].clamp(-d, d),
+        ]
     }
 
     fn refit<F: FlowField + ?Sized>(&mut self, f: &F) {
-        let (mut s, mut k) = (self.shift, self.scale);
-        let mut best = self.objective(&self.residuals(f, s, k), s);
+        let mut p = self.p;
+        let mut best = self.objective(&self.residuals(f, &p), &p);
         if !best.is_finite() {
             return;
         }
-        if self.fixes.is_multiple_of(self.s.search_every) && self.s.max_shift > 0.0 {
+        // A window of a few noisy segments fits many shifts as well as the right one: the
+        // global search waits for `search_segments` of them, the local steps do not.
+        let search = self.segs.len() >= self.s.search_segments
+            && self.fixes.is_multiple_of(self.s.search_every);
+        if search && self.s.max_shift > 0.0 {
             let steps = (self.s.max_shift / self.s.grid_step).floor() as i64;
+            // Each shift with the current scale and displacement, and alone (the current
+            // ones belong to the current shift's basin).
+            let current = p;
             for i in -steps..=steps {
-                let c = i as f64 * self.s.grid_step;
-                let j = self.objective(&self.residuals(f, c, k), c);
-                if j < best {
-                    (best, s) = (j, c);
+                let si = i as f64 * self.s.grid_step;
+                for c in [
+                    [si, current[1], current[2], current[3]],
+                    [si, 1.0, 0.0, 0.0],
+                ] {
+                    let j = self.objective(&self.residuals(f, &c), &c);
+                    if j < best {
+                        (best, p) = (j, c);
+                    }
                 }
             }
         }
+        let free = if self.s.max_displacement > 0.0 { 4 } else { 2 };
+        let w = self.prior();
+        let base = [0.0, 1.0, 0.0, 0.0];
         for _ in 0..2 {
-            let r = self.residuals(f, s, k);
-            let rs = self.residuals(f, s + DS, k);
-            let rk = self.residuals(f, s, k + DK);
-            // Normal equations of the linearised least squares (with the prior on s).
+            let r = self.residuals(f, &p);
             let n = (r.len() / 2).max(1) as f64;
-            let (mut a, mut g) = ([[0.0; 2]; 2], [0.0; 2]);
-            for i in 0..r.len() {
-                let js = (rs[i] - r[i]) / DS;
-                let jk = (rk[i] - r[i]) / DK;
-                a[0][0] += js * js / n;
-                a[0][1] += js * jk / n;
-                a[1][1] += jk * jk / n;
-                g[0] += js * r[i] / n;
-                g[1] += jk * r[i] / n;
+            // Normal equations of the linearised least squares, with the priors.
+            let mut a = Matrix4::<f64>::zeros();
+            let mut g = Vector4::<f64>::zeros();
+            let cols: Vec<Vec<f64>> = (0..free)
+                .map(|k| {
+                    let mut q = p;
+                    q[k] += STEPS[k];
+                    let rq = self.residuals(f, &q);
+                    rq.iter().zip(&r).map(|(a, b)| (a - b) / STEPS[k]).collect()
+                })
+                .collect();
+            for k in 0..free {
+                for l in 0..free {
+                    a[(k, l)] = cols[k]
+                        .iter()
+                        .zip(&cols[l])
+                        .map(|(x, y)| x * y)
+                        .sum::<f64>()
+                        / n;
+                }
+                g[k] = cols[k].iter().zip(&r).map(|(x, y)| x * y).sum::<f64>() / n
+                    + w[k] * (p[k] - base[k]);
+                a[(k, k)] += w[k];
             }
-            let wp = PRIOR_WEIGHT / self.s.shift_prior.powi(2);
-            a[0][0] += wp;
-            g[0] += wp * s;
-            a[1][0] = a[0][1];
+            for k in free..4 {
+                a[(k, k)] = 1.0;
+            }
             // Levenberg damping, then the step if it lowers J.
-            let mut lambda = 1e-3 * (a[0][0] + a[1][1]).max(1e-12);
+            let mut lambda = 1e-3 * a.trace().max(1e-12);
             let mut moved = false;
             for _ in 0..4 {
-                let (d00, d11) = (a[0][0] + lambda, a[1][1] + lambda);
-                let det = d00 * d11 - a[0][1] * a[1][0];
-                if !(det.is_finite() && det > 0.0) {
-                    break;
+                let mut d = a;
+                for k in 0..free {
+                    d[(k, k)] += lambda;
                 }
-                let ds = -(d11 * g[0] - a[0][1] * g[1]) / det;
-                let dk = -(d00 * g[1] - a[1][0] * g[0]) / det;
-                let (cs, ck) = self.clamp(s + ds, k + dk);
-                let j = self.objective(&self.residuals(f, cs, ck), cs);
+                let Some(step) = d.cholesky().map(|c| c.solve(&(-g))) else {
+                    break;
+                };
+                let mut c = p;
+                for k in 0..free {
+                    c[k] += step[k];
+                }
+                let c = self.clamp(c);
+                let j = self.objective(&self.residuals(f, &c), &c);
                 if j < best {
-                    (best, s, k, moved) = (j, cs, ck, true);
+                    (best, p, moved) = (j, c, true);
                     break;
                 }
                 lambda *= 10.0;
@@ -193,8 +282,22 @@ impl PhaseFit {
                 break;
             }
         }
-        self.shift = s;
-        self.scale = k;
+        self.jumped = (p[0] - self.p[0]).abs() > JUMP;
+        self.p = p;
+        let power = |r: &[f64]| r.iter().map(|v| v * v).sum::<f64>();
+        let j0 = power(&self.residuals(f, &base));
+        let j = power(&self.residuals(f, &p));
+        // The fixes' own noise in the residual velocities: 2 sigma^2 / h^2 per axis.
+        let floor: f64 = self
+            .segs
+            .iter()
+            .map(|g| 4.0 * self.fix_noise.powi(2) / (g.duration * g.duration))
+            .sum();
+        self.explained = if j0 > 2.0 * floor && j.is_finite() {
+            (1.0 - (j - floor).max(0.0) / (j0 - floor)).max(0.0)
+        } else {
+            0.0
+        };
     }
 }
 
@@ -205,11 +308,13 @@ mod tests {
     use crate::flow::{DoubleGyre, Perturbation, Perturbed};
 
     /// A vehicle crossing the gyre in a truth one time unit ahead of the forecast: the fit
-    /// finds the shift.
+    /// explains the fixes, with the shift (a displacement along x trades against it a little
+    /// over a short track).
     #[test]
     fn finds_a_time_shift() {
         const SHIFT: f64 = 1.0;
         const TOL: f64 = 0.05;
+        const SHIFT_TOL: f64 = 0.15;
         let g = DoubleGyre::default();
         let truth = Perturbed::new(
             g,
@@ -218,16 +323,53 @@ mod tests {
                 ..Perturbation::default()
             },
         );
-        let mut p = PhaseFit::new(&PhaseSettings::default());
+        let mut p = PhaseFit::new(&PhaseSettings::default(), 0.0);
         let (mut x, u, h) = ([1.9, 0.9], [-0.05, -0.03], 0.1);
-        p.anchor(&g, x, 0.0);
+        p.anchor(x, 0.0);
         for m in 0..60 {
             let t = m as f64 * h;
             p.advance(&g, u, t, h, 4);
             x = step(&truth, x, u, t, h, 4);
             p.fix(&g, x, t + h);
         }
-        assert!((p.shift() - SHIFT).abs() < TOL, "shift {}", p.shift());
+        assert!((p.shift() - SHIFT).abs() < SHIFT_TOL, "shift {}", p.shift());
+        assert!((p.scale() - 1.0).abs() < TOL, "scale {}", p.scale());
+        assert!(
+            p.explained() > 1.0 - TOL * TOL,
+            "explained {}",
+            p.explained()
+        );
+    }
+
+    /// The same crossing in a truth whose features sit 0.1 east of the forecast's: the fit
+    /// finds the displacement, and neither a shift nor a scale error.
+    #[test]
+    fn finds_a_displacement() {
+        const D: Vec2 = [0.1, 0.0];
+        const TOL: f64 = 0.01;
+        let g = DoubleGyre::default();
+        let truth = Perturbed::new(
+            g,
+            &Perturbation {
+                displacement: D,
+                ..Perturbation::default()
+            },
+        );
+        let mut p = PhaseFit::new(&PhaseSettings::default(), 0.0);
+        let (mut x, u, h) = ([1.9, 0.9], [-0.05, -0.03], 0.1);
+        p.anchor(x, 0.0);
+        for m in 0..60 {
+            let t = m as f64 * h;
+            p.advance(&g, u, t, h, 4);
+            x = step(&truth, x, u, t, h, 4);
+            p.fix(&g, x, t + h);
+        }
+        let d = p.displacement();
+        assert!(
+            (d[0] - D[0]).abs() < TOL && (d[1] - D[1]).abs() < TOL,
+            "d {d:?}"
+        );
+        assert!(p.shift().abs() < 10.0 * TOL, "shift {}", p.shift());
         assert!((p.scale() - 1.0).abs() < TOL, "scale {}", p.scale());
     }
 }

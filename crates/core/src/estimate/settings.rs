@@ -50,9 +50,6 @@ impl std::str::FromStr for CorrectionMode {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct KalmanSettings {
-    /// Standard deviation of a position fix per axis (model length): the measurement noise.
-    /// Default 0.001 (fixes nearly exact; set it to the sensor's).
-    pub fix_noise: f64,
     /// Random-walk intensity of the current error `b` (model velocity / sqrt(model time)): how
     /// fast the error the vehicle meets may change. Default 0.1.
     pub bias_noise: f64,
@@ -66,7 +63,6 @@ pub struct KalmanSettings {
 impl Default for KalmanSettings {
     fn default() -> Self {
         Self {
-            fix_noise: 0.001,
             bias_noise: 0.1,
             position_noise: 0.002,
             initial_bias: 0.1,
@@ -84,13 +80,20 @@ pub struct PhaseSettings {
     pub max_shift: f64,
     /// Spacing of the global search over the shift (model time). Default 0.1.
     pub grid_step: f64,
-    /// The global search runs every this many fixes (a local refinement at every fix). Default 10.
+    /// The global search runs every this many fixes once the window holds
+    /// `search_segments` segments (a local refinement at every fix). Default 1.
     pub search_every: usize,
+    /// Segments (fix to fix) the window must hold before the global search runs: fewer
+    /// noisy ones fit many shifts as well as the right one. Default 4.
+    pub search_segments: usize,
     /// Largest relative speed error fitted: `k` in `[1 - e, 1 + e]`. Default 0.5.
     pub max_scale_error: f64,
     /// Prior standard deviation of the shift (model time): a weak pull toward the forecast's
     /// own timing. Default 3.
     pub shift_prior: f64,
+    /// Largest displacement of the forecast's features fitted, per axis (model length; 0: none
+    /// fitted). Default 0.25 (a quarter of the gyre's height).
+    pub max_displacement: f64,
 }
 
 impl Default for PhaseSettings {
@@ -99,9 +102,11 @@ impl Default for PhaseSettings {
             window: 3.0,
             max_shift: 5.0,
             grid_step: 0.1,
-            search_every: 10,
+            search_every: 1,
+            search_segments: 4,
             max_scale_error: 0.5,
             shift_prior: 3.0,
+            max_displacement: 0.25,
         }
     }
 }
@@ -118,8 +123,6 @@ pub struct FieldSettings {
     pub prior_rms: f64,
     /// Standard deviation of one innovation per axis beyond the fixes' own noise (model velocity). Default 0.01.
     pub noise: f64,
-    /// Standard deviation of a fix per axis (model length), as the Kalman filter's. Default 0.001.
-    pub fix_noise: f64,
     /// Innovations kept (the most recent). Default 24.
     pub points: usize,
 }
@@ -131,7 +134,6 @@ impl Default for FieldSettings {
             time: 2.0,
             prior_rms: 0.06,
             noise: 0.01,
-            fix_noise: 0.001,
             points: 24,
         }
     }
@@ -150,8 +152,15 @@ pub struct GuardSettings {
     /// A candidate replaces the one in use only when its score is below `(1 - margin)` times
     /// the other's. Default 0.1.
     pub margin: f64,
-    /// Fixes learned from before the guard leaves the forecast. Default 5.
+    /// Fixes learned from before the guard leaves the forecast. Default 2 (chosen on the
+    /// tuning seeds: with a fix every 10 steps, 5 kept a lagged forecast for 5 time units).
     pub min_fixes: usize,
+    /// The evidence gate of a candidate that measures its own (the phase fit: the fraction
+    /// of the forecast's residual power over its window that it explains): it may be chosen
+    /// once that fraction reaches `evidence_enter`, and until it falls below
+    /// `evidence_leave`. Defaults 0.9 and 0.7 (chosen on the tuning seeds, docs/forecast.md).
+    pub evidence_enter: f64,
+    pub evidence_leave: f64,
     /// Which estimators the guard may choose beside the forecast. Default: `phase` alone
     /// (chosen on the tuning seeds, docs/forecast.md: the local estimators, carried over a
     /// whole horizon, planned worse than the forecast itself).
@@ -167,7 +176,9 @@ impl Default for GuardSettings {
             lead: 2.0,
             window: 2.0,
             margin: 0.1,
-            min_fixes: 5,
+            min_fixes: 2,
+            evidence_enter: 0.9,
+            evidence_leave: 0.7,
             bias: false,
             kalman: false,
             phase: true,
@@ -182,6 +193,10 @@ impl Default for GuardSettings {
 pub struct CorrectionSettings {
     /// `off`, `on`, `bias`, `kalman`, `phase` or `field`. Default `off`.
     pub mode: CorrectionMode,
+    /// Standard deviation of a position fix per axis (model length), for every estimator:
+    /// the Kalman filter's measurement noise, the error field's innovation noise, the phase
+    /// fit's noise floor. Default 0.001 (fixes nearly exact; set it to the sensor's).
+    pub fix_noise: f64,
     /// Time constant `tau` of the bias filter (`bias`; model time). Default 0.25 (chosen on the eddy study's tuning seeds, docs/forecast.md).
     pub time_constant: f64,
     /// Largest residual velocity of the forecast accepted (model velocity). Default 1 (about
@@ -203,6 +218,7 @@ impl Default for CorrectionSettings {
     fn default() -> Self {
         Self {
             mode: CorrectionMode::Off,
+            fix_noise: 0.001,
             time_constant: 0.25,
             max_innovation: 1.0,
             length: 0.0,
@@ -255,11 +271,11 @@ impl CorrectionSettings {
         let pos = |name: &str, v: f64| check_min(&format!("{p}.{name}"), v, 0.0, true);
         let nonneg = |name: &str, v: f64| check_min(&format!("{p}.{name}"), v, 0.0, false);
         pos("time_constant", self.time_constant)?;
+        nonneg("fix_noise", self.fix_noise)?;
         pos("max_innovation", self.max_innovation)?;
         nonneg("length", self.length)?;
         nonneg("horizon_decay", self.horizon_decay)?;
         let k = &self.kalman;
-        nonneg("kalman.fix_noise", k.fix_noise)?;
         nonneg("kalman.bias_noise", k.bias_noise)?;
         nonneg("kalman.position_noise", k.position_noise)?;
         pos("kalman.initial_bias", k.initial_bias)?;
@@ -287,12 +303,12 @@ impl CorrectionSettings {
             ));
         }
         pos("phase.shift_prior", ph.shift_prior)?;
+        nonneg("phase.max_displacement", ph.max_displacement)?;
         let f = &self.field;
         pos("field.length", f.length)?;
         pos("field.time", f.time)?;
         pos("field.prior_rms", f.prior_rms)?;
         pos("field.noise", f.noise)?;
-        nonneg("field.fix_noise", f.fix_noise)?;
         if f.points == 0 || f.points > 200 {
             return Err(invalid(&format!("{p}.field.points"), "must be in 1..=200"));
         }
@@ -304,6 +320,26 @@ impl CorrectionSettings {
             return Err(invalid(
                 &format!("{p}.guard.margin"),
                 format!("must be below 1, got {}", g.margin),
+            ));
+        }
+        for (name, v) in [
+            ("evidence_enter", g.evidence_enter),
+            ("evidence_leave", g.evidence_leave),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(invalid(
+                    &format!("{p}.guard.{name}"),
+                    format!("must be in [0, 1], got {v}"),
+                ));
+            }
+        }
+        if g.evidence_leave > g.evidence_enter {
+            return Err(invalid(
+                &format!("{p}.guard.evidence_leave"),
+                format!(
+                    "must not exceed evidence_enter ({}), got {}",
+                    g.evidence_enter, g.evidence_leave
+                ),
             ));
         }
         Ok(())
