@@ -8,6 +8,7 @@
 #   flowguide sweep merge out/seed/shard-*-of-16.jsonl --spec config/sweeps/seed.toml --out out/seed.jsonl
 # Each task asks for 8 CPUs (flowguide's --threads follows); on nodes with fewer, give
 # sbatch --cpus-per-task=K, else the tasks stay pending (reason PartitionConfig).
+# Tested on a real single-node Slurm by scripts/slurm/test-slurm (run by scripts/test).
 #SBATCH --job-name=flowguide-sweep
 #SBATCH --cpus-per-task=8
 #SBATCH --time=01:00:00
