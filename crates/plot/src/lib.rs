@@ -12,8 +12,12 @@
 //! | module | what it does |
 //! |---|---|
 //! | [`draw`] | colour maps, colour bars, quivers, energy paths, FTLE backgrounds; the track figure, several tracks side by side, the FTLE figures |
+//! | [`panels`] | the seed's figures' panels: domain charts, trajectories, line charts, histograms; the PNG frame |
+//! | [`figures`] | the seed's figures laid out from the panels (`flowguide plot`), and the animated GIF |
 
 pub mod draw;
+pub mod figures;
+pub mod panels;
 
 /// The font every figure's text is drawn in (DejaVu Sans; licence in `fonts/LICENSE`).
 static SANS: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
