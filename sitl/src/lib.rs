@@ -7,7 +7,7 @@
 //! | module | what it does |
 //! |---|---|
 //! | [`args`] | what the binaries parse alike (config with speedup, GCS links, faults) |
-//! | [`mission_run`] | vehicle + guidance + a ground-station role in one process: a whole mission, flown by the guidance or in AUTO |
+//! | [`mission_run`] | vehicle + guidance + a ground-station role in one process: a whole mission, flown by the guidance or in AUTO (the mission file, the ground-station role, scoring and the run, a module each) |
 //! | [`compare`] | one mission flown in AUTO and by the guidance, side by side (`flowguide-mission --compare`) |
 
 pub mod args;

@@ -5,15 +5,15 @@ use flowguide_config::Config;
 use flowguide_core::flow::Flow;
 use flowguide_mavlink::codec::{decode, encode, DecodeStats, Frame};
 use flowguide_mavlink::dialect::*;
-use flowguide_mavlink::out::command_long;
 use flowguide_mavlink::{MavMessage, MavlinkVersion};
 use flowguide_mission::MissionItem;
+use flowguide_sitl::mission_run::gcs::{Command, GCS_COMP, GCS_SYS};
 use flowguide_vehicle::autopilot::Autopilot;
 use flowguide_vehicle::outbox::Out;
 use mavlink::MavHeader;
 
 /// The ground station's identity (QGroundControl's and the runner's).
-pub const GCS: (u8, u8) = (255, 190);
+pub const GCS: (u8, u8) = (GCS_SYS, GCS_COMP);
 
 /// `msg` as a frame from `from`.
 pub fn frame(from: (u8, u8), msg: MavMessage) -> Frame {
@@ -71,8 +71,14 @@ impl Bench {
 
     /// COMMAND_LONG from the ground station: the ACK's result, and the rest link 0 got.
     pub fn command(&mut self, cmd: MavCmd, p: [f32; 7]) -> (MavResult, Vec<MavMessage>) {
-        let out = self.gcs(command_long((1, 1), cmd, p));
-        split_ack(cmd, out)
+        self.send_command(Command { cmd, params: p })
+    }
+
+    /// The ground station's command `c` to the autopilot: the ACK's result, and the rest link
+    /// 0 got.
+    pub fn send_command(&mut self, c: Command) -> (MavResult, Vec<MavMessage>) {
+        let out = self.gcs(c.to((1, 1)));
+        split_ack(c.cmd, out)
     }
 
     /// COMMAND_INT from the ground station.
@@ -102,22 +108,14 @@ impl Bench {
         split_ack(cmd, out)
     }
 
-    /// DO_SET_MODE `mode`.
+    /// DO_SET_MODE `mode` (Rover numbers), as the runner's ground station sends it.
     pub fn mode(&mut self, mode: u32) -> MavResult {
-        let custom = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;
-        self.command(
-            MavCmd::MAV_CMD_DO_SET_MODE,
-            [custom, mode as f32, 0., 0., 0., 0., 0.],
-        )
-        .0
+        self.send_command(Command::set_mode(mode)).0
     }
 
-    /// Arms.
+    /// Arms, as the runner's ground station does.
     pub fn arm(&mut self) {
-        let r = self.command(
-            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-            [1., 0., 0., 0., 0., 0., 0.],
-        );
+        let r = self.send_command(Command::arm());
         assert_eq!(r.0, MavResult::MAV_RESULT_ACCEPTED);
     }
 

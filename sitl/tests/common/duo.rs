@@ -11,9 +11,9 @@ use flowguide_core::flow::Flow;
 use flowguide_core::mpc::NoClock;
 use flowguide_guidance::{Guidance, Inline};
 use flowguide_mavlink::dialect::*;
-use flowguide_mavlink::out::command_long;
 use flowguide_mavlink::route::is_for;
 use flowguide_mavlink::MavMessage;
+use flowguide_sitl::mission_run::gcs::{mission_count, Command};
 use flowguide_vehicle::outbox::Out;
 
 use super::bench::{frame, Bench, GCS};
@@ -105,31 +105,31 @@ impl Duo {
 
     /// COMMAND_LONG from the ground station to the autopilot: the ACK's result.
     pub fn command(&mut self, cmd: MavCmd, p: [f32; 7]) -> MavResult {
-        let back = self.gcs(command_long((1, 1), cmd, p));
+        self.send_command(Command { cmd, params: p })
+    }
+
+    /// The ground station's command `c` to the autopilot: the ACK's result.
+    pub fn send_command(&mut self, c: Command) -> MavResult {
+        let back = self.gcs(c.to((1, 1)));
         back.iter()
             .find_map(|m| match m {
-                MavMessage::COMMAND_ACK(a) if a.command == cmd => Some(a.result),
+                MavMessage::COMMAND_ACK(a) if a.command == c.cmd => Some(a.result),
                 _ => None,
             })
             .expect("a COMMAND_ACK")
     }
 
-    /// DO_SET_MODE `mode` (Rover numbers).
+    /// DO_SET_MODE `mode` (Rover numbers), as the runner's ground station sends it.
     pub fn mode(&mut self, mode: u32) -> MavResult {
-        let custom = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;
-        self.command(
-            MavCmd::MAV_CMD_DO_SET_MODE,
-            [custom, mode as f32, 0., 0., 0., 0., 0.],
-        )
+        self.send_command(Command::set_mode(mode))
     }
 
-    /// Arms.
+    /// Arms, as the runner's ground station does.
     pub fn arm(&mut self) {
-        let r = self.command(
-            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-            [1., 0., 0., 0., 0., 0., 0.],
+        assert_eq!(
+            self.send_command(Command::arm()),
+            MavResult::MAV_RESULT_ACCEPTED
         );
-        assert_eq!(r, MavResult::MAV_RESULT_ACCEPTED);
     }
 
     /// One physics step, and the guidance's timer.
@@ -169,13 +169,7 @@ impl Duo {
     /// Uploads `items` (item 0 first, home) to the autopilot as a ground station does: the
     /// final MISSION_ACK's result.
     pub fn upload(&mut self, items: &[MISSION_ITEM_INT_DATA]) -> MavMissionResult {
-        let mut back = self.gcs(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-            count: items.len() as u16,
-            target_system: 1,
-            target_component: 1,
-            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-            opaque_id: 0,
-        }));
+        let mut back = self.gcs(mission_count((1, 1), items.len() as u16));
         loop {
             #[allow(deprecated)]
             let next = back.iter().find_map(|m| match m {
