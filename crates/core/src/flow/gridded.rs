@@ -34,8 +34,8 @@
 //! frames is NaN: nothing is extrapolated.
 //!
 //! The planner keeps off land by a cost, [`FlowField::keep_out`]: with `s(p)` the distance to
-//! the nearest land node or grid edge (a Catmull-Rom interpolant of exact node distances, C1),
-//! margin `m` and weight `w`,
+//! the coast or the grid's edge (a Catmull-Rom interpolant, C1, of the exact node distances of
+//! [`super::land`], which also holds the cost), margin `m` and weight `w`,
 //!
 //! ```text
 //! P(p) = w ((m - s) / m)^3   for s < m,   0 beyond
@@ -57,7 +57,7 @@ use std::sync::{Arc, Mutex, Weak};
 
 use rayon::prelude::*;
 
-use super::{DataEnd, Domain, FlowField, Hess2, Mat2, Place, Vec2};
+use super::{land, DataEnd, Domain, FlowField, Hess2, Mat2, Place, Vec2};
 use crate::catmull_rom;
 use crate::integrate::{rk4_step, rk4_steps, Stage};
 use crate::validate::{check_min, invalid, InvalidField};
@@ -670,20 +670,7 @@ impl FlowField for GriddedFlow {
             return None;
         }
         let (s, g, h) = self.distance(p)?;
-        if s >= margin {
-            return Some((0.0, [0.0; 2], [[0.0; 2]; 2]));
-        }
-        // P = w z^3 with z = (m - s) / m: dP = -3 w z^2 / m ds, d2P = 6 w z / m^2 ds ds' - 3 w z^2 / m d2s.
-        let z = (margin - s) / margin;
-        let c1 = -3.0 * weight * z * z / margin;
-        let c2 = 6.0 * weight * z / (margin * margin);
-        let mut hess = [[0.0; 2]; 2];
-        for a in 0..2 {
-            for b in 0..2 {
-                hess[a][b] = c2 * g[a] * g[b] + c1 * h[a][b];
-            }
-        }
-        Some((weight * z * z * z, [c1 * g[0], c1 * g[1]], hess))
+        Some(land::keep_out_cost(s, g, h, margin, weight))
     }
 
     fn data_span(&self) -> Option<(f64, f64)> {
@@ -702,79 +689,20 @@ impl FlowField for GriddedFlow {
     }
 }
 
-/// Distances from each node to the coast (the exact Euclidean distance to the nearest land
-/// node less half a cell; negative on land) or to the grid's edge, whichever is nearer (model
-/// length), on the ghost-ringed layout (Felzenszwalb & Huttenlocher's transform, one
-/// axis after the other).
+/// The planner's distances ([`land::coast_distance`], model length) on the ghost-ringed
+/// layout, as f32, the ghost ring filled by cubic extrapolation.
 fn distance_field(l: &Layout) -> Vec<f32> {
     let (nx, ny) = (l.x.len, l.y.len);
-    let (dx, dy) = (l.x.step, l.y.step);
-    let big = 1e30;
-    let mut d2: Vec<f64> = l.land.iter().map(|&x| if x { 0.0 } else { big }).collect();
-    let mut buf = Vec::new();
-    for j in 0..ny {
-        let row: Vec<f64> = d2[j * nx..(j + 1) * nx].to_vec();
-        edt_1d(&row, dx, &mut buf);
-        d2[j * nx..(j + 1) * nx].copy_from_slice(&buf);
-    }
-    for i in 0..nx {
-        let col: Vec<f64> = (0..ny).map(|j| d2[j * nx + i]).collect();
-        edt_1d(&col, dy, &mut buf);
-        for j in 0..ny {
-            d2[j * nx + i] = buf[j];
-        }
-    }
-    let w = nx + 2;
-    let half = 0.5 * dx.max(dy);
+    let d = land::coast_distance(&l.land, nx, ny, l.x.step, l.y.step);
+    let w = stride(l);
     let mut out = vec![0.0f32; w * (ny + 2)];
     for j in 0..ny {
         for i in 0..nx {
-            let edge = (i as f64 * dx)
-                .min((nx - 1 - i) as f64 * dx)
-                .min(j as f64 * dy)
-                .min((ny - 1 - j) as f64 * dy);
-            // The coast runs half a cell from the land nodes.
-            out[(j + 1) * w + i + 1] = (d2[j * nx + i].sqrt() - half).min(edge) as f32;
+            out[(j + 1) * w + i + 1] = d[j * nx + i] as f32;
         }
     }
     fill_ghosts(&mut out, nx, ny, |a, b, c| 3.0 * a - 3.0 * b + c);
     out
-}
-
-/// The 1-D squared distance transform of `f` (sample spacing `h`) into `out`: the lower
-/// envelope of the parabolas `f[p] + (x - x_p)^2`.
-fn edt_1d(f: &[f64], h: f64, out: &mut Vec<f64>) {
-    let n = f.len();
-    out.clear();
-    out.resize(n, 0.0);
-    let mut v = vec![0usize; n];
-    let mut z = vec![0.0f64; n + 1];
-    let pos = |q: usize| q as f64 * h;
-    let cross = |q: usize, p: usize| {
-        ((f[q] + pos(q) * pos(q)) - (f[p] + pos(p) * pos(p))) / (2.0 * (pos(q) - pos(p)))
-    };
-    let mut k = 0;
-    z[0] = f64::NEG_INFINITY;
-    z[1] = f64::INFINITY;
-    for q in 1..n {
-        let mut s = cross(q, v[k]);
-        while s <= z[k] {
-            k -= 1;
-            s = cross(q, v[k]);
-        }
-        k += 1;
-        v[k] = q;
-        z[k] = s;
-        z[k + 1] = f64::INFINITY;
-    }
-    k = 0;
-    for q in 0..n {
-        while z[k + 1] < pos(q) {
-            k += 1;
-        }
-        let p = v[k];
-        out[q] = (pos(q) - pos(p)).powi(2) + f[p];
-    }
 }
 
 #[cfg(test)]
@@ -949,19 +877,26 @@ mod tests {
     }
 
     #[test]
-    fn distance_transform_is_exact_on_a_point() {
-        let mut l = layout(9, 9, 4);
+    fn the_distance_field_is_the_coast_distance_inside_a_ghost_ring() {
+        let mut l = layout(9, 7, 4);
         l.x.step = 0.1;
         l.y.step = 0.2;
-        l.land[4 * 9 + 4] = true;
+        l.land[3 * 9 + 4] = true;
         let d = distance_field(&l);
+        let nodes = land::coast_distance(&l.land, 9, 7, 0.1, 0.2);
         let w = 11;
-        let at = |i: usize, j: usize| d[(j + 1) * w + i + 1] as f64;
-        // Half the larger spacing (0.2) from the land node to the coast.
-        assert!((at(4, 4) + 0.1).abs() < 1e-6);
-        assert!((at(5, 5) - ((0.01f64 + 0.04).sqrt() - 0.1)).abs() < 1e-6);
-        // The edge is nearer than the land point here.
-        assert!((at(0, 4) - 0.0).abs() < 1e-9 && (at(1, 4) - 0.1).abs() < 1e-6);
+        for j in 0..7 {
+            for i in 0..9 {
+                assert_eq!(
+                    d[(j + 1) * w + i + 1],
+                    nodes[j * 9 + i] as f32,
+                    "({i}, {j})"
+                );
+            }
+        }
+        // The ghost ring extrapolates the first three nodes of each row (cubic).
+        let r = 4 * w;
+        assert_eq!(d[r], 3.0 * d[r + 1] - 3.0 * d[r + 2] + d[r + 3]);
     }
 
     #[test]

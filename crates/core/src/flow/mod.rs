@@ -12,6 +12,7 @@
 //! |---|---|
 //! | [`double_gyre`] | the periodically forced double gyre of the seed paper (analytic) |
 //! | [`gridded`] | a current on a grid (model output read from a file at the edge), interpolated |
+//! | [`land`] | a grid's land for the planner: node distances to the coast or edge, the keep-out cost |
 //! | [`eddies`] | a seeded random divergence-free eddy field (the part a forecast misses) |
 //! | [`perturbed`] | a base flow shifted in time with eddies added: the truth beside a forecast |
 //!
@@ -28,6 +29,7 @@
 pub mod double_gyre;
 pub mod eddies;
 pub mod gridded;
+pub mod land;
 pub mod perturbed;
 
 pub use double_gyre::DoubleGyre;
