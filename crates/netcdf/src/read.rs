@@ -270,7 +270,10 @@ fn length_unit(units: Option<&str>, dim: &str, path: &str) -> Result<f64, Netcdf
 }
 
 /// Opens `spec.file` as a gridded current in the model frame `frames`, its times read about
-/// `epoch` (model time 0), or about the file's own first time if `None`.
+/// `epoch` (model time 0), or about the file's own first time if `None`. The stages, in the
+/// order their errors are reported: the file, its velocity variables and their dimensions,
+/// the time axis, the depth level, the horizontal axes, the velocity units, the land mask
+/// (the first frame read), the flow.
 pub fn open(
     spec: &GriddedSpec,
     frames: &ModelFrame,
@@ -278,18 +281,102 @@ pub fn open(
 ) -> Result<Opened, NetcdfError> {
     let path = spec.file.display().to_string();
     let p: &str = &path;
+    let file = open_file(spec, p)?;
+    let vel = velocity_variables(&file, p, spec)?;
+    let dims = &vel.dims;
+    let (tdim, tlen) = dims[0].clone();
+    let (ydim, ny) = dims[dims.len() - 2].clone();
+    let (xdim, nx) = dims[dims.len() - 1].clone();
+    let time = time_axis(&file, p, (&tdim, tlen), frames, epoch)?;
+    let (depth_index, depth_m) = depth_level(&file, p, &vel, spec)?;
+    let h = horizontal_axes(&file, p, (&xdim, nx), (&ydim, ny), frames, &vel.u)?;
+    let (uvar, vvar) = (
+        variable(&file, &vel.u).expect("found above"),
+        variable(&file, &vel.v).expect("found above"),
+    );
+    let unit = velocity_units(uvar, vvar, &vel, p)?;
+    let pack = [packing(uvar), packing(vvar)];
+    let source = FileSource {
+        path: path.clone(),
+        file,
+        u: vel.u.clone(),
+        v: vel.v.clone(),
+        depth_index,
+        nx,
+        ny,
+        flip_y: h.flip_y,
+        pack,
+        unit,
+        row_lat: h.row_lat,
+        frames: frames.clone(),
+    };
+    let land = land_mask(&source, p)?;
+    let land_nodes = land.iter().filter(|&&l| l).count();
+    let layout = Layout {
+        name: path.clone(),
+        x: h.x,
+        y: h.y,
+        t: time.axis,
+        land,
+    };
+    let keep_out = keep_out(spec, &layout, frames);
+    let info = FileInfo {
+        path: path.clone(),
+        u: vel.u,
+        v: vel.v,
+        coords: h.coords,
+        depth_m,
+        first_time: time.first,
+        last_time: time.last,
+        time_step_s: time.step_s,
+        nx,
+        ny,
+        frames: tlen,
+        frame_bytes: (nx + 2) * (ny + 2) * 8,
+        land_nodes,
+    };
+    let source: Arc<dyn FrameSource> = Arc::new(source);
+    let flow = GriddedFlow::new(layout, source.clone(), keep_out)
+        .map_err(|e| content(p, format!("`{}`: {}", e.field, e.reason)))?;
+    Ok(Opened {
+        flow,
+        epoch: time.epoch,
+        info,
+        source,
+    })
+}
+
+/// The file, if it exists and reads as NetCDF.
+fn open_file(spec: &GriddedSpec, p: &str) -> Result<NcFile, NetcdfError> {
     if !Path::new(&spec.file).exists() {
         return Err(NetcdfError::Open {
-            path: path.clone(),
+            path: p.to_string(),
             message: "no such file".into(),
         });
     }
-    let file = NcFile::open(&spec.file).map_err(|e| NetcdfError::Open {
-        path: path.clone(),
+    NcFile::open(&spec.file).map_err(|e| NetcdfError::Open {
+        path: p.to_string(),
         message: format!("not a readable NetCDF file (truncated or another format?): {e}"),
-    })?;
+    })
+}
+
+/// The velocity variables and their dimensions (name, size), the same for both:
+/// `(time, [depth,] y, x)`.
+struct Velocities {
+    u: String,
+    v: String,
+    dims: Vec<(String, usize)>,
+}
+
+/// Finds the eastward and northward velocities ([`find_velocity`]) and checks their
+/// dimensions.
+fn velocity_variables(
+    file: &NcFile,
+    p: &str,
+    spec: &GriddedSpec,
+) -> Result<Velocities, NetcdfError> {
     let u_name = find_velocity(
-        &file,
+        file,
         p,
         &spec.u,
         &cf::EAST_STANDARD_NAMES,
@@ -298,7 +385,7 @@ pub fn open(
         "u",
     )?;
     let v_name = find_velocity(
-        &file,
+        file,
         p,
         &spec.v,
         &cf::NORTH_STANDARD_NAMES,
@@ -306,20 +393,15 @@ pub fn open(
         "northward",
         "v",
     )?;
-    let (uvar, vvar) = (
-        variable(&file, &u_name).expect("found above"),
-        variable(&file, &v_name).expect("found above"),
-    );
-    let dims: Vec<(String, usize)> = uvar
-        .dimensions()
-        .iter()
-        .map(|d| (d.name.clone(), d.size as usize))
-        .collect();
-    let vdims: Vec<(String, usize)> = vvar
-        .dimensions()
-        .iter()
-        .map(|d| (d.name.clone(), d.size as usize))
-        .collect();
+    let dims_of = |name: &str| -> Vec<(String, usize)> {
+        variable(file, name)
+            .expect("found above")
+            .dimensions()
+            .iter()
+            .map(|d| (d.name.clone(), d.size as usize))
+            .collect()
+    };
+    let (dims, vdims) = (dims_of(&u_name), dims_of(&v_name));
     if dims != vdims {
         return Err(content(
             p,
@@ -333,11 +415,34 @@ pub fn open(
             format!("`{u_name}` has dimensions {names:?}; (time, [depth,] lat/y, lon/x) are needed (no time axis?)"),
         ));
     }
-    let (tdim, tlen) = dims[0].clone();
-    let (ydim, ny) = dims[dims.len() - 2].clone();
-    let (xdim, nx) = dims[dims.len() - 1].clone();
-    // The time axis.
-    let tvar = variable(&file, &tdim).ok_or_else(|| {
+    Ok(Velocities {
+        u: u_name,
+        v: v_name,
+        dims,
+    })
+}
+
+/// The time axis in model time, and the file's times.
+struct TimeAxis {
+    axis: Axis,
+    first: UtcTime,
+    last: UtcTime,
+    /// Model time 0: the asked epoch, else the file's first time.
+    epoch: UtcTime,
+    /// Seconds between frames.
+    step_s: f64,
+}
+
+/// Reads the CF time axis `tdim` (`tlen` frames, regular, forward, a Gregorian calendar,
+/// at least 4 frames) into model time about `epoch`.
+fn time_axis(
+    file: &NcFile,
+    p: &str,
+    (tdim, tlen): (&str, usize),
+    frames: &ModelFrame,
+    epoch: Option<UtcTime>,
+) -> Result<TimeAxis, NetcdfError> {
+    let tvar = variable(file, tdim).ok_or_else(|| {
         content(
             p,
             format!("no time axis: the dimension `{tdim}` has no coordinate variable"),
@@ -353,7 +458,7 @@ pub fn open(
         }
     }
     let tvals: Vec<f64> =
-        values(&file, &tdim).map_err(|e| content(p, format!("cannot read `{tdim}`: {e}")))?;
+        values(file, tdim).map_err(|e| content(p, format!("cannot read `{tdim}`: {e}")))?;
     if tlen < 4 {
         return Err(content(
             p,
@@ -364,51 +469,85 @@ pub fn open(
     if tstep <= 0.0 {
         return Err(content(p, "the time axis goes backward"));
     }
-    let first_time = tu.utc(tv0);
-    let last_time = tu.utc(tvals[tlen - 1]);
-    let epoch = epoch.unwrap_or(first_time);
-    let t_axis = Axis {
-        start: frames.utc_to_model_time(epoch, first_time),
-        step: tstep * tu.unit_s / frames.time_scale_s,
-        len: tlen,
-    };
-    // Depth.
-    let (depth_index, depth_m) = if dims.len() == 4 {
-        let (ddim, dlen) = dims[1].clone();
-        let levels = variable(&file, &ddim).and_then(|_| values(&file, &ddim).ok());
-        match (levels, spec.depth_m) {
-            (Some(l), Some(want)) => {
-                let (i, d) = l
-                    .iter()
-                    .enumerate()
-                    .min_by(|a, b| (a.1 - want).abs().total_cmp(&(b.1 - want).abs()))
-                    .map(|(i, d)| (i, *d))
-                    .ok_or_else(|| content(p, format!("the depth axis `{ddim}` is empty")))?;
-                (Some(i), Some(d))
-            }
-            (Some(l), None) => (Some(0), l.first().copied()),
-            (None, None) if dlen >= 1 => (Some(0), None),
-            _ => {
-                return Err(content(
-                    p,
-                    format!("`flow.depth_m` is set but `{ddim}` has no depth values"),
-                ))
-            }
-        }
-    } else {
+    let first = tu.utc(tv0);
+    let last = tu.utc(tvals[tlen - 1]);
+    let epoch = epoch.unwrap_or(first);
+    Ok(TimeAxis {
+        axis: Axis {
+            start: frames.utc_to_model_time(epoch, first),
+            step: tstep * tu.unit_s / frames.time_scale_s,
+            len: tlen,
+        },
+        first,
+        last,
+        epoch,
+        step_s: tstep * tu.unit_s,
+    })
+}
+
+/// The depth level read: its index and depth (m), the level nearest `flow.depth_m` or the
+/// first; none without a depth axis (then `flow.depth_m` must be unset).
+fn depth_level(
+    file: &NcFile,
+    p: &str,
+    vel: &Velocities,
+    spec: &GriddedSpec,
+) -> Result<(Option<usize>, Option<f64>), NetcdfError> {
+    if vel.dims.len() != 4 {
         if spec.depth_m.is_some() {
             return Err(content(
                 p,
-                format!("`flow.depth_m` is set but `{u_name}` has no depth axis"),
+                format!("`flow.depth_m` is set but `{}` has no depth axis", vel.u),
             ));
         }
-        (None, None)
-    };
-    // Horizontal axes.
-    let (xv, xu, xs) = coordinate(&file, p, &xdim)?;
-    let (yv, yu, ys) = coordinate(&file, p, &ydim)?;
-    let xk = axis_kind(&xdim, xu.as_deref(), xs.as_deref());
-    let yk = axis_kind(&ydim, yu.as_deref(), ys.as_deref());
+        return Ok((None, None));
+    }
+    let (ddim, dlen) = vel.dims[1].clone();
+    let levels = variable(file, &ddim).and_then(|_| values(file, &ddim).ok());
+    match (levels, spec.depth_m) {
+        (Some(l), Some(want)) => {
+            let (i, d) = l
+                .iter()
+                .enumerate()
+                .min_by(|a, b| (a.1 - want).abs().total_cmp(&(b.1 - want).abs()))
+                .map(|(i, d)| (i, *d))
+                .ok_or_else(|| content(p, format!("the depth axis `{ddim}` is empty")))?;
+            Ok((Some(i), Some(d)))
+        }
+        (Some(l), None) => Ok((Some(0), l.first().copied())),
+        (None, None) if dlen >= 1 => Ok((Some(0), None)),
+        _ => Err(content(
+            p,
+            format!("`flow.depth_m` is set but `{ddim}` has no depth values"),
+        )),
+    }
+}
+
+/// The horizontal axes in the model frame (south to north), whether the file's rows run
+/// north to south, and each row's latitude (lat/lon files).
+struct Horizontal {
+    coords: Coords,
+    x: Axis,
+    y: Axis,
+    flip_y: bool,
+    row_lat: Option<Vec<f64>>,
+}
+
+/// Reads the horizontal axes `xdim` (`nx` nodes) and `ydim` (`ny`): longitude / latitude
+/// (longitudes taken within 180 degrees of the origin's) or projected x / y (m or km), each
+/// regular and, for x, increasing.
+fn horizontal_axes(
+    file: &NcFile,
+    p: &str,
+    (xdim, nx): (&str, usize),
+    (ydim, ny): (&str, usize),
+    frames: &ModelFrame,
+    u_name: &str,
+) -> Result<Horizontal, NetcdfError> {
+    let (xv, xu, xs) = coordinate(file, p, xdim)?;
+    let (yv, yu, ys) = coordinate(file, p, ydim)?;
+    let xk = axis_kind(xdim, xu.as_deref(), xs.as_deref());
+    let yk = axis_kind(ydim, yu.as_deref(), ys.as_deref());
     let (coords, xm, ym, row_lat) = match (xk, yk) {
         (Some("lon"), Some("lat")) => {
             let lon0 = frames.origin_lon;
@@ -428,8 +567,8 @@ pub fn open(
             (Coords::LatLon, (x0, (x1 - x0) / (nx - 1) as f64), ((y0, (y1 - y0) / (ny - 1) as f64), dla < 0.0), Some(lats))
         }
         (Some("x"), Some("y")) => {
-            let ux = length_unit(xu.as_deref(), &xdim, p)?;
-            let uy = length_unit(yu.as_deref(), &ydim, p)?;
+            let ux = length_unit(xu.as_deref(), xdim, p)?;
+            let uy = length_unit(yu.as_deref(), ydim, p)?;
             let (x0, dx) = cf::regular(&xv, "x").map_err(|e| content(p, e))?;
             let (y0, dy) = cf::regular(&yv, "y").map_err(|e| content(p, e))?;
             if dx <= 0.0 {
@@ -450,47 +589,8 @@ pub fn open(
         }
     };
     let ((y0, dy), flip_y) = ym;
-    let uunits = text_attr(uvar, "units");
-    let vunits = text_attr(vvar, "units");
-    let unit = velocity_unit(uunits.as_deref(), &u_name, p)?;
-    if velocity_unit(vunits.as_deref(), &v_name, p)? != unit {
-        return Err(content(
-            p,
-            format!("`{u_name}` and `{v_name}` have different units"),
-        ));
-    }
-    let pack = [packing(uvar), packing(vvar)];
-    let source = FileSource {
-        path: path.clone(),
-        file,
-        u: u_name.clone(),
-        v: v_name.clone(),
-        depth_index,
-        nx,
-        ny,
-        flip_y,
-        pack,
-        unit,
-        row_lat,
-        frames: frames.clone(),
-    };
-    // The land mask: where the first frame has no value.
-    let n = nx * ny;
-    let (mut u0, mut v0) = (vec![0.0f32; n], vec![0.0f32; n]);
-    source
-        .read(0, &mut u0, &mut v0)
-        .map_err(|e| content(p, e.0))?;
-    let land: Vec<bool> = u0
-        .iter()
-        .zip(&v0)
-        .map(|(a, b)| !(a.is_finite() && b.is_finite()))
-        .collect();
-    let land_nodes = land.iter().filter(|&&l| l).count();
-    if land_nodes == n {
-        return Err(content(p, format!("every value of `{u_name}` / `{v_name}` in the first frame is missing (NaN or fill)")));
-    }
-    let layout = Layout {
-        name: path.clone(),
+    Ok(Horizontal {
+        coords,
         x: Axis {
             start: xm.0,
             step: xm.1,
@@ -501,41 +601,66 @@ pub fn open(
             step: dy,
             len: ny,
         },
-        t: t_axis,
-        land,
-    };
+        flip_y,
+        row_lat,
+    })
+}
+
+/// m/s per unit of both velocities ([`velocity_unit`]), which must agree.
+fn velocity_units(
+    uvar: &NcVariable,
+    vvar: &NcVariable,
+    vel: &Velocities,
+    p: &str,
+) -> Result<f64, NetcdfError> {
+    let uunits = text_attr(uvar, "units");
+    let vunits = text_attr(vvar, "units");
+    let unit = velocity_unit(uunits.as_deref(), &vel.u, p)?;
+    if velocity_unit(vunits.as_deref(), &vel.v, p)? != unit {
+        return Err(content(
+            p,
+            format!("`{}` and `{}` have different units", vel.u, vel.v),
+        ));
+    }
+    Ok(unit)
+}
+
+/// The land mask: where the first frame has no value (NaN or fill) in either component;
+/// refused if that is every node.
+fn land_mask(source: &FileSource, p: &str) -> Result<Vec<bool>, NetcdfError> {
+    let n = source.nx * source.ny;
+    let (mut u0, mut v0) = (vec![0.0f32; n], vec![0.0f32; n]);
+    source
+        .read(0, &mut u0, &mut v0)
+        .map_err(|e| content(p, e.0))?;
+    let land: Vec<bool> = u0
+        .iter()
+        .zip(&v0)
+        .map(|(a, b)| !(a.is_finite() && b.is_finite()))
+        .collect();
+    if land.iter().all(|&l| l) {
+        return Err(content(
+            p,
+            format!(
+                "every value of `{}` / `{}` in the first frame is missing (NaN or fill)",
+                source.u, source.v
+            ),
+        ));
+    }
+    Ok(land)
+}
+
+/// The planner's land cost: `flow.land_margin_m` (model length; default three grid steps)
+/// and `flow.land_weight`.
+fn keep_out(spec: &GriddedSpec, layout: &Layout, frames: &ModelFrame) -> KeepOut {
     let spacing = layout.x.step.max(layout.y.step);
-    let keep_out = KeepOut {
+    KeepOut {
         margin: spec
             .land_margin_m
             .map(|m| m / frames.len_scale_m)
             .unwrap_or(3.0 * spacing),
         weight: spec.land_weight,
-    };
-    let info = FileInfo {
-        path: path.clone(),
-        u: u_name,
-        v: v_name,
-        coords,
-        depth_m,
-        first_time,
-        last_time,
-        time_step_s: tstep * tu.unit_s,
-        nx,
-        ny,
-        frames: tlen,
-        frame_bytes: (nx + 2) * (ny + 2) * 8,
-        land_nodes,
-    };
-    let source: Arc<dyn FrameSource> = Arc::new(source);
-    let flow = GriddedFlow::new(layout, source.clone(), keep_out)
-        .map_err(|e| content(p, format!("`{}`: {}", e.field, e.reason)))?;
-    Ok(Opened {
-        flow,
-        epoch,
-        info,
-        source,
-    })
+    }
 }
 
 impl FileSource {
