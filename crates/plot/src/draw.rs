@@ -4,7 +4,8 @@
 //! quiver on a coarse grid, the trajectory as segments coloured by the instantaneous energy
 //! `|u|^2` (colour bar on the right), the start as a circle and the goal as a cross. Several
 //! tracks of one mission side by side ([`tracks_png`]): each in its own colour over the same
-//! quiver, with the mission's points as numbered crosses.
+//! quiver, with the mission's points as numbered crosses. Every figure of the crate is
+//! rendered through one frame: an RGB buffer on white with the shipped font, then PNG.
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -87,6 +88,35 @@ pub fn colour_bar<DB: DrawingBackend>(
     Ok(())
 }
 
+/// A part of a figure.
+pub(crate) type Area<DB> = DrawingArea<DB, plotters::coord::Shift>;
+
+/// Renders `draw` into a `w x h` RGB buffer on white, the shipped font registered.
+pub(crate) fn render(
+    w: u32,
+    h: u32,
+    draw: impl FnOnce(&Area<BitMapBackend>) -> Result<(), PlotError>,
+) -> Result<Vec<u8>, PlotError> {
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        crate::register_fonts();
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        draw(&root)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(buf)
+}
+
+/// [`render`] encoded as PNG.
+pub(crate) fn png(
+    w: u32,
+    h: u32,
+    draw: impl FnOnce(&Area<BitMapBackend>) -> Result<(), PlotError>,
+) -> Result<Vec<u8>, PlotError> {
+    encode_png(&render(w, h, draw)?, w, h)
+}
+
 /// Encodes an RGB buffer as PNG.
 pub fn encode_png(buf: &[u8], w: u32, h: u32) -> Result<Vec<u8>, PlotError> {
     let mut out = Vec::new();
@@ -103,11 +133,7 @@ pub fn trajectory_png<F: FlowField + Clone>(
     scenario: &Scenario,
     records: &[StepRecord],
 ) -> Result<Vec<u8>, PlotError> {
-    let mut buf = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
-    {
-        crate::register_fonts();
-        let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
+    png(WIDTH, HEIGHT, |root| {
         let (main, bar) = root.split_horizontally(WIDTH - 120);
         let d = flow.domain();
         let t_end = records.last().map(|r| r.t + mpc.dt).unwrap_or(scenario.t0);
@@ -146,9 +172,8 @@ pub fn trajectory_png<F: FlowField + Clone>(
             .map_err(draw_err)?;
 
         colour_bar(&bar, "|u|^2", emax, 70, |v| format!("{v:.1e}"), viridis)?;
-        root.present().map_err(draw_err)?;
-    }
-    encode_png(&buf, WIDTH, HEIGHT)
+        Ok(())
+    })
 }
 
 /// A chart of the domain `d` in model coordinates with its axes and `caption`.
@@ -193,11 +218,7 @@ pub fn tracks_png<F: FlowField + Clone>(
     start: Vec2,
     waypoints: &[Vec2],
 ) -> Result<Vec<u8>, PlotError> {
-    let mut buf = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
-    {
-        crate::register_fonts();
-        let root = BitMapBackend::with_buffer(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
+    png(WIDTH, HEIGHT, |root| {
         let d = flow.domain();
         let mut chart = model_chart(&root, d, format!("{title}   (flow at t = {t:.1})"))?;
         quiver(&mut chart, flow, t, 40)?;
@@ -266,9 +287,8 @@ pub fn tracks_png<F: FlowField + Clone>(
             .position(position)
             .draw()
             .map_err(draw_err)?;
-        root.present().map_err(draw_err)?;
-    }
-    encode_png(&buf, WIDTH, HEIGHT)
+        Ok(())
+    })
 }
 
 /// A chart in model coordinates.
@@ -425,11 +445,7 @@ pub fn ftle_png(
     t0: f64,
 ) -> Result<Vec<u8>, PlotError> {
     let (w, h) = (1100u32, 560u32);
-    let mut buf = vec![255u8; (w * h * 3) as usize];
-    {
-        crate::register_fonts();
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
+    png(w, h, |root| {
         let bars = fields.len() as u32;
         let (main, bar_area) = root.split_horizontally(w - 110 * bars);
         let g = fields[0].grid;
@@ -496,9 +512,8 @@ pub fn ftle_png(
                 },
             )?;
         }
-        root.present().map_err(draw_err)?;
-    }
-    encode_png(&buf, w, h)
+        Ok(())
+    })
 }
 
 #[cfg(test)]

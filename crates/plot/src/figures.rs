@@ -20,10 +20,10 @@ use flowguide_core::flow::{Domain, FlowField, Vec2};
 use flowguide_core::lcs::ftle::FtleField;
 use flowguide_core::sim::StepRecord;
 
-use crate::draw::{colour_bar, draw_err, energy_path, ftle_background, viridis};
+use crate::draw::{colour_bar, draw_err, energy_path, ftle_background, png, render, viridis};
 use crate::panels::{
-    dashed_plan, domain_chart, goal_cross, hist_panel, line_panel, max_energy, png,
-    trajectory_panel, whole_domain, HistogramPanel, LineChart, TrajectoryPanel,
+    dashed_plan, domain_chart, goal_cross, hist_panel, line_panel, max_energy, trajectory_panel,
+    whole_domain, HistogramPanel, LineChart, TrajectoryPanel,
 };
 use crate::PlotError;
 
@@ -402,12 +402,8 @@ impl Animation {
     pub fn push(&mut self, f: &AnimationFrame<'_>) -> Result<(), PlotError> {
         let (w, h) = Self::SIZE;
         let maxes: Vec<f64> = f.fields.iter().map(|x| x.max().max(1e-12)).collect();
-        let mut buf = vec![255u8; (w * h * 3) as usize];
-        {
-            crate::register_fonts();
-            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-            root.fill(&WHITE).map_err(draw_err)?;
-            let mut chart = whole_domain(&root, &f.title, f.domain)?;
+        let buf = render(w, h, |root| {
+            let mut chart = whole_domain(root, &f.title, f.domain)?;
             ftle_background(&chart, f.fields, &maxes, Some(8))?;
             energy_path(&mut chart, f.past, f.emax, 3)?;
             if let Some(p) = f.predicted {
@@ -416,9 +412,8 @@ impl Animation {
             chart
                 .draw_series([Circle::new((f.now[0], f.now[1]), 6, BLACK.filled())])
                 .map_err(draw_err)?;
-            goal_cross(&mut chart, f.goal, 7)?;
-            root.present().map_err(draw_err)?;
-        }
+            goal_cross(&mut chart, f.goal, 7)
+        })?;
         let rgba: Vec<u8> = buf
             .chunks(3)
             .flat_map(|p| [p[0], p[1], p[2], 255])

@@ -1,6 +1,6 @@
 //! The panels the seed's figures are made of, each drawn into a part of a figure: a chart of
 //! the model domain, a trajectory over its flow, a line chart (optionally on a log x axis),
-//! two overlaid histograms; and the PNG frame every figure of [`crate::figures`] renders in.
+//! two overlaid histograms.
 //!
 //! Coordinates are model units (x east, y north); trajectories are coloured by the
 //! instantaneous energy `|u|^2 = u_x^2 + u_y^2` over `emax` (viridis). Colours are RGB
@@ -12,7 +12,7 @@ use flowguide_core::analysis::histogram::Pair;
 use flowguide_core::flow::{Domain, FlowField, Vec2};
 use flowguide_core::sim::StepRecord;
 
-use crate::draw::{draw_err, encode_png, energy_path, quiver, ModelChart};
+use crate::draw::{draw_err, energy_path, quiver, Area, ModelChart};
 use crate::PlotError;
 
 /// A colour as red, green, blue.
@@ -34,26 +34,6 @@ pub fn max_energy<'a>(records: impl IntoIterator<Item = &'a [StepRecord]>) -> f6
         .flat_map(|r| r.iter().map(energy))
         .fold(0.0f64, f64::max)
         .max(1e-12)
-}
-
-/// A part of a figure.
-pub(crate) type Area<'a, DB> = DrawingArea<DB, plotters::coord::Shift>;
-
-/// Renders `draw` into a `w x h` RGB buffer on white and encodes it as PNG.
-pub(crate) fn png(
-    w: u32,
-    h: u32,
-    draw: impl FnOnce(&Area<BitMapBackend>) -> Result<(), PlotError>,
-) -> Result<Vec<u8>, PlotError> {
-    let mut buf = vec![255u8; (w * h * 3) as usize];
-    {
-        crate::register_fonts();
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        draw(&root)?;
-        root.present().map_err(draw_err)?;
-    }
-    encode_png(&buf, w, h)
 }
 
 /// A chart over `xr x yr` (model units) with axes and `caption`, in a figure's panel.
@@ -377,7 +357,8 @@ mod tests {
         assert!(chart(false, vec![(f64::NAN, 1.0), (2.0, 1.0)]).is_drawable());
         // On a log axis x <= 0 is clamped to a tiny positive value, not lost.
         assert!(chart(true, vec![(0.0, 1.0)]).is_drawable());
-        let e = png(40, 30, |root| line_panel(root, &chart(false, vec![]))).unwrap_err();
+        let e =
+            crate::draw::png(40, 30, |root| line_panel(root, &chart(false, vec![]))).unwrap_err();
         assert!(e.0.contains("nothing to plot"), "{e}");
     }
 }
