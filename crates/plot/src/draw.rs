@@ -220,7 +220,7 @@ pub fn tracks_png<F: FlowField + Clone>(
 ) -> Result<Vec<u8>, PlotError> {
     png(WIDTH, HEIGHT, |root| {
         let d = flow.domain();
-        let mut chart = model_chart(&root, d, format!("{title}   (flow at t = {t:.1})"))?;
+        let mut chart = model_chart(root, d, format!("{title}   (flow at t = {t:.1})"))?;
         quiver(&mut chart, flow, t, 40)?;
         for tr in tracks {
             let c = RGBColor(tr.rgb.0, tr.rgb.1, tr.rgb.2);
