@@ -89,7 +89,7 @@ pub struct MissionProgress {
 
 /// The vehicle time (ms) a frame tells: LOCAL_POSITION_NED's, or with inexact fixes (when
 /// position reports are sparse) the TRUE_VE value's that goes with every named-value report.
-pub(super) fn vehicle_ms(f: &Frame) -> Option<u32> {
+fn vehicle_ms(f: &Frame) -> Option<u32> {
     if f.comp() != node::COMP {
         return None;
     }
