@@ -11,7 +11,7 @@
 //! Each run starts from a freshly booted vehicle at `scenario.start` and flies the mission's
 //! `duration` (model time units; `duration T_s` vehicle seconds): that is the **time limit** of
 //! both, and an item not reached by then is [`Arrival::NotArrived`]. Each run is scored by
-//! [`score`] (the same metrics as `flowguide simulate`, in model units: `energy = sum e_m`,
+//! [`score()`] (the same metrics as `flowguide simulate`, in model units: `energy = sum e_m`,
 //! `j_state = Q dt sum |x_m - g_m|^2`, `j_total = j_state + R energy`), with the arrival at
 //! each item (the first position report within its radius, vehicle seconds after the run's
 //! first step). Outputs in the output directory: `compare.json`, `compare.csv` (one row a

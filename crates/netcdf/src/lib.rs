@@ -11,7 +11,7 @@
 //! | [`spec`] | `GriddedSpec`: the `[flow]` table of a gridded current (file, variables, depth, land cost) |
 //! | [`cf`] | the CF conventions read here: variable and axis names, time units, packing, fills |
 //! | [`read`] | opens a file: the model-frame layout, the land mask, a frame source for the core's `GriddedFlow` |
-//! | [`write`] | writes a flow sampled on a grid and time span as a CF file (`flowguide flow export`) |
+//! | [`write`](mod@write) | writes a flow sampled on a grid and time span as a CF file (`flowguide flow export`) |
 //! | [`synth`] | the synthetic Gulf-like ocean in HYCOM's layout (`flowguide flow synth`) |
 //!
 //! Frames: every coordinate and velocity enters the model frame through

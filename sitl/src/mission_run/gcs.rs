@@ -1,6 +1,6 @@
 //! The runner's ground-station role (system 255, component 190, as QGroundControl and
 //! MAVProxy are): the messages it sends, built once here and used by the test benches too
-//! ([`Command`], [`mission_count`]); and its client over UDP ([`Gcs`]): it waits for the
+//! ([`Command`], [`mission_count`]); and its client over UDP (`Gcs`): it waits for the
 //! heartbeats, uploads the mission to the vehicle (the mission protocol with a resend after
 //! each second of silence), sets the pilot's mode, arms, and watches the mission for its
 //! duration of vehicle time, noting what a ground station shows (STATUSTEXT,
@@ -10,7 +10,7 @@
 //! second without an answer. Modes are ArduPilot Rover's custom mode numbers, sent with
 //! MAV_MODE_FLAG_CUSTOM_MODE_ENABLED as ArduPilot's ground stations do. With the vehicle's
 //! signing key every frame sent is signed (link id 0). Timeouts are wall time; the vehicle's
-//! time is read from its position reports ([`vehicle_ms`]).
+//! time is read from its position reports (`vehicle_ms`).
 
 use std::time::Duration;
 

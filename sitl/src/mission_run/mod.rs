@@ -17,7 +17,7 @@
 //!
 //! | module | its job |
 //! |---|---|
-//! | [`file`] | the mission file: schema, checks, the mission as uploaded |
+//! | [`file`](mod@file) | the mission file: schema, checks, the mission as uploaded |
 //! | [`gcs`] | the ground-station role: its commands and mission messages, its UDP client |
 //! | [`score`](mod@score) | the run scored from the vehicle's `.tlog`, each item's arrival |
 //! | this module | the run: vehicle and guidance started, the mission flown, the outputs written |
