@@ -1,6 +1,7 @@
-//! A forecast wrong the way real forecasts are: late, with the recommended correction (`on`)
-//! finding the lag and planning nearly as well as with the truth; with no error, `on` plans as
-//! the uncorrected MPC does; noisy, sparse fixes are seeded and deterministic.
+//! A forecast wrong the way real forecasts are: late or with its features displaced, with the
+//! recommended correction (`on`) finding the lag or the displacement and planning nearly as
+//! well as with the truth; with no error, `on` plans as the uncorrected MPC does; noisy,
+//! sparse fixes are seeded and deterministic.
 
 use flowguide_config::{Config, PlantFlowSpec};
 use flowguide_core::estimate::{Candidate, CorrectionMode};
@@ -9,27 +10,42 @@ use flowguide_core::mpc::NoClock;
 use flowguide_core::sensing::SensingSettings;
 use flowguide_core::sim::Run;
 
-/// The truth runs this far ahead of the forecast (model time; a tenth of the gyre's period).
-const LAG: f64 = 1.0;
-/// How close the fitted shift must come to the lag (model time).
-const SHIFT_TOL: f64 = 0.05;
+/// The truth runs this far ahead of the forecast (model time; a tenth and a fifth of the
+/// gyre's period: a fifth lost the vehicle without correction).
+const LAGS: [f64; 2] = [1.0, 2.0];
+/// How close the fitted shift must come to the lag (model time; a small displacement along x
+/// trades against it).
+const SHIFT_TOL: f64 = 0.1;
 /// `on` against the perfect forecast's J at that lag: within this ratio.
 const RATIO_TOL: f64 = 1.05;
+/// The truth's features sit this far east of the forecast's (model length).
+const DISPLACEMENT: f64 = 0.1;
+/// How close the fitted displacement must come, per axis (model length).
+const DISPLACEMENT_TOL: f64 = 0.01;
 /// With no forecast error, `on`'s J against `off`'s: relative difference at most.
 const NO_ERROR_TOL: f64 = 1e-3;
 
 /// The seed's case at T_H = 4, R/Q = 3, in a truth `lag` ahead of the forecast (`known`: the
 /// planner told it).
 fn lagged(mode: CorrectionMode, lag: f64, known: bool) -> Config {
+    wrong(
+        mode,
+        Perturbation {
+            time_shift: lag,
+            ..Perturbation::default()
+        },
+        known,
+    )
+}
+
+/// The seed's case at T_H = 4, R/Q = 3, in the truth `p` makes of the forecast.
+fn wrong(mode: CorrectionMode, p: Perturbation, known: bool) -> Config {
     let mut cfg = Config::default();
     cfg.mpc.r_over_q = 3.0;
     cfg.mpc.correction.mode = mode;
     cfg.plant_flow = Some(PlantFlowSpec {
         base: None,
-        perturbation: Perturbation {
-            time_shift: lag,
-            ..Perturbation::default()
-        },
+        perturbation: p,
         known,
     });
     cfg
@@ -45,13 +61,49 @@ fn run(cfg: Config) -> Run {
 
 #[test]
 fn a_late_forecast_is_found_and_planned_through() {
-    let on = run(lagged(CorrectionMode::On, LAG, false));
-    let off = run(lagged(CorrectionMode::Off, LAG, false));
-    let perfect = run(lagged(CorrectionMode::Off, LAG, true));
+    for lag in LAGS {
+        let on = run(lagged(CorrectionMode::On, lag, false));
+        let off = run(lagged(CorrectionMode::Off, lag, false));
+        let perfect = run(lagged(CorrectionMode::Off, lag, true));
+        let report = on.summary.correction.expect("correction is on");
+        assert_eq!(
+            report.selected,
+            Some(Candidate::Phase),
+            "lag {lag}: {report:?}"
+        );
+        let shift = report.shift.unwrap();
+        assert!(
+            (shift - lag).abs() < SHIFT_TOL,
+            "lag {lag}: fitted shift {shift}"
+        );
+        let (j_on, j_off, j_perfect) = (
+            on.summary.j_total,
+            off.summary.j_total,
+            perfect.summary.j_total,
+        );
+        assert!(
+            j_on < RATIO_TOL * j_perfect && j_on < j_off,
+            "lag {lag}: J on {j_on}, off {j_off}, perfect {j_perfect}"
+        );
+    }
+}
+
+#[test]
+fn a_displaced_forecast_is_found_and_planned_through() {
+    let p = Perturbation {
+        displacement: [DISPLACEMENT, 0.0],
+        ..Perturbation::default()
+    };
+    let on = run(wrong(CorrectionMode::On, p, false));
+    let off = run(wrong(CorrectionMode::Off, p, false));
+    let perfect = run(wrong(CorrectionMode::Off, p, true));
     let report = on.summary.correction.expect("correction is on");
     assert_eq!(report.selected, Some(Candidate::Phase), "{report:?}");
-    let shift = report.shift.unwrap();
-    assert!((shift - LAG).abs() < SHIFT_TOL, "fitted shift {shift}");
+    let d = report.displacement.unwrap();
+    assert!(
+        (d[0] - DISPLACEMENT).abs() < DISPLACEMENT_TOL && d[1].abs() < DISPLACEMENT_TOL,
+        "fitted displacement {d:?}"
+    );
     let (j_on, j_off, j_perfect) = (
         on.summary.j_total,
         off.summary.j_total,
@@ -81,7 +133,7 @@ fn with_no_error_on_plans_as_off() {
 #[test]
 fn noisy_sparse_fixes_are_seeded() {
     let sparse = |seed: u64| {
-        let mut cfg = lagged(CorrectionMode::On, LAG, false);
+        let mut cfg = lagged(CorrectionMode::On, LAGS[0], false);
         cfg.scenario.duration = 10.0;
         cfg.scenario.sensing = SensingSettings {
             noise: 0.01,

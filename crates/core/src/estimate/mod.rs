@@ -20,12 +20,12 @@
 //! | `kalman` | `v_f + b` | `[x, b]` by an augmented-state Kalman filter (offset-free MPC) | [`kalman`] |
 //! | `phase` | `k v_f(x - d, t + s)` | the forecast's time shift `s`, speed scale `k` and displacement `d` over a window | [`phase`] |
 //! | `field` | `v_f + m(x, t)` | a Gaussian-process mean of the error field from the track's innovations | [`field`] |
-//! | `on` | the candidate the [`guard`] selects | all of the above, side by side | [`guard`] |
+//! | `on` | the candidate the [`guard`] selects | the guard's candidates (`guard.*`; the phase fit by default), side by side | [`guard`] |
 //!
-//! `on` (MPC_CORR = 1) is the recommended setting: every estimator runs, and the guard plans
-//! in whichever has predicted the recent fixes best (the forecast itself among them), so the
-//! correction cannot make the one-fix-ahead prediction worse than the forecast's beyond
-//! noise; docs/forecast.md gives the measurements behind it.
+//! `on` (MPC_CORR = 1) is the recommended setting: the guard's candidates run beside the
+//! forecast, and the plan uses a correction only while it explains the fixes and has not
+//! predicted the vehicle's motion over a planning span worse than the forecast; otherwise
+//! the forecast itself. docs/forecast.md gives the measurements behind it.
 //!
 //! A fix is refused (counted, learned from by nobody) when it or its interval is not finite,
 //! or when the forecast's own residual velocity `|r_off| / (t_{j+1} - t_j)` exceeds
