@@ -4,7 +4,7 @@
 //! sparse fixes are seeded and deterministic.
 
 use flowguide_config::{Config, PlantFlowSpec};
-use flowguide_core::estimate::{Candidate, CorrectionMode};
+use flowguide_core::estimate::{Candidate, CorrectionMode, CorrectionReport};
 use flowguide_core::flow::Perturbation;
 use flowguide_core::mpc::NoClock;
 use flowguide_core::sensing::SensingSettings;
@@ -59,31 +59,38 @@ fn run(cfg: Config) -> Run {
         .run
 }
 
+/// `on` planned in the phase fit, within `RATIO_TOL` of the perfect forecast and better than
+/// `off`: its report.
+fn planned_through(on: &Run, off: &Run, perfect: &Run, case: &str) -> CorrectionReport {
+    let report = on.summary.correction.expect("correction is on");
+    assert_eq!(
+        report.selected,
+        Some(Candidate::Phase),
+        "{case}: {report:?}"
+    );
+    let (j_on, j_off, j_perfect) = (
+        on.summary.j_total,
+        off.summary.j_total,
+        perfect.summary.j_total,
+    );
+    assert!(
+        j_on < RATIO_TOL * j_perfect && j_on < j_off,
+        "{case}: J on {j_on}, off {j_off}, perfect {j_perfect}"
+    );
+    report
+}
+
 #[test]
 fn a_late_forecast_is_found_and_planned_through() {
     for lag in LAGS {
         let on = run(lagged(CorrectionMode::On, lag, false));
         let off = run(lagged(CorrectionMode::Off, lag, false));
         let perfect = run(lagged(CorrectionMode::Off, lag, true));
-        let report = on.summary.correction.expect("correction is on");
-        assert_eq!(
-            report.selected,
-            Some(Candidate::Phase),
-            "lag {lag}: {report:?}"
-        );
+        let report = planned_through(&on, &off, &perfect, &format!("lag {lag}"));
         let shift = report.shift.unwrap();
         assert!(
             (shift - lag).abs() < SHIFT_TOL,
             "lag {lag}: fitted shift {shift}"
-        );
-        let (j_on, j_off, j_perfect) = (
-            on.summary.j_total,
-            off.summary.j_total,
-            perfect.summary.j_total,
-        );
-        assert!(
-            j_on < RATIO_TOL * j_perfect && j_on < j_off,
-            "lag {lag}: J on {j_on}, off {j_off}, perfect {j_perfect}"
         );
     }
 }
@@ -97,21 +104,11 @@ fn a_displaced_forecast_is_found_and_planned_through() {
     let on = run(wrong(CorrectionMode::On, p, false));
     let off = run(wrong(CorrectionMode::Off, p, false));
     let perfect = run(wrong(CorrectionMode::Off, p, true));
-    let report = on.summary.correction.expect("correction is on");
-    assert_eq!(report.selected, Some(Candidate::Phase), "{report:?}");
+    let report = planned_through(&on, &off, &perfect, "displaced");
     let d = report.displacement.unwrap();
     assert!(
         (d[0] - DISPLACEMENT).abs() < DISPLACEMENT_TOL && d[1].abs() < DISPLACEMENT_TOL,
         "fitted displacement {d:?}"
-    );
-    let (j_on, j_off, j_perfect) = (
-        on.summary.j_total,
-        off.summary.j_total,
-        perfect.summary.j_total,
-    );
-    assert!(
-        j_on < RATIO_TOL * j_perfect && j_on < j_off,
-        "J on {j_on}, off {j_off}, perfect {j_perfect}"
     );
 }
 

@@ -307,31 +307,34 @@ mod tests {
     use crate::dynamics::step;
     use crate::flow::{DoubleGyre, Perturbation, Perturbed};
 
-    /// A vehicle crossing the gyre in a truth one time unit ahead of the forecast: the fit
-    /// explains the fixes, with the shift (a displacement along x trades against it a little
-    /// over a short track).
+    /// The fit after a vehicle crossed the gyre for 6 time units with fixes every 0.1, in
+    /// the truth `p` makes of the gyre the fit knows.
+    fn fitted_along_a_crossing(p: &Perturbation) -> PhaseFit {
+        let g = DoubleGyre::default();
+        let truth = Perturbed::new(g, p);
+        let mut fit = PhaseFit::new(&PhaseSettings::default(), 0.0);
+        let (mut x, u, h) = ([1.9, 0.9], [-0.05, -0.03], 0.1);
+        fit.anchor(x, 0.0);
+        for m in 0..60 {
+            let t = m as f64 * h;
+            fit.advance(&g, u, t, h, 4);
+            x = step(&truth, x, u, t, h, 4);
+            fit.fix(&g, x, t + h);
+        }
+        fit
+    }
+
+    /// A truth one time unit ahead of the forecast: the fit explains the fixes, with the
+    /// shift (a displacement along x trades against it a little over a short track).
     #[test]
     fn finds_a_time_shift() {
         const SHIFT: f64 = 1.0;
         const TOL: f64 = 0.05;
         const SHIFT_TOL: f64 = 0.15;
-        let g = DoubleGyre::default();
-        let truth = Perturbed::new(
-            g,
-            &Perturbation {
-                time_shift: SHIFT,
-                ..Perturbation::default()
-            },
-        );
-        let mut p = PhaseFit::new(&PhaseSettings::default(), 0.0);
-        let (mut x, u, h) = ([1.9, 0.9], [-0.05, -0.03], 0.1);
-        p.anchor(x, 0.0);
-        for m in 0..60 {
-            let t = m as f64 * h;
-            p.advance(&g, u, t, h, 4);
-            x = step(&truth, x, u, t, h, 4);
-            p.fix(&g, x, t + h);
-        }
+        let p = fitted_along_a_crossing(&Perturbation {
+            time_shift: SHIFT,
+            ..Perturbation::default()
+        });
         assert!((p.shift() - SHIFT).abs() < SHIFT_TOL, "shift {}", p.shift());
         assert!((p.scale() - 1.0).abs() < TOL, "scale {}", p.scale());
         assert!(
@@ -341,29 +344,16 @@ mod tests {
         );
     }
 
-    /// The same crossing in a truth whose features sit 0.1 east of the forecast's: the fit
-    /// finds the displacement, and neither a shift nor a scale error.
+    /// A truth whose features sit 0.1 east of the forecast's: the fit finds the
+    /// displacement, and neither a shift nor a scale error.
     #[test]
     fn finds_a_displacement() {
         const D: Vec2 = [0.1, 0.0];
         const TOL: f64 = 0.01;
-        let g = DoubleGyre::default();
-        let truth = Perturbed::new(
-            g,
-            &Perturbation {
-                displacement: D,
-                ..Perturbation::default()
-            },
-        );
-        let mut p = PhaseFit::new(&PhaseSettings::default(), 0.0);
-        let (mut x, u, h) = ([1.9, 0.9], [-0.05, -0.03], 0.1);
-        p.anchor(x, 0.0);
-        for m in 0..60 {
-            let t = m as f64 * h;
-            p.advance(&g, u, t, h, 4);
-            x = step(&truth, x, u, t, h, 4);
-            p.fix(&g, x, t + h);
-        }
+        let p = fitted_along_a_crossing(&Perturbation {
+            displacement: D,
+            ..Perturbation::default()
+        });
         let d = p.displacement();
         assert!(
             (d[0] - D[0]).abs() < TOL && (d[1] - D[1]).abs() < TOL,
