@@ -380,7 +380,6 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     let mut estimator = Estimator::new(&s.correction);
     let mut sensor = Sensor::new(&sc.sensing);
     let mut end = RunEnd::Completed;
-    let reach = s.intervals() as f64 * s.dt;
     let mut ctl = Controller::new(s, sc.goal);
     let mut x = sc.start;
     // The controller's own prediction, with `feedback = "prediction"`.
@@ -393,7 +392,7 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     let (mut shortcuts, mut qps) = (0u64, 0u64);
     for m in 0..m_total {
         let t = sc.t0 + m as f64 * s.dt;
-        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, reach, s.dt) {
+        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, Some(s)) {
             end = stop;
             break;
         }
@@ -457,7 +456,7 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     }
     if end.is_completed() {
         let t = sc.t0 + m_total as f64 * s.dt;
-        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, 0.0, 0.0) {
+        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, None) {
             end = stop;
         }
     }
@@ -484,15 +483,15 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     }
 }
 
-/// Why the step at `(x, t)` cannot run: off the truth's water, or no forecast for
-/// `[t, t + reach]`, or no truth for the step `[t, t + dt]`.
+/// Why the step at `(x, t)` cannot run: off the truth's water, or no forecast for the
+/// horizon `[t, t + N dt]` of `next`'s plan ([`MpcSettings::cover_horizon`]), or no truth for
+/// the step `[t, t + dt]`; `next = None` (after the last step): no data at `t` itself.
 fn stop_reason<F: FlowField, P: FlowField>(
     flow: &mut F,
     truth: Option<&mut P>,
     x: Vec2,
     t: f64,
-    reach: f64,
-    dt: f64,
+    next: Option<&MpcSettings>,
 ) -> Option<RunEnd> {
     let place = match &truth {
         Some(p) => p.place(x),
@@ -515,9 +514,13 @@ fn stop_reason<F: FlowField, P: FlowField>(
         }
         Place::Water => {}
     }
-    let covered = flow
-        .cover(t, t + reach)
-        .and_then(|()| truth.map_or(Ok(()), |p| p.cover(t, t + dt)));
+    // Before a step: the plan's horizon in the forecast and the step in the truth; after the
+    // last step: the time `t` itself in both.
+    let (forecast, dt) = match next {
+        Some(s) => (s.cover_horizon(flow, t), s.dt),
+        None => (flow.cover(t, t), 0.0),
+    };
+    let covered = forecast.and_then(|()| truth.map_or(Ok(()), |p| p.cover(t, t + dt)));
     covered.err().map(|e| RunEnd::DataEnded {
         t,
         reason: e.to_string(),

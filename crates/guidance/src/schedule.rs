@@ -198,8 +198,7 @@ impl Schedule {
             return None;
         }
         let model_t = cfg.frames.model_time(tau);
-        let reach = cfg.mpc.intervals() as f64 * cfg.mpc.dt;
-        if let Err(e) = flow.cover(model_t, model_t + reach) {
+        if let Err(e) = cfg.mpc.cover_horizon(flow, model_t) {
             // No current data for the horizon: no plan, no thrust.
             if self.setpoint.is_none_or(|s| s.u != [0.0, 0.0]) {
                 tracing::error!(tau, error = %e, "the current's data end: guidance stops");

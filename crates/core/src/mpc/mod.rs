@@ -46,7 +46,7 @@ pub mod sqp;
 use serde::{Deserialize, Serialize};
 
 use crate::estimate::CorrectionSettings;
-use crate::flow::{FlowField, Vec2};
+use crate::flow::{DataEnd, FlowField, Vec2};
 use crate::validate::{check_min, invalid, variant_from_str, InvalidField};
 
 pub use controller::{Clock, Controller, NoClock};
@@ -187,6 +187,21 @@ impl MpcSettings {
     /// `N = round(T_H / dt)`.
     pub fn intervals(&self) -> usize {
         (self.horizon / self.dt).round() as usize
+    }
+
+    /// The model time a plan made at `t` looks ahead to: `t + N dt`.
+    pub fn horizon_end(&self, t: f64) -> f64 {
+        t + self.intervals() as f64 * self.dt
+    }
+
+    /// Makes `flow`'s data resident over the horizon of a plan made at model time `t`,
+    /// `[t, t + N dt]`, or says why not (a plan there would read NaN).
+    pub fn cover_horizon<F: FlowField + ?Sized>(
+        &self,
+        flow: &mut F,
+        t: f64,
+    ) -> Result<(), DataEnd> {
+        flow.cover(t, self.horizon_end(t))
     }
 
     /// Checks every field; the error names the first bad one.
