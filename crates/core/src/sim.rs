@@ -216,6 +216,52 @@ pub struct StepRecord {
     pub predicted_controls: Option<Vec<Vec2>>,
 }
 
+impl StepRecord {
+    /// Thrust `u` applied at `p` at model time `t` in the true flow `v`, come about as
+    /// `status`, with no solve behind it (0 iterations, 0 ms), no forecast's flow, no
+    /// correction and no predictions.
+    pub fn new(t: f64, p: Vec2, u: Vec2, v: Vec2, status: StepStatus) -> Self {
+        Self {
+            t,
+            x: p[0],
+            y: p[1],
+            ux: u[0],
+            uy: u[1],
+            vx: v[0],
+            vy: v[1],
+            forecast: None,
+            correction: None,
+            iterations: 0,
+            solve_ms: 0.0,
+            status,
+            predicted: None,
+            predicted_controls: None,
+        }
+    }
+
+    /// [`StepRecord::new`] for the thrust of `plan`: its status, SQP iterations and solve
+    /// time, and with `keep_predictions` its predicted states and controls.
+    pub fn planned(t: f64, p: Vec2, u: Vec2, v: Vec2, plan: &Plan, keep_predictions: bool) -> Self {
+        Self {
+            iterations: plan.iterations,
+            solve_ms: plan.solve_time_s * 1e3,
+            predicted: keep_predictions.then(|| plan.x.clone()),
+            predicted_controls: keep_predictions.then(|| plan.u.clone()),
+            ..Self::new(t, p, u, v, StepStatus::from(&plan.status))
+        }
+    }
+
+    /// With the forecast's flow at `(x, y, t)` (when the truth is a flow of its own) and the
+    /// correction planned with (when correction is on).
+    pub fn with_flows(self, forecast: Option<Vec2>, correction: Option<Vec2>) -> Self {
+        Self {
+            forecast,
+            correction,
+            ..self
+        }
+    }
+}
+
 /// Median, 95th percentile and maximum.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Spread {
@@ -430,22 +476,11 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
         qps += u64::from(plan.iterations);
         solve_ms.push(plan.solve_time_s * 1e3);
         iters.push(plan.iterations as f64);
-        records.push(StepRecord {
-            t,
-            x: x[0],
-            y: x[1],
-            ux: u[0],
-            uy: u[1],
-            vx: v[0],
-            vy: v[1],
-            forecast,
-            correction: model.as_ref().map(|m| m.correction.offset(flow, told, t)),
-            iterations: plan.iterations,
-            solve_ms: plan.solve_time_s * 1e3,
-            status: StepStatus::from(&plan.status),
-            predicted: keep_predictions.then(|| plan.x.clone()),
-            predicted_controls: keep_predictions.then(|| plan.u.clone()),
-        });
+        let correction = model.as_ref().map(|m| m.correction.offset(flow, told, t));
+        records.push(
+            StepRecord::planned(t, x, u, v, &plan, keep_predictions)
+                .with_flows(forecast, correction),
+        );
         x = step(plant, x, u, t, s.dt, sc.plant_substeps);
         estimator.advance(flow, u, t, s.dt, sc.plant_substeps);
         predicted = match (sc.feedback, plan.x.get(1)) {

@@ -290,22 +290,7 @@ pub fn score(
             energy: e_next - e_prev,
         });
         e_prev = e_next;
-        records.push(StepRecord {
-            t,
-            x: x[0],
-            y: x[1],
-            ux: u[0],
-            uy: u[1],
-            vx: v[0],
-            vy: v[1],
-            forecast: fv,
-            correction: corr,
-            iterations: 0,
-            solve_ms: 0.0,
-            status: StepStatus::Mavlink,
-            predicted: None,
-            predicted_controls: None,
-        });
+        records.push(StepRecord::new(t, x, u, v, StepStatus::Mavlink).with_flows(fv, corr));
     }
     let final_state = at(&pos, end_ms).ok_or_else(short)?;
     let met = metrics(&samples, final_state, goal_in_force(end_ms), &cfg.mpc);

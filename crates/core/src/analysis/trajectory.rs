@@ -96,22 +96,7 @@ pub fn approach(records: &[StepRecord], goal: [f64; 2], s: &ApproachSettings) ->
 /// tests).
 #[cfg(test)]
 pub(crate) fn record(t: f64, p: [f64; 2], u: [f64; 2], v: [f64; 2]) -> StepRecord {
-    StepRecord {
-        t,
-        x: p[0],
-        y: p[1],
-        ux: u[0],
-        uy: u[1],
-        vx: v[0],
-        vy: v[1],
-        forecast: None,
-        correction: None,
-        iterations: 0,
-        solve_ms: 0.0,
-        status: crate::sim::StepStatus::Converged,
-        predicted: None,
-        predicted_controls: None,
-    }
+    StepRecord::new(t, p, u, v, crate::sim::StepStatus::Converged)
 }
 
 #[cfg(test)]
