@@ -138,14 +138,7 @@ fn axis(name: &str, (start, end): (f64, f64), step: f64) -> Result<Axis, CliErro
 }
 
 fn run_export(a: &ExportArgs) -> Result<(), CliError> {
-    let mut cfg = super::load_config(a.config.as_deref())?;
-    a.flow.apply(&mut cfg)?;
-    cfg.flow.validate()?;
-    cfg.frames.validate()?;
-    let loaded = cfg
-        .flow
-        .load(&cfg.frames, cfg.frames.epoch)
-        .map_err(flowguide_config::ConfigError::from)?;
+    let (cfg, loaded) = a.flow.load(a.config.as_deref())?;
     let epoch = loaded
         .epoch
         .unwrap_or(UtcTime::parse("2000-01-01").expect("static date"));
@@ -259,14 +252,7 @@ fn run_synth(a: &SynthArgs) -> Result<(), CliError> {
 }
 
 fn run_info(a: &InfoArgs) -> Result<(), CliError> {
-    let mut cfg = super::load_config(a.config.as_deref())?;
-    a.flow.apply(&mut cfg)?;
-    cfg.flow.validate()?;
-    cfg.frames.validate()?;
-    let loaded = cfg
-        .flow
-        .load(&cfg.frames, cfg.frames.epoch)
-        .map_err(flowguide_config::ConfigError::from)?;
+    let (cfg, loaded) = a.flow.load(a.config.as_deref())?;
     let Some(g) = loaded.flow.as_gridded() else {
         return Err(CliError::Input(format!(
             "`flow.kind` is `{}`, not a gridded file",

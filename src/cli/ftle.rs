@@ -106,15 +106,8 @@ pub enum ComposeScheme {
 
 /// Runs `flowguide ftle`.
 pub fn run(a: &FtleArgs) -> Result<(), CliError> {
-    let mut cfg = super::load_config(a.config.as_deref())?;
-    a.flow.apply(&mut cfg)?;
-    cfg.flow.validate()?;
-    cfg.frames.validate()?;
-    let flow = cfg
-        .flow
-        .load(&cfg.frames, cfg.frames.epoch)
-        .map_err(flowguide_config::ConfigError::from)?
-        .flow;
+    let (_, loaded) = a.flow.load(a.config.as_deref())?;
+    let flow = loaded.flow;
     let domain = flow.domain();
     let mut grid = Grid::over(domain, a.nx, a.ny);
     if let Some([x0, x1]) = a.x_range {

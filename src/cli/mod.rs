@@ -195,6 +195,21 @@ impl FlowArgs {
         }
         Ok(())
     }
+
+    /// The config at `path` (or the defaults) with these flags applied, its flow and frames
+    /// validated (its other sections are not checked), and its flow loaded about
+    /// `frames.epoch`: for the commands that only read the flow.
+    pub fn load(&self, path: Option<&std::path::Path>) -> Result<(Config, LoadedFlow), CliError> {
+        let mut cfg = load_config(path)?;
+        self.apply(&mut cfg)?;
+        cfg.flow.validate()?;
+        cfg.frames.validate()?;
+        let loaded = cfg
+            .flow
+            .load(&cfg.frames, cfg.frames.epoch)
+            .map_err(ConfigError::from)?;
+        Ok((cfg, loaded))
+    }
 }
 
 /// The validated config's flow, loaded (a gridded file opened); errors name the file. The
