@@ -295,25 +295,16 @@ impl<F: FlowField> Autopilot<F> {
             .flatten()
     }
 
-    /// Handles one frame addressed to the vehicle (or broadcast), received on `link`.
-    #[allow(deprecated)]
+    /// Handles one frame addressed to the vehicle (or broadcast), received on `link`: routed by
+    /// message kind to its handler (the table in the module's header); what no handler takes
+    /// goes to the mission server.
     pub fn on_frame(&mut self, link: usize, f: &Frame, wall_s: f64) -> Vec<Out> {
         let from = (f.sys(), f.comp());
         let mut out = Vec::new();
         match &f.msg {
-            MavMessage::HEARTBEAT(h) => {
-                if h.mavtype == MavType::MAV_TYPE_ONBOARD_CONTROLLER && self.companion.is_none() {
-                    self.companion = Some((from.0, from.1, link));
-                }
-            }
+            MavMessage::HEARTBEAT(h) => self.on_heartbeat(link, from, h),
             MavMessage::SET_MODE(m) if m.target_system == self.sys => {
-                let (r, more) =
-                    self.command(link, |ctx, out| commands::set_mode(ctx, m.custom_mode, out));
-                out.push(Out::to(
-                    link,
-                    command_ack(from, MavCmd::MAV_CMD_DO_SET_MODE, r),
-                ));
-                out.extend(more);
+                self.on_set_mode(link, from, m, &mut out)
             }
             MavMessage::COMMAND_LONG(c) => {
                 out.extend(self.run_command(link, from, &Command::of_long(c)));
@@ -323,80 +314,14 @@ impl<F: FlowField> Autopilot<F> {
             }
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(s) => self.on_local_target(s),
             MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s) => self.on_global_target(s),
-            MavMessage::PARAM_REQUEST_LIST(_) => {
-                for line in telemetry::banner() {
-                    out.push(Out::to(
-                        link,
-                        statustext(MavSeverity::MAV_SEVERITY_INFO, &line),
-                    ));
-                }
-                for i in 0..self.params.len() {
-                    out.push(Out::to(link, self.param_value(i, i as u16)));
-                }
-            }
-            MavMessage::PARAM_REQUEST_READ(r) => {
-                let i = if r.param_index >= 0 {
-                    Some(r.param_index as usize).filter(|&i| i < self.params.len())
-                } else {
-                    self.param_index(&text_of(&r.param_id[..]))
-                };
-                if let Some(i) = i {
-                    out.push(Out::to(link, self.param_value(i, i as u16)));
-                }
-            }
-            MavMessage::PARAM_SET(s) => {
-                let name = text_of(&s.param_id[..]);
-                if let Some(i) = self.param_index(&name) {
-                    let tau = self.v.boat.tau_us;
-                    let r = self.params[i].set(
-                        s.param_value as f64,
-                        &mut self.v.params,
-                        &mut self.streams,
-                        tau,
-                    );
-                    let note = match r {
-                        Ok(note) => {
-                            tracing::info!(param = %name, value = s.param_value, "parameter set");
-                            note
-                        }
-                        Err(why) => Some(why),
-                    };
-                    if let Some(text) = note {
-                        out.push(Out::all(statustext(
-                            MavSeverity::MAV_SEVERITY_WARNING,
-                            &text,
-                        )));
-                    }
-                    out.push(Out::all(self.param_value(i, u16::MAX)));
-                }
-            }
-            MavMessage::REQUEST_DATA_STREAM(r) => {
-                let hz = match r.start_stop {
-                    0 => Some(0.0),
-                    1 => Some((r.req_message_rate as f64).min(params::MAX_STREAM_HZ)),
-                    _ => None,
-                };
-                if let Some(hz) = hz {
-                    let tau = self.v.boat.tau_us;
-                    for g in groups_of_stream(r.req_stream_id as u8) {
-                        self.streams[link].set_group(g, hz, tau);
-                    }
-                }
-            }
+            MavMessage::PARAM_REQUEST_LIST(_) => self.on_param_request_list(link, &mut out),
+            MavMessage::PARAM_REQUEST_READ(r) => self.on_param_request_read(link, r, &mut out),
+            MavMessage::PARAM_SET(s) => self.on_param_set(s, &mut out),
+            MavMessage::REQUEST_DATA_STREAM(r) => self.on_request_data_stream(link, r),
             MavMessage::FILE_TRANSFER_PROTOCOL(p) => {
                 out.extend(ftp::nak(p, from).map(|m| Out::to(link, m)));
             }
-            MavMessage::TIMESYNC(t) if t.tc1 == 0 => {
-                out.push(Out::to(
-                    link,
-                    MavMessage::TIMESYNC(TIMESYNC_DATA {
-                        tc1: (self.v.boat.tau_us * 1000) as i64,
-                        ts1: t.ts1,
-                        target_system: from.0,
-                        target_component: from.1,
-                    }),
-                ));
-            }
+            MavMessage::TIMESYNC(t) if t.tc1 == 0 => self.on_timesync(link, from, t, &mut out),
             MavMessage::AUTOPILOT_VERSION_REQUEST(_) => {
                 out.push(Out::to(link, telemetry::autopilot_version(self.sys)));
             }
@@ -408,28 +333,8 @@ impl<F: FlowField> Autopilot<F> {
                 let item = MissionItem::from_float(it, &self.v.geo());
                 out.push(Out::to(link, self.guided_goto(from, it.current, item)));
             }
-            MavMessage::MISSION_SET_CURRENT(s) => {
-                let n = self.v.mission.items().len();
-                if self.v.auto.set_current(s.seq, n) {
-                    let (_, total, state, auto) = self.v.mission_progress();
-                    out.push(Out::to(
-                        link,
-                        MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
-                            seq: s.seq,
-                            total,
-                            mission_state: state,
-                            mission_mode: auto as u8,
-                            mission_id: self.v.mission.plan_id(),
-                            ..Default::default()
-                        }),
-                    ));
-                }
-            }
-            MavMessage::MISSION_CLEAR_ALL(c)
-                if self.v.mode == Mode::Auto
-                    && self.v.auto.run == crate::auto::Run::Running
-                    && c.mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION =>
-            {
+            MavMessage::MISSION_SET_CURRENT(s) => self.on_mission_set_current(link, s, &mut out),
+            MavMessage::MISSION_CLEAR_ALL(c) if self.flies_mission(c.mission_type) => {
                 out.push(Out::to(
                     link,
                     mission_ack(from, MavMissionResult::MAV_MISSION_ERROR),
@@ -438,6 +343,142 @@ impl<F: FlowField> Autopilot<F> {
             msg => out.extend(self.on_mission(link, from, msg, wall_s)),
         }
         out
+    }
+
+    /// The first onboard controller heard (on `link`) becomes the companion.
+    fn on_heartbeat(&mut self, link: usize, from: (u8, u8), h: &HEARTBEAT_DATA) {
+        if h.mavtype == MavType::MAV_TYPE_ONBOARD_CONTROLLER && self.companion.is_none() {
+            self.companion = Some((from.0, from.1, link));
+        }
+    }
+
+    /// SET_MODE: the mode, acknowledged as DO_SET_MODE, then what the change announces.
+    fn on_set_mode(&mut self, link: usize, from: (u8, u8), m: &SET_MODE_DATA, out: &mut Vec<Out>) {
+        let (r, more) = self.command(link, |ctx, out| commands::set_mode(ctx, m.custom_mode, out));
+        out.push(Out::to(
+            link,
+            command_ack(from, MavCmd::MAV_CMD_DO_SET_MODE, r),
+        ));
+        out.extend(more);
+    }
+
+    /// PARAM_REQUEST_LIST: the banner, then every parameter.
+    fn on_param_request_list(&self, link: usize, out: &mut Vec<Out>) {
+        for line in telemetry::banner() {
+            out.push(Out::to(
+                link,
+                statustext(MavSeverity::MAV_SEVERITY_INFO, &line),
+            ));
+        }
+        for i in 0..self.params.len() {
+            out.push(Out::to(link, self.param_value(i, i as u16)));
+        }
+    }
+
+    /// PARAM_REQUEST_READ: the parameter by index (if non-negative) or name; nothing for an
+    /// unknown one.
+    fn on_param_request_read(&self, link: usize, r: &PARAM_REQUEST_READ_DATA, out: &mut Vec<Out>) {
+        let i = if r.param_index >= 0 {
+            Some(r.param_index as usize).filter(|&i| i < self.params.len())
+        } else {
+            self.param_index(&text_of(&r.param_id[..]))
+        };
+        if let Some(i) = i {
+            out.push(Out::to(link, self.param_value(i, i as u16)));
+        }
+    }
+
+    /// PARAM_SET: the value set (or refused, with a warning), announced on every link with
+    /// index 65535; nothing for an unknown name.
+    fn on_param_set(&mut self, s: &PARAM_SET_DATA, out: &mut Vec<Out>) {
+        let name = text_of(&s.param_id[..]);
+        let Some(i) = self.param_index(&name) else {
+            return;
+        };
+        let tau = self.v.boat.tau_us;
+        let r = self.params[i].set(
+            s.param_value as f64,
+            &mut self.v.params,
+            &mut self.streams,
+            tau,
+        );
+        let note = match r {
+            Ok(note) => {
+                tracing::info!(param = %name, value = s.param_value, "parameter set");
+                note
+            }
+            Err(why) => Some(why),
+        };
+        if let Some(text) = note {
+            out.push(Out::all(statustext(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                &text,
+            )));
+        }
+        out.push(Out::all(self.param_value(i, u16::MAX)));
+    }
+
+    /// REQUEST_DATA_STREAM: the stream's groups on `link` stopped or set to the rate asked
+    /// (at most [`params::MAX_STREAM_HZ`]).
+    fn on_request_data_stream(&mut self, link: usize, r: &REQUEST_DATA_STREAM_DATA) {
+        let hz = match r.start_stop {
+            0 => Some(0.0),
+            1 => Some((r.req_message_rate as f64).min(params::MAX_STREAM_HZ)),
+            _ => None,
+        };
+        if let Some(hz) = hz {
+            let tau = self.v.boat.tau_us;
+            for g in groups_of_stream(r.req_stream_id as u8) {
+                self.streams[link].set_group(g, hz, tau);
+            }
+        }
+    }
+
+    /// A TIMESYNC request (tc1 = 0): answered with tc1 = vehicle time (ns).
+    fn on_timesync(&self, link: usize, from: (u8, u8), t: &TIMESYNC_DATA, out: &mut Vec<Out>) {
+        out.push(Out::to(
+            link,
+            MavMessage::TIMESYNC(TIMESYNC_DATA {
+                tc1: (self.v.boat.tau_us * 1000) as i64,
+                ts1: t.ts1,
+                target_system: from.0,
+                target_component: from.1,
+            }),
+        ));
+    }
+
+    /// MISSION_SET_CURRENT: echoed by MISSION_CURRENT with the seq asked for, if it is an
+    /// item of the mission.
+    fn on_mission_set_current(
+        &mut self,
+        link: usize,
+        s: &MISSION_SET_CURRENT_DATA,
+        out: &mut Vec<Out>,
+    ) {
+        let n = self.v.mission.items().len();
+        if !self.v.auto.set_current(s.seq, n) {
+            return;
+        }
+        let (_, total, state, auto) = self.v.mission_progress();
+        out.push(Out::to(
+            link,
+            MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+                seq: s.seq,
+                total,
+                mission_state: state,
+                mission_mode: auto as u8,
+                mission_id: self.v.mission.plan_id(),
+                ..Default::default()
+            }),
+        ));
+    }
+
+    /// Whether AUTO is flying the mission of `mission_type` (a MISSION_CLEAR_ALL of it is
+    /// then an error).
+    fn flies_mission(&self, mission_type: MavMissionType) -> bool {
+        self.v.mode == Mode::Auto
+            && self.v.auto.run == crate::auto::Run::Running
+            && mission_type == MavMissionType::MAV_MISSION_TYPE_MISSION
     }
 
     fn on_mission(
