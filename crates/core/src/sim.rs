@@ -216,6 +216,52 @@ pub struct StepRecord {
     pub predicted_controls: Option<Vec<Vec2>>,
 }
 
+impl StepRecord {
+    /// Thrust `u` applied at `p` at model time `t` in the true flow `v`, come about as
+    /// `status`, with no solve behind it (0 iterations, 0 ms), no forecast's flow, no
+    /// correction and no predictions.
+    pub fn new(t: f64, p: Vec2, u: Vec2, v: Vec2, status: StepStatus) -> Self {
+        Self {
+            t,
+            x: p[0],
+            y: p[1],
+            ux: u[0],
+            uy: u[1],
+            vx: v[0],
+            vy: v[1],
+            forecast: None,
+            correction: None,
+            iterations: 0,
+            solve_ms: 0.0,
+            status,
+            predicted: None,
+            predicted_controls: None,
+        }
+    }
+
+    /// [`StepRecord::new`] for the thrust of `plan`: its status, SQP iterations and solve
+    /// time, and with `keep_predictions` its predicted states and controls.
+    pub fn planned(t: f64, p: Vec2, u: Vec2, v: Vec2, plan: &Plan, keep_predictions: bool) -> Self {
+        Self {
+            iterations: plan.iterations,
+            solve_ms: plan.solve_time_s * 1e3,
+            predicted: keep_predictions.then(|| plan.x.clone()),
+            predicted_controls: keep_predictions.then(|| plan.u.clone()),
+            ..Self::new(t, p, u, v, StepStatus::from(&plan.status))
+        }
+    }
+
+    /// With the forecast's flow at `(x, y, t)` (when the truth is a flow of its own) and the
+    /// correction planned with (when correction is on).
+    pub fn with_flows(self, forecast: Option<Vec2>, correction: Option<Vec2>) -> Self {
+        Self {
+            forecast,
+            correction,
+            ..self
+        }
+    }
+}
+
 /// Median, 95th percentile and maximum.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Spread {
@@ -380,7 +426,6 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     let mut estimator = Estimator::new(&s.correction);
     let mut sensor = Sensor::new(&sc.sensing);
     let mut end = RunEnd::Completed;
-    let reach = s.intervals() as f64 * s.dt;
     let mut ctl = Controller::new(s, sc.goal);
     let mut x = sc.start;
     // The controller's own prediction, with `feedback = "prediction"`.
@@ -393,7 +438,7 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     let (mut shortcuts, mut qps) = (0u64, 0u64);
     for m in 0..m_total {
         let t = sc.t0 + m as f64 * s.dt;
-        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, reach, s.dt) {
+        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, Some(s)) {
             end = stop;
             break;
         }
@@ -431,22 +476,11 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
         qps += u64::from(plan.iterations);
         solve_ms.push(plan.solve_time_s * 1e3);
         iters.push(plan.iterations as f64);
-        records.push(StepRecord {
-            t,
-            x: x[0],
-            y: x[1],
-            ux: u[0],
-            uy: u[1],
-            vx: v[0],
-            vy: v[1],
-            forecast,
-            correction: model.as_ref().map(|m| m.correction.offset(flow, told, t)),
-            iterations: plan.iterations,
-            solve_ms: plan.solve_time_s * 1e3,
-            status: StepStatus::from(&plan.status),
-            predicted: keep_predictions.then(|| plan.x.clone()),
-            predicted_controls: keep_predictions.then(|| plan.u.clone()),
-        });
+        let correction = model.as_ref().map(|m| m.correction.offset(flow, told, t));
+        records.push(
+            StepRecord::planned(t, x, u, v, &plan, keep_predictions)
+                .with_flows(forecast, correction),
+        );
         x = step(plant, x, u, t, s.dt, sc.plant_substeps);
         estimator.advance(flow, u, t, s.dt, sc.plant_substeps);
         predicted = match (sc.feedback, plan.x.get(1)) {
@@ -457,7 +491,7 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     }
     if end.is_completed() {
         let t = sc.t0 + m_total as f64 * s.dt;
-        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, 0.0, 0.0) {
+        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, None) {
             end = stop;
         }
     }
@@ -484,15 +518,15 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     }
 }
 
-/// Why the step at `(x, t)` cannot run: off the truth's water, or no forecast for
-/// `[t, t + reach]`, or no truth for the step `[t, t + dt]`.
+/// Why the step at `(x, t)` cannot run: off the truth's water, or no forecast for the
+/// horizon `[t, t + N dt]` of `next`'s plan ([`MpcSettings::cover_horizon`]), or no truth for
+/// the step `[t, t + dt]`; `next = None` (after the last step): no data at `t` itself.
 fn stop_reason<F: FlowField, P: FlowField>(
     flow: &mut F,
     truth: Option<&mut P>,
     x: Vec2,
     t: f64,
-    reach: f64,
-    dt: f64,
+    next: Option<&MpcSettings>,
 ) -> Option<RunEnd> {
     let place = match &truth {
         Some(p) => p.place(x),
@@ -515,9 +549,13 @@ fn stop_reason<F: FlowField, P: FlowField>(
         }
         Place::Water => {}
     }
-    let covered = flow
-        .cover(t, t + reach)
-        .and_then(|()| truth.map_or(Ok(()), |p| p.cover(t, t + dt)));
+    // Before a step: the plan's horizon in the forecast and the step in the truth; after the
+    // last step: the time `t` itself in both.
+    let (forecast, dt) = match next {
+        Some(s) => (s.cover_horizon(flow, t), s.dt),
+        None => (flow.cover(t, t), 0.0),
+    };
+    let covered = forecast.and_then(|()| truth.map_or(Ok(()), |p| p.cover(t, t + dt)));
     covered.err().map(|e| RunEnd::DataEnded {
         t,
         reason: e.to_string(),
