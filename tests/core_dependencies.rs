@@ -2,8 +2,10 @@
 //! as `cargo metadata` resolves them) holds none of the edge's crates, and its direct
 //! dependencies are the allowed few.
 
-use std::collections::{BTreeSet, HashMap};
-use std::process::Command;
+use std::collections::BTreeSet;
+
+#[path = "common/metadata.rs"]
+mod metadata;
 
 /// What `flowguide-core` may depend on directly.
 const ALLOWED_DIRECT: &[&str] = &[
@@ -37,61 +39,10 @@ const FORBIDDEN: &[&str] = &[
     "flowguide-config",
 ];
 
-fn metadata() -> serde_json::Value {
-    let out = Command::new(env!("CARGO"))
-        .args(["metadata", "--format-version", "1", "--locked"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("cargo metadata runs");
-    assert!(
-        out.status.success(),
-        "cargo metadata failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
-}
-
-/// The package name of every id, and the normal (non-dev, non-build) dependencies of each node.
-fn graph(meta: &serde_json::Value) -> (HashMap<String, String>, HashMap<String, Vec<String>>) {
-    let names = meta["packages"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| {
-            (
-                p["id"].as_str().unwrap().to_string(),
-                p["name"].as_str().unwrap().to_string(),
-            )
-        })
-        .collect();
-    let deps = meta["resolve"]["nodes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|n| {
-            let normal = n["deps"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .filter(|d| {
-                    d["dep_kinds"]
-                        .as_array()
-                        .unwrap()
-                        .iter()
-                        .any(|k| k["kind"].is_null())
-                })
-                .map(|d| d["pkg"].as_str().unwrap().to_string())
-                .collect();
-            (n["id"].as_str().unwrap().to_string(), normal)
-        })
-        .collect();
-    (names, deps)
-}
-
 #[test]
 fn the_core_depends_on_the_allowed_crates_only() {
-    let meta = metadata();
-    let (names, deps) = graph(&meta);
+    let meta = metadata::metadata(false);
+    let (names, deps) = metadata::normal_graph(&meta);
     let core = names
         .iter()
         .find(|(_, n)| n.as_str() == "flowguide-core")

@@ -6,7 +6,8 @@
 //! does a row listing one the crate does not have (the table went stale).
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::process::Command;
+#[path = "common/metadata.rs"]
+mod metadata;
 
 /// The document whose table is the allow-list.
 const DOC: &str = "docs/architecture.md";
@@ -23,57 +24,17 @@ const HEADER: [&str; 5] = [
 /// Crate name -> the names of its direct dependencies.
 type Deps = BTreeMap<String, BTreeSet<String>>;
 
-fn metadata() -> serde_json::Value {
-    let out = Command::new(env!("CARGO"))
-        .args(["metadata", "--format-version", "1", "--locked", "--offline"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("cargo metadata runs");
-    assert!(
-        out.status.success(),
-        "cargo metadata failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
-}
-
 /// Every package's direct normal dependencies (not dev, not build), by package name.
 fn graph(meta: &serde_json::Value) -> Deps {
-    let names: BTreeMap<&str, &str> = meta["packages"]
-        .as_array()
-        .expect("cargo metadata lists packages")
-        .iter()
-        .map(|p| (p["id"].as_str().unwrap(), p["name"].as_str().unwrap()))
-        .collect();
-    meta["resolve"]["nodes"]
-        .as_array()
-        .expect("cargo metadata resolves the graph")
-        .iter()
-        .map(|n| {
-            let normal = n["deps"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .filter(|d| {
-                    d["dep_kinds"]
-                        .as_array()
-                        .unwrap()
-                        .iter()
-                        .any(|k| k["kind"].is_null())
-                })
-                .map(|d| names[d["pkg"].as_str().unwrap()].to_string())
-                .collect();
-            let name = names[n["id"].as_str().unwrap()].to_string();
-            (name, normal)
-        })
-        .fold(
-            Deps::new(),
-            |mut g, (name, normal): (String, BTreeSet<String>)| {
-                // Two versions of one crate: one node by name, the union of their dependencies.
-                g.entry(name).or_default().extend(normal);
-                g
-            },
-        )
+    let (names, deps) = metadata::normal_graph(meta);
+    let mut g = Deps::new();
+    for (id, normal) in deps {
+        // Two versions of one crate: one node by name, the union of their dependencies.
+        g.entry(names[&id].clone())
+            .or_default()
+            .extend(normal.iter().map(|d| names[d].clone()));
+    }
+    g
 }
 
 /// Every workspace member's direct normal dependencies, by package name.
@@ -240,7 +201,7 @@ fn every_crate_depends_on_what_the_architecture_table_allows() {
     let doc_path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(DOC);
     let doc = std::fs::read_to_string(&doc_path).expect("the architecture document reads");
     let allowed = allowed(&doc);
-    let actual = actual(&metadata());
+    let actual = actual(&metadata::metadata(true));
     // The check sees the workspace: its crates and their edge dependencies are there.
     assert!(actual.len() >= 10, "{actual:?}");
     assert!(actual["flowguide-mavlink"].contains("tokio"), "{actual:?}");
@@ -268,7 +229,7 @@ const IO_CRATES: &[&str] = &[
 
 #[test]
 fn the_config_and_the_settings_compile_no_runtime_and_no_mavlink() {
-    let g = graph(&metadata());
+    let g = graph(&metadata::metadata(true));
     // The check sees the trees: the guidance's holds tokio and MAVLink.
     let guidance = tree(&g, "flowguide-guidance");
     assert!(

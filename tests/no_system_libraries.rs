@@ -3,7 +3,8 @@
 //! system library, so nothing asks for libnetcdf, HDF5, fontconfig, freetype, expat or a C
 //! toolchain. The few `links` keys allowed name no system library: they are listed with why.
 
-use std::process::Command;
+#[path = "common/metadata.rs"]
+mod metadata;
 
 /// `links` keys that are not a system library, with the reason each is allowed.
 const ALLOWED_LINKS: &[(&str, &str)] = &[
@@ -15,20 +16,6 @@ const ALLOWED_LINKS: &[(&str, &str)] = &[
 
 /// Import-library crates of the Windows targets ship their `.lib` / `.a` inside the crate.
 const ALLOWED_LINKS_PREFIX: &[&str] = &["windows_"];
-
-fn metadata() -> serde_json::Value {
-    let out = Command::new(env!("CARGO"))
-        .args(["metadata", "--format-version", "1", "--locked"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("cargo metadata runs");
-    assert!(
-        out.status.success(),
-        "cargo metadata failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
-}
 
 /// Every package of `meta` that declares `links` to something not allowed: (name, links).
 fn system_links(meta: &serde_json::Value) -> Vec<(String, String)> {
@@ -54,7 +41,7 @@ fn system_links(meta: &serde_json::Value) -> Vec<(String, String)> {
 
 #[test]
 fn no_dependency_links_a_system_library() {
-    let meta = metadata();
+    let meta = metadata::metadata(false);
     let packages = meta["packages"].as_array().unwrap();
     // The check sees the whole tree: the NetCDF reader and the plotting crate are in it.
     for name in ["netcdf-reader", "netcdf3", "plotters", "ab_glyph"] {

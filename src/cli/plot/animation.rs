@@ -6,7 +6,7 @@
 use clap::Args;
 
 use super::runs::{bad, config_for, model, runs};
-use super::Common;
+use super::{Common, RunPoint};
 use crate::cli::analyze::{run_series, LcsArgs};
 use crate::cli::CliError;
 use flowguide_core::flow::FlowField;
@@ -18,10 +18,8 @@ use flowguide_plot::panels::{energy, max_energy};
 pub struct AnimationArgs {
     #[command(flatten)]
     pub common: Common,
-    #[arg(long, default_value_t = 4.0)]
-    pub horizon: f64,
-    #[arg(long = "r-over-q", default_value_t = 2.0)]
-    pub r_over_q: f64,
+    #[command(flatten)]
+    pub run: RunPoint,
     /// Control steps between frames.
     #[arg(long, default_value_t = 10)]
     pub every: usize,
@@ -38,7 +36,7 @@ pub fn figure(a: &AnimationArgs) -> Result<Vec<u8>, CliError> {
         return Err(bad("invalid `--every`: must be >= 1"));
     }
     let base = a.common.base()?;
-    let cfg = config_for(&base, a.horizon, a.r_over_q, None)?;
+    let cfg = config_for(&base, a.run.horizon, a.run.r_over_q, None)?;
     let run = runs(std::slice::from_ref(&cfg), true).remove(0);
     let series = run_series(&cfg, &run.records, &a.ftle)?;
     let steps: Vec<usize> = (0..run.records.len()).step_by(a.every).collect();

@@ -5,7 +5,7 @@
 use clap::Args;
 
 use super::runs::{bad, config_for, model, runs};
-use super::Common;
+use super::{Common, RunPoint};
 use crate::cli::CliError;
 use flowguide_config::Config;
 use flowguide_core::analysis::orbit::{orbit, OrbitSettings};
@@ -17,10 +17,8 @@ use flowguide_plot::figures::{frequency_png, OrbitPanel};
 pub struct FrequencyArgs {
     #[command(flatten)]
     pub common: Common,
-    #[arg(long, default_value_t = 4.0)]
-    pub horizon: f64,
-    #[arg(long = "r-over-q", default_value_t = 2.0)]
-    pub r_over_q: f64,
+    #[command(flatten)]
+    pub run: RunPoint,
     /// Gyre periods 2 pi / omega of the panels (model time).
     #[arg(long, value_delimiter = ',', default_values_t = [4.0, 6.0, 8.0, 10.0, 12.0, 14.0])]
     pub periods: Vec<f64>,
@@ -38,8 +36,8 @@ pub fn figure(a: &FrequencyArgs) -> Result<Vec<u8>, CliError> {
         .map(|&p| {
             config_for(
                 &base,
-                a.horizon,
-                a.r_over_q,
+                a.run.horizon,
+                a.run.r_over_q,
                 Some(2.0 * std::f64::consts::PI / p),
             )
         })

@@ -79,6 +79,15 @@ pub struct Common {
     pub out: PathBuf,
 }
 
+/// The one run a single-run figure draws: its horizon and R/Q.
+#[derive(Debug, Clone, Args)]
+pub struct RunPoint {
+    #[arg(long, default_value_t = 4.0)]
+    pub horizon: f64,
+    #[arg(long = "r-over-q", default_value_t = 2.0)]
+    pub r_over_q: f64,
+}
+
 impl Common {
     /// The base config of the figure's runs.
     fn base(&self) -> Result<Config, CliError> {

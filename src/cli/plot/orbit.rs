@@ -6,7 +6,7 @@
 use clap::Args;
 
 use super::runs::{config_for, drawable, model, runs};
-use super::Common;
+use super::{Common, RunPoint};
 use crate::cli::CliError;
 use flowguide_core::analysis::orbit::{amplitude_spectrum, orbit, OrbitSettings};
 use flowguide_core::flow::FlowField;
@@ -18,16 +18,14 @@ use flowguide_plot::panels::{energy, Line, LineChart};
 pub struct OrbitArgs {
     #[command(flatten)]
     pub common: Common,
-    #[arg(long, default_value_t = 4.0)]
-    pub horizon: f64,
-    #[arg(long = "r-over-q", default_value_t = 2.0)]
-    pub r_over_q: f64,
+    #[command(flatten)]
+    pub run: RunPoint,
 }
 
 /// The figure's PNG bytes.
 pub fn figure(a: &OrbitArgs) -> Result<Vec<u8>, CliError> {
     let base = a.common.base()?;
-    let cfg = config_for(&base, a.horizon, a.r_over_q, None)?;
+    let cfg = config_for(&base, a.run.horizon, a.run.r_over_q, None)?;
     let run = runs(std::slice::from_ref(&cfg), false).remove(0);
     let s = OrbitSettings::default();
     let o = orbit(
