@@ -47,11 +47,11 @@ impl BiasFilter {
         self.track.advance(&model, u, t, h, n);
     }
 
-    /// Learns from the fix `z` at `t`; its one-fix-ahead residual, if it closed a segment.
-    pub fn fix(&mut self, z: Vec2, t: f64) -> Option<Vec2> {
-        let seg = self.track.fix(z, t)?;
-        self.learn(seg.residual, seg.duration);
-        Some(seg.residual)
+    /// Learns from the fix `z` at `t` (when it closes a segment).
+    pub fn fix(&mut self, z: Vec2, t: f64) {
+        if let Some(seg) = self.track.fix(z, t) {
+            self.learn(seg.residual, seg.duration);
+        }
     }
 
     /// `b <- b + (1 - exp(-h / tau)) r / h`.

@@ -72,9 +72,11 @@ impl FieldFit {
         self.track.advance(&model, u, t, h, n);
     }
 
-    /// Learns from the fix `z` at `t`; its one-fix-ahead residual, if it closed a segment.
-    pub fn fix<F: FlowField + ?Sized>(&mut self, f: &F, z: Vec2, t: f64) -> Option<Vec2> {
-        let seg = self.track.fix(z, t)?;
+    /// Learns from the fix `z` at `t` (when it closes a segment).
+    pub fn fix<F: FlowField + ?Sized>(&mut self, f: &F, z: Vec2, t: f64) {
+        let Some(seg) = self.track.fix(z, t) else {
+            return;
+        };
         let plain = seg.predict(&Corrected::plain(f), None);
         let h = seg.duration;
         let e = [(seg.z1[0] - plain[0]) / h, (seg.z1[1] - plain[1]) / h];
@@ -87,7 +89,6 @@ impl FieldFit {
             }
             self.condition();
         }
-        Some(seg.residual)
     }
 
     /// The posterior mean of the points kept.

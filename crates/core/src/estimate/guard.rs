@@ -73,9 +73,7 @@ impl Guard {
 
     /// Candidate `c`'s model changed in kind: its score starts again from the forecast's.
     pub fn restart(&mut self, c: Candidate) {
-        if let Some(i) = Candidate::ALL.iter().position(|a| *a == c) {
-            self.score[i] = self.score[0];
-        }
+        self.score[c.index()] = self.score[Candidate::Forecast.index()];
     }
 
     /// The residuals of predictions `h` ahead scored at `t`, and each candidate's in-sample
@@ -128,10 +126,7 @@ impl Guard {
                     self.score[i] < keep * forecast
                 }
         };
-        let cur = Candidate::ALL
-            .iter()
-            .position(|c| *c == self.selected)
-            .unwrap_or(0);
+        let cur = self.selected.index();
         let best = (1..5)
             .filter(|&i| admissible(i))
             .min_by(|&a, &b| self.score[a].total_cmp(&self.score[b]));
@@ -152,6 +147,14 @@ impl Guard {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each candidate's index is its place in `Candidate::ALL`, the guard's arrays' order.
+    #[test]
+    fn indices_follow_the_guard_order() {
+        for (i, c) in Candidate::ALL.iter().enumerate() {
+            assert_eq!(c.index(), i, "{c:?}");
+        }
+    }
 
     /// A candidate with evidence of its own is chosen while its gate is open (on a tie of
     /// scores too), left when the evidence falls below the leaving level, and vetoed when it

@@ -120,11 +120,11 @@ impl Kalman {
         self.x = Some(lin.next);
     }
 
-    /// The update at the fix `z`; its one-fix-ahead residual `z - x̂`, if it had a position.
-    pub fn fix(&mut self, z: Vec2) -> Option<Vec2> {
+    /// The update at the fix `z` (the first fix anchors).
+    pub fn fix(&mut self, z: Vec2) {
         let Some(x) = self.x else {
             self.anchor(z);
-            return None;
+            return;
         };
         let innov = [z[0] - x[0], z[1] - x[1]];
         let r = self.r();
@@ -135,7 +135,7 @@ impl Kalman {
         let det = s[0][0] * s[1][1] - s[0][1] * s[1][0];
         if !(det.is_finite() && det > 0.0) {
             self.anchor(z);
-            return Some(innov);
+            return;
         }
         let si = [
             [s[1][1] / det, -s[0][1] / det],
@@ -168,7 +168,6 @@ impl Kalman {
         self.p = p;
         self.x = Some([state[0], state[1]]);
         self.b = [state[2], state[3]];
-        Some(innov)
     }
 }
 

@@ -106,6 +106,11 @@ impl Candidate {
         Candidate::Phase,
         Candidate::Field,
     ];
+
+    /// Its place in [`Candidate::ALL`] (and in the guard's arrays).
+    pub const fn index(self) -> usize {
+        self as usize
+    }
 }
 
 /// The estimate and its counts, as a run reports them.
@@ -407,10 +412,9 @@ impl Estimator {
                 if let Some(p) = self.phase.as_ref().filter(|p| on && p.jumped()) {
                     // The phase fit moved to another basin: its earlier models are another
                     // fit's, and its score starts again from the forecast's.
-                    let i = Candidate::ALL.iter().position(|c| *c == Candidate::Phase);
                     let now = p.correction();
                     for past in &mut self.past {
-                        if let Some(m) = i.and_then(|i| past.models[i].as_mut()) {
+                        if let Some(m) = past.models[Candidate::Phase.index()].as_mut() {
                             *m = now.clone();
                         }
                     }
