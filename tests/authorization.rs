@@ -12,7 +12,7 @@ use common::{frame, loiter_item, mission_count, mission_start};
 use flowguide_config::Config;
 use flowguide_core::mpc::NoClock;
 use flowguide_guidance::authorize::{READS, VEHICLE_REPORTS, WRITES};
-use flowguide_guidance::mission::MissionState;
+use flowguide_guidance::saved::SavedMission;
 use flowguide_guidance::{Guidance, GuidanceConfig, GuidanceStats, Inline};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::text_of;
@@ -50,8 +50,8 @@ fn with_mission() -> G {
 }
 
 /// What a write could change, as seen from outside.
-fn state(g: &G) -> (GuidanceConfig, MissionState) {
-    (g.config().clone(), g.mission().clone())
+fn state(g: &G) -> (GuidanceConfig, SavedMission) {
+    (g.config().clone(), g.mission().saved())
 }
 
 fn accepted(out: &[MavMessage]) -> bool {
@@ -112,7 +112,7 @@ fn writes() -> Vec<Write> {
                 g
             },
             msg: loiter_item(0, 500_000, 500_000),
-            obeyed: |out, g| accepted(out) && g.mission().items.len() == 1,
+            obeyed: |out, g| accepted(out) && g.mission().items().len() == 1,
         },
         Write {
             setup: with_mission,
@@ -121,7 +121,7 @@ fn writes() -> Vec<Write> {
                 target_component: 191,
                 ..Default::default()
             }),
-            obeyed: |out, g| accepted(out) && g.mission().items.is_empty(),
+            obeyed: |out, g| accepted(out) && g.mission().items().is_empty(),
         },
         Write {
             setup: with_mission,

@@ -3,35 +3,19 @@
 
 mod common;
 
-use std::path::Path;
-
-use common::cli::{flowguide, ok, s, synthetic_gulf};
+use common::cli::{simulate_json, synthetic_gulf};
 use flowguide_config::{Config, FlowSpec};
 use flowguide_core::flow::{FlowField, Place};
 
 /// Hourly frames of the synthetic ocean the runs plan in.
 const FRAMES: usize = 30;
 
-fn run_json(cfg: &Path, extra: &[&str], out: &Path) -> serde_json::Value {
-    let mut args = vec![
-        "simulate",
-        "--config",
-        s(cfg),
-        "--no-timing",
-        "--out",
-        s(out),
-    ];
-    args.extend_from_slice(extra);
-    ok(&flowguide(&args));
-    serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
-}
-
 #[test]
 fn a_run_along_a_coast_stays_in_the_water() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = synthetic_gulf(dir.path(), FRAMES);
     // From just off the synthetic north coast (near 90 W, 29.9 N) to a goal along it.
-    let doc = run_json(
+    let doc = simulate_json(
         &cfg,
         &["--start", "-10,57", "--goal", "-30,50", "--duration", "16"],
         &dir.path().join("r.json"),
@@ -58,7 +42,7 @@ fn a_run_past_the_data_stops_with_data_ended() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = synthetic_gulf(dir.path(), FRAMES);
     // 30 hourly frames from the file's start; the config starts 6 h in and plans 4 h ahead.
-    let doc = run_json(&cfg, &["--duration", "40"], &dir.path().join("r.json"));
+    let doc = simulate_json(&cfg, &["--duration", "40"], &dir.path().join("r.json"));
     let end = &doc["end"];
     assert_eq!(end["kind"], "data_ended", "{doc:?}");
     let t = end["t"].as_f64().unwrap();

@@ -69,8 +69,8 @@ fn params_and_mission_survive_a_restart() {
     assert_eq!(g.config().mpc.horizon, 6.0);
     assert_eq!(g.config().mpc.r_over_q, 5.0);
     assert_eq!(g.config().mpc.dt, cfg.mpc.dt);
-    let targets: Vec<_> = g.mission().items.iter().map(|i| i.target).collect();
-    assert_eq!(targets, vec![[0.5, 0.5], [1.5, 0.5]]);
+    let targets: Vec<_> = g.mission().items().iter().map(|i| i.target).collect();
+    assert_eq!(targets, vec![Some([0.5, 0.5]), Some([1.5, 0.5])]);
 }
 
 #[test]
@@ -116,5 +116,40 @@ fn a_failed_save_is_told_to_the_ground_station_and_the_change_stays_in_force() {
     let out = upload(&mut g, &[(500_000, 500_000)]);
     assert!(out.iter().any(|m| matches!(m, MavMessage::STATUSTEXT(s)
         if flowguide_mavlink::out::text_of(&s.text[..]) == "cannot save mission")));
-    assert_eq!(g.mission().items.len(), 1);
+    assert_eq!(g.mission().items().len(), 1);
+}
+
+#[test]
+fn a_mission_file_is_checked_again_and_one_of_an_earlier_release_still_loads() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = Config::default();
+    let restore = || {
+        Store::open(dir.path())
+            .unwrap()
+            .restore(cfg.flow.model().unwrap().clone(), &cfg.guidance_config())
+    };
+    // As earlier releases wrote it: each item with its model-frame target and radius too.
+    let item = |x: i32| {
+        format!(
+            r#"{{"command":16,"frame":1,"params":[0.0,0.0,0.0,0.0],"x":{x},"y":500000,"z":0.0,
+            "autocontinue":1,"target":[0.5,0.5],"nav":{{"kind":"waypoint","radius_m":5.0}}}}"#
+        )
+    };
+    let file = |x: i32| {
+        format!(
+            r#"{{"items":[{}],"current":0,"active":true,"arrived_at":null,"reported":false,"finished":false}}"#,
+            item(x)
+        )
+    };
+    std::fs::write(dir.path().join("mission.json"), file(500_000)).unwrap();
+    let g = restore().unwrap();
+    assert_eq!(g.mission().items()[0].target, Some([0.5, 0.5]));
+    assert!(g.mission().active);
+    // 150 m north of a domain 100 m tall: refused now, an error naming the file.
+    std::fs::write(dir.path().join("mission.json"), file(1_500_000)).unwrap();
+    let e = restore().err().expect("an item off the domain refused");
+    assert!(
+        e.to_string().contains("mission.json") && e.to_string().contains("INVALID_PARAM5_X"),
+        "{e}"
+    );
 }

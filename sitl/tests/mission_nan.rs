@@ -118,9 +118,14 @@ fn the_vehicle_takes_nan_exactly_where_the_definition_gives_it_a_meaning() {
 
 #[test]
 fn the_guidance_takes_nan_where_the_vehicle_does_for_the_commands_it_flies() {
-    use flowguide_guidance::mission::MissionItem as GuidanceItem;
+    use flowguide_guidance::mission::check_item;
+    use flowguide_mission::WireItem;
     let f = ModelFrame::default();
-    let domain = DoubleGyre::default().domain();
+    let flow = DoubleGyre::default();
+    let geo = Geo {
+        frames: &f,
+        domain: flow.domain(),
+    };
     let flies = [
         MavCmd::MAV_CMD_NAV_WAYPOINT,
         MavCmd::MAV_CMD_NAV_LOITER_UNLIM,
@@ -129,8 +134,8 @@ fn the_guidance_takes_nan_where_the_vehicle_does_for_the_commands_it_flies() {
     for (command, params) in DEFINITIONS.iter().filter(|(c, _)| flies.contains(c)) {
         for (i, text) in params.iter().enumerate() {
             let index = i + 1;
-            let got =
-                GuidanceItem::from_wire(&item(*command, index, f32::NAN, &f), &f, &domain, 5.0);
+            let wire = WireItem::of_int(&item(*command, index, f32::NAN, &f));
+            let got = check_item(wire, &geo, &flow);
             if text.contains("NaN") {
                 assert!(got.is_ok(), "{command:?} param{index} NaN: {got:?}");
             } else {

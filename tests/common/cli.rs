@@ -24,6 +24,22 @@ pub fn ok(o: &Output) {
     );
 }
 
+/// `flowguide simulate --config CFG --no-timing --out OUT EXTRA...`, asserted to succeed: the
+/// run document it wrote.
+pub fn simulate_json(cfg: &Path, extra: &[&str], out: &Path) -> serde_json::Value {
+    let mut args = vec![
+        "simulate",
+        "--config",
+        s(cfg),
+        "--no-timing",
+        "--out",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    ok(&flowguide(&args));
+    serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
+}
+
 /// A path as the `&str` an argument list wants.
 pub fn s(p: &Path) -> &str {
     p.to_str().unwrap()

@@ -438,7 +438,7 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     let (mut shortcuts, mut qps) = (0u64, 0u64);
     for m in 0..m_total {
         let t = sc.t0 + m as f64 * s.dt;
-        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, Some(s)) {
+        if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, Some((s, &estimator))) {
             end = stop;
             break;
         }
@@ -519,14 +519,15 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
 }
 
 /// Why the step at `(x, t)` cannot run: off the truth's water, or no forecast for the
-/// horizon `[t, t + N dt]` of `next`'s plan ([`MpcSettings::cover_horizon`]), or no truth for
-/// the step `[t, t + dt]`; `next = None` (after the last step): no data at `t` itself.
+/// horizon `[t, t + N dt]` of `next`'s plan (made resident with what its estimator reads,
+/// [`Estimator::cover`]), or no truth for the step `[t, t + dt]`; `next = None` (after the
+/// last step): no data at `t` itself.
 fn stop_reason<F: FlowField, P: FlowField>(
     flow: &mut F,
     truth: Option<&mut P>,
     x: Vec2,
     t: f64,
-    next: Option<&MpcSettings>,
+    next: Option<(&MpcSettings, &Estimator)>,
 ) -> Option<RunEnd> {
     let place = match &truth {
         Some(p) => p.place(x),
@@ -552,7 +553,7 @@ fn stop_reason<F: FlowField, P: FlowField>(
     // Before a step: the plan's horizon in the forecast and the step in the truth; after the
     // last step: the time `t` itself in both.
     let (forecast, dt) = match next {
-        Some(s) => (s.cover_horizon(flow, t), s.dt),
+        Some((s, e)) => (e.cover(flow, t, s.horizon_end(t)), s.dt),
         None => (flow.cover(t, t), 0.0),
     };
     let covered = forecast.and_then(|()| truth.map_or(Ok(()), |p| p.cover(t, t + dt)));

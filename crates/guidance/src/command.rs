@@ -66,7 +66,7 @@ pub fn on_command<F: FlowField>(
 ) {
     let result = match cmd.command {
         MavCmd::MAV_CMD_MISSION_START => {
-            if mission.items.is_empty() {
+            if mission.items().is_empty() {
                 out.send(statustext(
                     MavSeverity::MAV_SEVERITY_WARNING,
                     "no mission to start",
@@ -74,7 +74,7 @@ pub fn on_command<F: FlowField>(
                 MavResult::MAV_RESULT_DENIED
             } else {
                 let p = cmd.params[0];
-                let first = if p.is_finite() && p >= 0.0 && (p as usize) < mission.items.len() {
+                let first = if p.is_finite() && p >= 0.0 && (p as usize) < mission.items().len() {
                     p as usize
                 } else {
                     0
@@ -82,7 +82,7 @@ pub fn on_command<F: FlowField>(
                 mission.set_current(first);
                 mission.active = true;
                 *reposition = None;
-                out.persist(StateChange::Mission(mission.clone()));
+                out.persist(StateChange::Mission(mission.saved()));
                 out.send(statustext(
                     MavSeverity::MAV_SEVERITY_INFO,
                     &format!("mission started at item {first}"),
@@ -108,7 +108,7 @@ pub fn on_command<F: FlowField>(
                 *reposition = Some(g);
                 if mission.active {
                     mission.active = false;
-                    out.persist(StateChange::Mission(mission.clone()));
+                    out.persist(StateChange::Mission(mission.saved()));
                 }
                 out.send(statustext(
                     MavSeverity::MAV_SEVERITY_INFO,

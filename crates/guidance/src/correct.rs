@@ -24,7 +24,7 @@
 use flowguide_core::estimate::{
     Correction as ModelCorrection, CorrectionReport, CorrectionSettings, Estimator, Observation,
 };
-use flowguide_core::flow::{FlowField, Vec2};
+use flowguide_core::flow::{DataEnd, FlowField, Vec2};
 use flowguide_core::mpc::MpcSettings;
 
 /// The report the next fix's span starts from, and how far its pieces reach.
@@ -70,6 +70,17 @@ impl Correction {
     /// The velocity the correction adds at `at` at `t`, if correction is on (model velocity).
     pub fn offset<F: FlowField + ?Sized>(&self, forecast: &F, at: Vec2, t: f64) -> Option<Vec2> {
         self.est.offset(forecast, at, t)
+    }
+
+    /// Makes `forecast`'s data resident over `[t, t_end]` and what the estimators read
+    /// ([`Estimator::cover`]: the fixes they hold, at every shift the phase fit may take).
+    pub fn cover<F: FlowField + ?Sized>(
+        &self,
+        forecast: &mut F,
+        t: f64,
+        t_end: f64,
+    ) -> Result<(), DataEnd> {
+        self.est.cover(forecast, t, t_end)
     }
 
     /// The estimate and its counts, if correction is on.

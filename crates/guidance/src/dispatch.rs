@@ -16,13 +16,14 @@
 //! An obeyed frame goes to its job: the vehicle's HEARTBEAT to [`crate::health`], its
 //! position to the supervision ([`crate::guidance`]), its other reports and its replies to
 //! [`crate::reports`], parameter messages to [`crate::params`], mission messages to
-//! [`crate::upload`], commands to [`crate::command`].
+//! [`crate::mission`], commands to [`crate::command`].
 
 use flowguide_core::flow::FlowField;
 use flowguide_mavlink::codec::Frame;
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::{command_ack, mission_ack};
 use flowguide_mavlink::params as protocol;
+use flowguide_mission::Geo;
 use mavlink::Message;
 
 use crate::authorize::{authorize, Policy, Refusal, Verdict};
@@ -31,7 +32,6 @@ use crate::effect::{Effect, Push};
 use crate::guidance::Guidance;
 use crate::ids::{GUIDANCE_COMP, VEHICLE_COMP};
 use crate::params;
-use crate::upload::ItemCheck;
 
 impl<F: FlowField + Clone> Guidance<F> {
     /// Handles one received frame at wall time `now`: its effects, in order. A solve among
@@ -83,13 +83,12 @@ impl<F: FlowField + Clone> Guidance<F> {
             | MavMessage::MISSION_REQUEST(_)
             | MavMessage::MISSION_CLEAR_ALL(_)
             | MavMessage::MISSION_SET_CURRENT(_)) => {
-                let check = ItemCheck {
+                let geo = Geo {
                     frames: &self.cfg.frames,
-                    flow: &self.flow,
-                    default_radius_m: self.cfg.guidance.waypoint_radius_m,
+                    domain: self.flow.domain(),
                 };
-                self.upload
-                    .on_message(from, msg, now, &check, &mut self.mission, out);
+                self.mission
+                    .on_message(from, msg, now, &geo, &self.flow, out);
             }
             MavMessage::COMMAND_LONG(c) => self.on_command(from, &Command::from_long(c), out),
             MavMessage::COMMAND_INT(c) => self.on_command(from, &Command::from_int(c), out),

@@ -9,7 +9,7 @@
 use flowguide_mavlink::dialect::MavMessage;
 
 use crate::config::GuidanceConfig;
-use crate::mission::MissionState;
+use crate::saved::SavedMission;
 use crate::schedule::SolveJob;
 
 /// One thing for the runner to do.
@@ -29,7 +29,7 @@ pub enum Effect<F> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum StateChange {
     /// The mission (items, current item, progress).
-    Mission(MissionState),
+    Mission(SavedMission),
     /// The parameters: the configuration in force (boxed: it is the largest state by far).
     Params(Box<GuidanceConfig>),
 }

@@ -6,7 +6,7 @@
 //! [`Effect`]s for its runner to perform (messages to send, state to persist, solves to run;
 //! [`crate::effect`]). The jobs are modules of their own: who a frame is for and who may send
 //! it ([`crate::dispatch`], [`crate::authorize`]), the parameters ([`crate::params`]), the
-//! mission protocol ([`crate::upload`]), commands ([`crate::command`]), the MPC step schedule
+//! mission protocol ([`crate::mission`]), commands ([`crate::command`]), the MPC step schedule
 //! ([`crate::schedule`]) and the vehicle's link health ([`crate::health`]). This module holds
 //! the state and the supervision on each position report.
 //!
@@ -24,6 +24,7 @@ use flowguide_core::flow::{FlowField, Vec2};
 use flowguide_core::frames::Ned;
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::statustext;
+use flowguide_mission::Geo;
 
 use crate::boot::Boot;
 use crate::config::GuidanceConfig;
@@ -32,14 +33,14 @@ use crate::effect::{Effect, Push, StateChange};
 use crate::health::Health;
 use crate::ids::{MODE_AUTO, MODE_GUIDED, VEHICLE_SYS};
 use crate::mirror::Mirror;
-use crate::mission::MissionState;
+use crate::mission::{MissionState, RefusedItem};
 use crate::pace::{Anchor, Pace, Tick};
 use crate::phase::{IdleReason, Phase};
 use crate::rates::Rates;
+use crate::saved::SavedMission;
 use crate::schedule::{Schedule, Setpoint, SolveJob, Solved};
 use crate::stats::GuidanceStats;
 use crate::targets::Targets;
-use crate::upload::Upload;
 
 /// The guidance state. The job modules reach its parts through the crate.
 pub struct Guidance<F: FlowField> {
@@ -48,7 +49,6 @@ pub struct Guidance<F: FlowField> {
     pub(crate) mission: MissionState,
     /// The DO_REPOSITION station (model), which supersedes the mission while set.
     pub(crate) reposition: Option<Vec2>,
-    pub(crate) upload: Upload,
     pub(crate) schedule: Schedule,
     pub(crate) health: Health,
     phase: Phase,
@@ -80,7 +80,6 @@ impl<F: FlowField + Clone> Guidance<F> {
             cfg: cfg.clone(),
             mission: MissionState::default(),
             reposition: None,
-            upload: Upload::default(),
             schedule: Schedule::new(cfg),
             health: Health::default(),
             phase: Phase::Idle(IdleReason::WaitingForVehicle),
@@ -96,10 +95,15 @@ impl<F: FlowField + Clone> Guidance<F> {
         }
     }
 
-    /// This guidance carrying on with `mission` (one persisted by an earlier run).
-    pub fn with_mission(mut self, mission: MissionState) -> Self {
-        self.mission = mission;
-        self
+    /// This guidance carrying on with `saved` (a mission persisted by an earlier run), its
+    /// items checked again against the frames and the flow in force.
+    pub fn with_mission(mut self, saved: SavedMission) -> Result<Self, RefusedItem> {
+        let geo = Geo {
+            frames: &self.cfg.frames,
+            domain: self.flow.domain(),
+        };
+        self.mission = MissionState::restore(saved, &geo, &self.flow)?;
+        Ok(self)
     }
 
     /// This guidance for the vehicle with system id `sys` (default [`VEHICLE_SYS`]): it
@@ -169,11 +173,8 @@ impl<F: FlowField + Clone> Guidance<F> {
         if let Some(m) = self.health.on_timer(now, &mut self.stats) {
             out.send(m);
         }
-        self.upload
-            .on_timer(now)
-            .into_iter()
-            .for_each(|m| out.send(m));
         let mut msgs = Vec::new();
+        self.mission.on_timer(now, &mut msgs);
         self.mirror.on_timer(now, &mut msgs);
         self.rates.on_timer(now, &mut msgs);
         msgs.into_iter().for_each(|m| out.send(m));
@@ -221,7 +222,7 @@ impl<F: FlowField + Clone> Guidance<F> {
                 let Ok(goal) = self.goal() else { return };
                 let fr = &self.cfg.frames;
                 let (t0, t1) = (fr.model_time(anchor.tau), fr.model_time(tau));
-                if self.flow.cover(t0, t1).is_err() {
+                if self.correction.cover(&mut self.flow, t0, t1).is_err() {
                     return;
                 }
                 let held = self.schedule.setpoint().map_or([0.0, 0.0], |s| s.u);
@@ -231,9 +232,15 @@ impl<F: FlowField + Clone> Guidance<F> {
                 if !x.iter().all(|v| v.is_finite()) {
                     return;
                 }
-                let job =
-                    self.schedule
-                        .due(&self.cfg, &mut self.flow, x, goal, ms(tau), &mut self.stats);
+                let job = self.schedule.due(
+                    &self.cfg,
+                    &mut self.flow,
+                    &self.correction,
+                    x,
+                    goal,
+                    ms(tau),
+                    &mut self.stats,
+                );
                 self.pace.planned_from(Anchor { pos: x, tau });
                 // The thrust changes within the span of the correction's fix: the thrust
                 // held so far is one piece of the span, the new one the next.
@@ -358,13 +365,14 @@ impl<F: FlowField + Clone> Guidance<F> {
             msgs.into_iter().for_each(|m| out.send(m));
         }
 
-        let pr = self.mission.progress(pos, tau, &self.cfg.frames);
+        let radius = self.cfg.guidance.waypoint_radius_m;
+        let pr = self.mission.progress(pos, tau, &self.cfg.frames, radius);
         pr.messages().into_iter().for_each(|m| out.send(m));
         if pr.changed() {
-            out.persist(StateChange::Mission(self.mission.clone()));
+            out.persist(StateChange::Mission(self.mission.saved()));
             out.send(self.mission.current_message());
             self.last_current_report_s = tau;
-        } else if !self.mission.items.is_empty() && tau - self.last_current_report_s >= 1.0 {
+        } else if !self.mission.items().is_empty() && tau - self.last_current_report_s >= 1.0 {
             out.send(self.mission.current_message());
             self.last_current_report_s = tau;
         }
@@ -398,6 +406,7 @@ impl<F: FlowField + Clone> Guidance<F> {
         let job = self.schedule.due(
             &self.cfg,
             &mut self.flow,
+            &self.correction,
             pos,
             goal,
             time_boot_ms,

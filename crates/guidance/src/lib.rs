@@ -18,9 +18,8 @@
 //! | [`rates`] | the telemetry rates it asks for on its own link |
 //! | [`boot`] | which boot of the vehicle it hears (reboots by the boot instant) |
 //! | [`params`] | the parameter table over the MPC settings, the frames and the guidance's settings |
-//! | [`upload`] | its own mission protocol (component 191): upload with resends and timeout, download, clear, set current |
 //! | [`command`] | the commands it owns: MISSION_START, DO_REPOSITION |
-//! | [`mission`] | its own mission's items, their frames and their progress |
+//! | [`mission`] | its own mission (component 191): `flowguide-mission`'s items and protocol server, the commands it flies, their progress, set current |
 //! | [`schedule`] | the MPC step schedule: due steps, deadlines, solve jobs, the setpoint |
 //! | [`correct`] | the on-line correction of the forecast from each position report |
 //! | [`pace`] | its own schedule when position reports come slowly: the vehicle's clock between reports, predicted states |
@@ -28,6 +27,7 @@
 //! | [`phase`] | idle (and why) or streaming |
 //! | [`stats`] | the counters a run reports |
 //! | [`effect`] | what the machine asks of its runner |
+//! | [`saved`] | its own mission as persisted: the items' wire fields and the progress |
 //! | [`store`] | parameters, mission and signing state persisted in a state directory |
 //! | [`run`](mod@run) | the async runner over one UDP link to the vehicle |
 //! | [`inline`] | the synchronous runner (tests, simple loops) |
@@ -51,11 +51,11 @@ pub mod phase;
 pub mod rates;
 pub mod reports;
 pub mod run;
+pub mod saved;
 pub mod schedule;
 pub mod stats;
 pub mod store;
 pub mod targets;
-pub mod upload;
 
 pub use config::{GuidanceConfig, GuidanceSettings, SigningSettings};
 pub use effect::{Effect, StateChange};

@@ -555,6 +555,7 @@ mod tests {
             geo: *geo,
             current: 1,
             home,
+            accept: None,
         };
         let mut texts = Vec::new();
         while !to_vehicle.is_empty() {

@@ -1,166 +1,92 @@
-//! Mission items, their execution, and how it is reported (MISSION_CURRENT, and
+//! The guidance's own mission (component 191): its items, held by `flowguide-mission`'s
+//! mission protocol server, their progress, and how it is reported (MISSION_CURRENT, and
 //! MISSION_ITEM_REACHED with a STATUSTEXT per item reached).
 //!
-//! Items (mission_type 0): `NAV_WAYPOINT` (go to the point; reached within param2 metres, or
-//! the default radius if param2 is 0), `NAV_LOITER_TIME` (keep station at the point for param1
-//! seconds of vehicle time, counted from arrival, then go on), `NAV_LOITER_UNLIM` (keep station
-//! there until told otherwise). After the last item the vehicle keeps station at its point.
+//! **Protocol** (mission_type 0): [`flowguide_mission::server`] as the vehicle speaks it, with
+//! [`options`]: no home at item 0 (item 0 is the first to fly), MISSION_REQUEST_INT, a request
+//! sent again after 1 s (wall) without an item and the upload given up after 8 s of silence
+//! (MISSION_ACK OPERATION_CANCELLED), as ArduPilot does. An upload replaces the items only when
+//! it is whole; then the progress starts over (not started, at item 0). MISSION_SET_CURRENT moves
+//! the current item (answered with MISSION_CURRENT either way).
 //!
-//! Frames: `MAV_FRAME_GLOBAL_INT`, `GLOBAL_RELATIVE_ALT_INT` (and their float-frame numbers
-//! `GLOBAL`, `GLOBAL_RELATIVE_ALT`, read the same way; lat/lon in degrees x 1e7) and
-//! `MAV_FRAME_LOCAL_NED` (x north, y east, metres x 1e4). An item is stored as received, so a
-//! download returns what was uploaded, and converted to the model frame once.
+//! **Items**: checked by [`flowguide_mission::item`] (commands, parameters with NaN where
+//! MAVLink gives it a meaning, frames, coordinates: x, y = degrees x 1e7 in global frames,
+//! metres x 1e4 north / east in LOCAL_NED; a point outside the flow domain is
+//! `INVALID_PARAM5_X` north / south, `INVALID_PARAM6_Y` east / west), then by [`accept`]: only
+//! the commands the guidance flies, `NAV_WAYPOINT` (reached within param2 m, 0: the guidance's
+//! `waypoint_radius_m`, then param1 s of station-keeping), `NAV_LOITER_TIME` (param1 s of
+//! station-keeping from arrival) and `NAV_LOITER_UNLIM` (station-keeping for good), the others
+//! `MAV_MISSION_UNSUPPORTED`; a point on land (or in a hole of a gridded current) is
+//! `INVALID_PARAM5_X`. Vehicle seconds throughout. After the last item the vehicle keeps station
+//! at its point.
 //!
-//! MAVLink's x is latitude / north, i.e. the model's y: a point north or south of the flow
-//! domain is `MAV_MISSION_INVALID_PARAM5_X`, east or west of it `MAV_MISSION_INVALID_PARAM6_Y`.
+//! Every change is persisted ([`StateChange::Mission`], a [`SavedMission`]: the items' wire
+//! fields and the progress); a restored mission is checked again ([`MissionState::restore`]).
 
+use flowguide_core::flow::{FlowField, Place, Vec2};
+use flowguide_core::frames::ModelFrame;
 use flowguide_mavlink::dialect::{
-    MavCmd, MavFrame, MavMessage, MavMissionResult, MavMissionType, MavSeverity,
-    MissionState as WireMissionState, MISSION_CURRENT_DATA, MISSION_ITEM_INT_DATA,
-    MISSION_ITEM_REACHED_DATA,
+    MavMessage, MavMissionResult, MavSeverity, MissionState as WireMissionState,
+    MISSION_CURRENT_DATA, MISSION_ITEM_REACHED_DATA,
 };
-use flowguide_mavlink::numbers;
 use flowguide_mavlink::out::statustext;
-use serde::{Deserialize, Serialize};
+use flowguide_mission::server::result_name;
+use flowguide_mission::{
+    Change, Cmd, Ctx, Geo, Home, MissionItem, Options, Request, Server, WireItem,
+};
 
-use flowguide_core::flow::{Domain, Vec2};
-use flowguide_core::frames::{ModelFrame, Ned};
+use crate::effect::{Effect, Push, StateChange};
+use crate::saved::SavedMission;
 
-/// What an item asks for.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Nav {
-    Waypoint { radius_m: f64 },
-    LoiterTime { hold_s: f64, radius_m: f64 },
-    LoiterUnlim { radius_m: f64 },
-}
-
-/// One mission item: the wire fields as received, and the model-frame target.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct MissionItem {
-    pub command: u16,
-    pub frame: u8,
-    pub params: [f32; 4],
-    pub x: i32,
-    pub y: i32,
-    pub z: f32,
-    pub autocontinue: u8,
-    /// The point in the model frame.
-    pub target: Vec2,
-    pub nav: Nav,
-}
-
-impl MissionItem {
-    /// Checks a received item; the error is the MISSION_ACK result to answer with.
-    pub fn from_wire(
-        d: &MISSION_ITEM_INT_DATA,
-        frames: &ModelFrame,
-        domain: &Domain,
-        default_radius_m: f64,
-    ) -> Result<Self, MavMissionResult> {
-        use MavMissionResult::*;
-        if matches!(
-            d.command,
-            MavCmd::MAV_CMD_NAV_WAYPOINT
-                | MavCmd::MAV_CMD_NAV_LOITER_TIME
-                | MavCmd::MAV_CMD_NAV_LOITER_UNLIM
-        ) {
-            // NaN only where MAVLink defines it (the shared mission model's rule).
-            flowguide_mission::item::check_params(
-                d.command,
-                &[d.param1, d.param2, d.param3, d.param4],
-            )?;
-        }
-        let target = if numbers::is_global(d.frame) {
-            frames.global_to_model(d.x as f64 * 1e-7, d.y as f64 * 1e-7)
-        } else if d.frame == MavFrame::MAV_FRAME_LOCAL_NED {
-            frames.ned_to_model(Ned {
-                north: d.x as f64 * 1e-4,
-                east: d.y as f64 * 1e-4,
-            })
-        } else {
-            return Err(MAV_MISSION_UNSUPPORTED_FRAME);
-        };
-        let radius = |p: f32, bad: MavMissionResult| -> Result<f64, MavMissionResult> {
-            match p {
-                p if !p.is_finite() || p < 0.0 => Err(bad),
-                0.0 => Ok(default_radius_m),
-                p => Ok(p as f64),
-            }
-        };
-        let nav = match d.command {
-            MavCmd::MAV_CMD_NAV_WAYPOINT => Nav::Waypoint {
-                radius_m: radius(d.param2, MAV_MISSION_INVALID_PARAM2)?,
-            },
-            MavCmd::MAV_CMD_NAV_LOITER_TIME => {
-                if !d.param1.is_finite() || d.param1 < 0.0 {
-                    return Err(MAV_MISSION_INVALID_PARAM1);
-                }
-                Nav::LoiterTime {
-                    hold_s: d.param1 as f64,
-                    radius_m: default_radius_m,
-                }
-            }
-            MavCmd::MAV_CMD_NAV_LOITER_UNLIM => Nav::LoiterUnlim {
-                radius_m: default_radius_m,
-            },
-            _ => return Err(MAV_MISSION_UNSUPPORTED),
-        };
-        if !(target[1] >= domain.y_min && target[1] <= domain.y_max) {
-            return Err(MAV_MISSION_INVALID_PARAM5_X);
-        }
-        if !(target[0] >= domain.x_min && target[0] <= domain.x_max) {
-            return Err(MAV_MISSION_INVALID_PARAM6_Y);
-        }
-        Ok(Self {
-            command: d.command as u16,
-            frame: d.frame as u8,
-            params: [d.param1, d.param2, d.param3, d.param4],
-            x: d.x,
-            y: d.y,
-            z: d.z,
-            autocontinue: d.autocontinue,
-            target,
-            nav,
-        })
-    }
-
-    /// The item as sent back on a download.
-    pub fn to_wire(&self, seq: u16, current: bool, to: (u8, u8)) -> MISSION_ITEM_INT_DATA {
-        MISSION_ITEM_INT_DATA {
-            param1: self.params[0],
-            param2: self.params[1],
-            param3: self.params[2],
-            param4: self.params[3],
-            x: self.x,
-            y: self.y,
-            z: self.z,
-            seq,
-            command: numbers::command(self.command)
-                .expect("a stored item's command was checked at upload"),
-            target_system: to.0,
-            target_component: to.1,
-            frame: numbers::frame(self.frame).expect("a stored item's frame was checked at upload"),
-            current: current as u8,
-            autocontinue: self.autocontinue,
-            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-        }
-    }
-
-    /// Acceptance radius (m).
-    pub fn radius_m(&self) -> f64 {
-        match self.nav {
-            Nav::Waypoint { radius_m }
-            | Nav::LoiterTime { radius_m, .. }
-            | Nav::LoiterUnlim { radius_m } => radius_m,
-        }
+/// How the guidance's mission protocol server behaves: ArduPilot's resends, timeout and store,
+/// MISSION_REQUEST_INT, and no home at item 0 (the guidance has none to report).
+pub fn options() -> Options {
+    Options {
+        home_at_0: false,
+        request: Request::Int,
+        ..Options::ardupilot()
     }
 }
 
-/// Where a mission stands; persisted so a restarted guidance carries on.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+/// The guidance's own check of an item that passed [`flowguide_mission::item`]'s: a command it
+/// flies, at a point on the `flow`'s water.
+pub fn accept<F: FlowField>(item: &MissionItem, flow: &F) -> Result<(), MavMissionResult> {
+    match item.cmd {
+        Cmd::Waypoint { .. } | Cmd::LoiterTime { .. } | Cmd::LoiterUnlim => {}
+        _ => return Err(MavMissionResult::MAV_MISSION_UNSUPPORTED),
+    }
+    match item.target.map(|p| flow.place(p)) {
+        Some(Place::Water) => Ok(()),
+        // Inside the domain but on land (or in a hole of the grid): x (latitude) refused.
+        _ => Err(MavMissionResult::MAV_MISSION_INVALID_PARAM5_X),
+    }
+}
+
+/// The whole check of an item of the guidance's mission: [`MissionItem::from_wire`], then
+/// [`accept`].
+pub fn check_item<F: FlowField>(
+    wire: WireItem,
+    geo: &Geo,
+    flow: &F,
+) -> Result<MissionItem, MavMissionResult> {
+    let item = MissionItem::from_wire(wire, geo)?;
+    accept(&item, flow)?;
+    Ok(item)
+}
+
+/// A persisted item that the check in force refuses.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("mission item {seq} is refused now ({})", result_name(*.code))]
+pub struct RefusedItem {
+    pub seq: usize,
+    pub code: MavMissionResult,
+}
+
+/// Where the guidance's mission stands.
+#[derive(Debug, Clone)]
 pub struct MissionState {
-    pub items: Vec<MissionItem>,
+    /// The items and the upload under way.
+    server: Server,
     /// Index of the item being flown.
     pub current: usize,
     /// Started (MISSION_START) and not superseded by a reposition.
@@ -171,6 +97,12 @@ pub struct MissionState {
     pub reported: bool,
     /// The last item is done (reported once).
     pub finished: bool,
+}
+
+impl Default for MissionState {
+    fn default() -> Self {
+        Self::with_items(Vec::new())
+    }
 }
 
 /// What one progress check found.
@@ -214,6 +146,112 @@ impl Progress {
 }
 
 impl MissionState {
+    /// A mission of checked `items`, not started.
+    pub fn with_items(items: Vec<MissionItem>) -> Self {
+        Self {
+            server: Server::new(options(), items),
+            current: 0,
+            active: false,
+            arrived_at: None,
+            reported: false,
+            finished: false,
+        }
+    }
+
+    /// A persisted mission, its items checked again against `geo` and the `flow`'s water.
+    pub fn restore<F: FlowField>(
+        saved: SavedMission,
+        geo: &Geo,
+        flow: &F,
+    ) -> Result<Self, RefusedItem> {
+        let items = saved
+            .items
+            .into_iter()
+            .enumerate()
+            .map(|(seq, w)| check_item(w, geo, flow).map_err(|code| RefusedItem { seq, code }))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            current: saved.current,
+            active: saved.active,
+            arrived_at: saved.arrived_at,
+            reported: saved.reported,
+            finished: saved.finished,
+            ..Self::with_items(items)
+        })
+    }
+
+    /// What is persisted.
+    pub fn saved(&self) -> SavedMission {
+        SavedMission {
+            items: self.items().iter().map(|i| i.wire.clone()).collect(),
+            current: self.current,
+            active: self.active,
+            arrived_at: self.arrived_at,
+            reported: self.reported,
+            finished: self.finished,
+        }
+    }
+
+    /// The items (item 0 first).
+    pub fn items(&self) -> &[MissionItem] {
+        self.server.items()
+    }
+
+    /// A mission-protocol message from `from` at wall time `now` (any other is ignored); the
+    /// items uploaded are checked against `geo` and the `flow`'s water.
+    // MISSION_SET_CURRENT is deprecated but still sent by older GCSs.
+    #[allow(deprecated)]
+    pub fn on_message<F: FlowField>(
+        &mut self,
+        from: (u8, u8),
+        msg: &MavMessage,
+        now: f64,
+        geo: &Geo,
+        flow: &F,
+        out: &mut Vec<Effect<F>>,
+    ) {
+        if let MavMessage::MISSION_SET_CURRENT(s) = msg {
+            if (s.seq as usize) < self.items().len() {
+                self.set_current(s.seq as usize);
+                out.persist(StateChange::Mission(self.saved()));
+            }
+            out.send(self.current_message());
+            return;
+        }
+        let flies = |item: &MissionItem| accept(item, flow);
+        let ctx = Ctx {
+            geo: *geo,
+            current: self.current as u16,
+            home: Home::default(),
+            accept: Some(&flies),
+        };
+        let mut msgs = Vec::new();
+        let change = self.server.handle(from, msg, now, &ctx, &mut msgs);
+        if let Some(change) = change {
+            // New items (or none): the progress starts over; saved before the ACK goes out.
+            self.set_current(0);
+            self.active = false;
+            tracing::info!(items = self.items().len(), ?change, "mission stored");
+            out.persist(StateChange::Mission(self.saved()));
+        }
+        msgs.into_iter().for_each(|m| out.send(m));
+        match change {
+            Some(Change::Replaced) => out.send(self.current_message()),
+            Some(Change::Cleared) => out.send(statustext(
+                MavSeverity::MAV_SEVERITY_INFO,
+                "mission cleared",
+            )),
+            None => {}
+        }
+    }
+
+    /// The upload's resends and timeout at wall time `now`.
+    pub fn on_timer(&mut self, now: f64, out: &mut Vec<MavMessage>) {
+        if self.server.on_timer(now, out) {
+            tracing::warn!("mission upload given up");
+        }
+    }
+
     /// Makes item `seq` the current one, not yet reached.
     pub fn set_current(&mut self, seq: usize) {
         self.current = seq;
@@ -222,9 +260,9 @@ impl MissionState {
         self.finished = false;
     }
 
-    /// MISSION_CURRENT: the current item, the count and the mission's state.
+    /// MISSION_CURRENT: the current item, the count, the mission's state and the plan id.
     pub fn current_message(&self) -> MavMessage {
-        let state = if self.items.is_empty() {
+        let state = if self.items().is_empty() {
             WireMissionState::MISSION_STATE_NO_MISSION
         } else if self.finished {
             WireMissionState::MISSION_STATE_COMPLETE
@@ -235,8 +273,9 @@ impl MissionState {
         };
         MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
             seq: self.current as u16,
-            total: self.items.len() as u16,
+            total: self.items().len() as u16,
             mission_state: state,
+            mission_id: self.server.plan_id(),
             ..Default::default()
         })
     }
@@ -244,37 +283,49 @@ impl MissionState {
     /// The point to steer to, if a mission is active.
     pub fn goal(&self) -> Option<Vec2> {
         self.active
-            .then(|| self.items.get(self.current).map(|i| i.target))
+            .then(|| self.items().get(self.current).and_then(|i| i.target))
             .flatten()
     }
 
-    /// Advances the mission given the vehicle at `pos` (model) at vehicle time `tau_s`.
-    pub fn progress(&mut self, pos: Vec2, tau_s: f64, frames: &ModelFrame) -> Progress {
+    /// Advances the mission given the vehicle at `pos` (model) at vehicle time `tau_s`; an item
+    /// without a radius of its own is reached within `default_radius_m`.
+    pub fn progress(
+        &mut self,
+        pos: Vec2,
+        tau_s: f64,
+        frames: &ModelFrame,
+        default_radius_m: f64,
+    ) -> Progress {
         let mut p = Progress::default();
         if !self.active {
             return p;
         }
-        let Some(item) = self.items.get(self.current) else {
+        let Some(item) = self.items().get(self.current) else {
             return p;
         };
-        let d = frames.len_scale_m * ((pos[0] - item.target[0]).hypot(pos[1] - item.target[1]));
-        if self.arrived_at.is_none() && d <= item.radius_m() {
+        let (cmd, target, radius_m) = (item.cmd, item.target, item.radius_m(default_radius_m));
+        let reached = match target {
+            Some(t) => frames.len_scale_m * (pos[0] - t[0]).hypot(pos[1] - t[1]) <= radius_m,
+            None => true,
+        };
+        if self.arrived_at.is_none() && reached {
             self.arrived_at = Some(tau_s);
         }
         let Some(arrived) = self.arrived_at else {
             return p;
         };
-        let done = match item.nav {
-            Nav::Waypoint { .. } => true,
-            Nav::LoiterTime { hold_s, .. } => tau_s - arrived >= hold_s,
-            Nav::LoiterUnlim { .. } => false,
+        let done = match cmd {
+            Cmd::Waypoint { hold_s, .. } | Cmd::LoiterTime { hold_s } => tau_s - arrived >= hold_s,
+            Cmd::LoiterUnlim => false,
+            // Not flown (refused at upload): done at once.
+            _ => true,
         };
-        if !self.reported && (done || matches!(item.nav, Nav::LoiterUnlim { .. })) {
+        if !self.reported && (done || cmd == Cmd::LoiterUnlim) {
             p.reached.push(self.current);
             self.reported = true;
         }
         if done {
-            if self.current + 1 < self.items.len() {
+            if self.current + 1 < self.items().len() {
                 self.current += 1;
                 self.arrived_at = None;
                 self.reported = false;
@@ -291,132 +342,136 @@ impl MissionState {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use flowguide_core::flow::{DoubleGyre, FlowField};
+    use flowguide_core::flow::DoubleGyre;
+    use flowguide_mavlink::dialect::{MavCmd, MavFrame};
 
-    fn wire(cmd: MavCmd, frame: MavFrame, x: i32, y: i32) -> MISSION_ITEM_INT_DATA {
-        MISSION_ITEM_INT_DATA {
-            command: cmd,
-            frame,
-            x,
-            y,
-            ..Default::default()
+    const RADIUS_M: f64 = 5.0;
+
+    fn wire(cmd: MavCmd, n: i32, e: i32, p1: f32) -> WireItem {
+        WireItem {
+            command: cmd as u16,
+            frame: MavFrame::MAV_FRAME_LOCAL_NED as u8,
+            params: [p1, 0.0, 0.0, 0.0],
+            x: n,
+            y: e,
+            z: 0.0,
+            autocontinue: 1,
+        }
+    }
+
+    /// `f` on the default frames and the double gyre's domain and water.
+    fn on_gyre<T>(f: impl FnOnce(&Geo, &DoubleGyre) -> T) -> T {
+        let frames = ModelFrame::default();
+        let flow = DoubleGyre::default();
+        let geo = Geo {
+            frames: &frames,
+            domain: flow.domain(),
+        };
+        f(&geo, &flow)
+    }
+
+    fn check(w: WireItem) -> Result<MissionItem, MavMissionResult> {
+        on_gyre(|geo, flow| check_item(w, geo, flow))
+    }
+
+    /// A started mission of `items` (command, north, east in metres x 1e4, param1).
+    fn started(items: &[(MavCmd, i32, i32, f32)]) -> MissionState {
+        let items = items
+            .iter()
+            .map(|&(c, n, e, p1)| check(wire(c, n, e, p1)).unwrap())
+            .collect();
+        let mut m = MissionState::with_items(items);
+        m.active = true;
+        m
+    }
+
+    #[test]
+    fn only_the_commands_it_flies_on_water() {
+        let loiter = wire(MavCmd::MAV_CMD_NAV_LOITER_UNLIM, 500_000, 1_500_000, 0.0);
+        assert_eq!(check(loiter).unwrap().target, Some([1.5, 0.5]));
+        for cmd in [
+            MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED,
+            MavCmd::MAV_CMD_NAV_GUIDED_ENABLE,
+            MavCmd::MAV_CMD_NAV_LAND,
+        ] {
+            assert_eq!(
+                check(wire(cmd, 500_000, 500_000, 1.0)),
+                Err(MavMissionResult::MAV_MISSION_UNSUPPORTED),
+                "{cmd:?}"
+            );
         }
     }
 
     #[test]
-    #[allow(deprecated)]
-    fn items_convert_and_bad_ones_get_the_right_answer() {
+    fn waypoint_then_timed_loiter_then_unlimited_and_a_waypoints_hold() {
         let f = ModelFrame::default();
-        let dom = DoubleGyre::default().domain();
-        let (lat, lon) = f.model_to_global([0.5, 0.5]);
-        let w = wire(
-            MavCmd::MAV_CMD_NAV_WAYPOINT,
-            MavFrame::MAV_FRAME_GLOBAL_INT,
-            (lat * 1e7).round() as i32,
-            (lon * 1e7).round() as i32,
-        );
-        let it = MissionItem::from_wire(&w, &f, &dom, 5.0).unwrap();
-        // 1e-7 degree is about 1.1 cm, 1.1e-4 model units at L = 100 m.
-        const E7_TOL: f64 = 2e-4;
-        assert!((it.target[0] - 0.5).abs() < E7_TOL && (it.target[1] - 0.5).abs() < E7_TOL);
-        assert_eq!(it.to_wire(0, false, (255, 190)).x, w.x);
-        // Local NED: 50 m north, 150 m east = model (1.5, 0.5).
-        let l = wire(
-            MavCmd::MAV_CMD_NAV_LOITER_UNLIM,
-            MavFrame::MAV_FRAME_LOCAL_NED,
-            500_000,
-            1_500_000,
-        );
-        let it = MissionItem::from_wire(&l, &f, &dom, 5.0).unwrap();
-        assert_eq!(it.target, [1.5, 0.5]);
-        let north = wire(
-            MavCmd::MAV_CMD_NAV_WAYPOINT,
-            MavFrame::MAV_FRAME_LOCAL_NED,
-            2_000_000,
-            0,
-        );
-        assert_eq!(
-            MissionItem::from_wire(&north, &f, &dom, 5.0),
-            Err(MavMissionResult::MAV_MISSION_INVALID_PARAM5_X)
-        );
-        let east = wire(
-            MavCmd::MAV_CMD_NAV_WAYPOINT,
-            MavFrame::MAV_FRAME_LOCAL_NED,
-            0,
-            -10_000,
-        );
-        assert_eq!(
-            MissionItem::from_wire(&east, &f, &dom, 5.0),
-            Err(MavMissionResult::MAV_MISSION_INVALID_PARAM6_Y)
-        );
-        let land = wire(
-            MavCmd::MAV_CMD_NAV_LAND,
-            MavFrame::MAV_FRAME_LOCAL_NED,
-            0,
-            0,
-        );
-        assert_eq!(
-            MissionItem::from_wire(&land, &f, &dom, 5.0),
-            Err(MavMissionResult::MAV_MISSION_UNSUPPORTED)
-        );
-        let body = wire(
-            MavCmd::MAV_CMD_NAV_WAYPOINT,
-            MavFrame::MAV_FRAME_BODY_FRD,
-            0,
-            0,
-        );
-        assert_eq!(
-            MissionItem::from_wire(&body, &f, &dom, 5.0),
-            Err(MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME)
-        );
-        let mut nan = wire(
-            MavCmd::MAV_CMD_NAV_LOITER_TIME,
-            MavFrame::MAV_FRAME_LOCAL_NED,
-            0,
-            0,
-        );
-        nan.param1 = f32::NAN;
-        assert_eq!(
-            MissionItem::from_wire(&nan, &f, &dom, 5.0),
-            Err(MavMissionResult::MAV_MISSION_INVALID_PARAM1)
-        );
-    }
-
-    #[test]
-    fn waypoint_then_timed_loiter_then_unlimited() {
-        let f = ModelFrame::default();
-        let dom = DoubleGyre::default().domain();
-        let mk = |cmd, n, e, p1| {
-            let mut w = wire(cmd, MavFrame::MAV_FRAME_LOCAL_NED, n, e);
-            w.param1 = p1;
-            MissionItem::from_wire(&w, &f, &dom, 5.0).unwrap()
-        };
-        let mut m = MissionState {
-            items: vec![
-                mk(MavCmd::MAV_CMD_NAV_WAYPOINT, 500_000, 500_000, 0.0),
-                mk(MavCmd::MAV_CMD_NAV_LOITER_TIME, 500_000, 1_000_000, 30.0),
-                mk(MavCmd::MAV_CMD_NAV_LOITER_UNLIM, 500_000, 1_500_000, 0.0),
-            ],
-            active: true,
-            ..Default::default()
-        };
+        let mut m = started(&[
+            (MavCmd::MAV_CMD_NAV_WAYPOINT, 500_000, 500_000, 0.0),
+            (MavCmd::MAV_CMD_NAV_LOITER_TIME, 500_000, 1_000_000, 30.0),
+            (MavCmd::MAV_CMD_NAV_LOITER_UNLIM, 500_000, 1_500_000, 0.0),
+        ]);
         assert_eq!(m.goal(), Some([0.5, 0.5]));
-        assert_eq!(m.progress([0.9, 0.9], 0.0, &f), Progress::default());
-        let p = m.progress([0.52, 0.5], 1.0, &f); // 2 m away: reached
+        assert_eq!(
+            m.progress([0.9, 0.9], 0.0, &f, RADIUS_M),
+            Progress::default()
+        );
+        let p = m.progress([0.52, 0.5], 1.0, &f, RADIUS_M); // 2 m away: reached
         assert_eq!((p.reached, p.advanced), (vec![0], true));
-        m.progress([1.0, 0.5], 10.0, &f); // arrive at the loiter
-        assert!(m.progress([1.0, 0.5], 39.0, &f).reached.is_empty());
-        let p = m.progress([1.0, 0.5], 40.0, &f);
+        m.progress([1.0, 0.5], 10.0, &f, RADIUS_M); // arrive at the loiter
+        assert!(m
+            .progress([1.0, 0.5], 39.0, &f, RADIUS_M)
+            .reached
+            .is_empty());
+        let p = m.progress([1.0, 0.5], 40.0, &f, RADIUS_M);
         assert_eq!((p.reached, p.advanced), (vec![1], true));
-        let p = m.progress([1.5, 0.5], 50.0, &f);
+        let p = m.progress([1.5, 0.5], 50.0, &f, RADIUS_M);
         assert_eq!(
             (p.reached, p.advanced, p.completed),
             (vec![2], false, false)
         );
         assert!(
-            m.progress([1.5, 0.5], 60.0, &f).reached.is_empty(),
+            m.progress([1.5, 0.5], 60.0, &f, RADIUS_M)
+                .reached
+                .is_empty(),
             "reported once"
         );
         assert_eq!(m.goal(), Some([1.5, 0.5]));
+        // A waypoint holds param1 s from arrival (as the vehicle's and ArduPilot Rover's do).
+        let mut m = started(&[
+            (MavCmd::MAV_CMD_NAV_WAYPOINT, 500_000, 500_000, 20.0),
+            (MavCmd::MAV_CMD_NAV_LOITER_UNLIM, 500_000, 1_500_000, 0.0),
+        ]);
+        assert!(!m.progress([0.5, 0.5], 5.0, &f, RADIUS_M).changed());
+        assert!(!m.progress([0.5, 0.5], 24.0, &f, RADIUS_M).changed());
+        let p = m.progress([0.5, 0.5], 25.0, &f, RADIUS_M);
+        assert_eq!((p.reached, p.advanced), (vec![0], true));
+    }
+
+    #[test]
+    fn saved_and_restored_it_is_the_same_and_checked_again() {
+        let restore = |s: SavedMission| on_gyre(|geo, flow| MissionState::restore(s, geo, flow));
+        let mut yaw = wire(MavCmd::MAV_CMD_NAV_WAYPOINT, 500_000, 500_000, 0.0);
+        yaw.params[3] = f32::NAN;
+        let mut m = MissionState::with_items(vec![check(yaw).unwrap()]);
+        m.active = true;
+        m.arrived_at = Some(3.0);
+        let text = serde_json::to_string(&m.saved()).unwrap();
+        let r = restore(serde_json::from_str(&text).unwrap()).unwrap();
+        assert!(r.items()[0].wire.params[3].is_nan());
+        assert_eq!(
+            (r.current, r.active, r.arrived_at, r.items()[0].target),
+            (0, true, Some(3.0), Some([0.5, 0.5]))
+        );
+        // A point the domain in force does not cover.
+        let mut far = m.saved();
+        far.items[0].x = 5_000_000;
+        assert_eq!(
+            restore(far).unwrap_err(),
+            RefusedItem {
+                seq: 0,
+                code: MavMissionResult::MAV_MISSION_INVALID_PARAM5_X
+            }
+        );
     }
 }

@@ -180,11 +180,14 @@ impl Schedule {
     }
 
     /// The solve due at the report of vehicle `pos` (model) at `time_boot_ms`, if any (and if
-    /// the controller is not busy with one), planning in the forecast.
+    /// the controller is not busy with one), planning in the forecast (its data made resident
+    /// for the horizon and for what `correction` reads).
+    #[allow(clippy::too_many_arguments)]
     pub fn due<F: FlowField + Clone>(
         &mut self,
         cfg: &GuidanceConfig,
         flow: &mut F,
+        correction: &crate::correct::Correction,
         pos: Vec2,
         goal: Vec2,
         time_boot_ms: u32,
@@ -198,7 +201,7 @@ impl Schedule {
             return None;
         }
         let model_t = cfg.frames.model_time(tau);
-        if let Err(e) = cfg.mpc.cover_horizon(flow, model_t) {
+        if let Err(e) = correction.cover(flow, model_t, cfg.mpc.horizon_end(model_t)) {
             // No current data for the horizon: no plan, no thrust.
             if self.setpoint.is_none_or(|s| s.u != [0.0, 0.0]) {
                 tracing::error!(tau, error = %e, "the current's data end: guidance stops");

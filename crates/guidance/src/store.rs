@@ -13,8 +13,8 @@ use flowguide_mavlink::signing::{SavedState, SigningState};
 use crate::config::GuidanceConfig as Config;
 use crate::effect::StateChange;
 use crate::guidance::Guidance;
-use crate::mission::MissionState;
 use crate::params::{self, NAMES};
+use crate::saved::SavedMission;
 
 /// Why the state could not be read or written.
 #[derive(Debug, thiserror::Error)]
@@ -79,14 +79,18 @@ impl Store {
     }
 
     /// A guidance for `cfg` carrying on with the state persisted here: the parameters applied
-    /// over `cfg`, and the mission.
+    /// over `cfg`, and the mission (its items checked again: one refused now is an error
+    /// naming the file).
     pub fn restore<F: FlowField + Clone>(
         &self,
         flow: F,
         cfg: &Config,
     ) -> Result<Guidance<F>, StoreError> {
         let cfg = self.load_params(cfg)?;
-        Ok(Guidance::new(flow, &cfg).with_mission(self.load_mission()?))
+        let saved = self.load_mission()?;
+        Guidance::new(flow, &cfg)
+            .with_mission(saved)
+            .map_err(|e| self.damaged(MISSION_FILE, e))
     }
 
     /// Persists `change`.
@@ -129,15 +133,15 @@ impl Store {
     }
 
     /// The persisted mission (empty if none).
-    pub fn load_mission(&self) -> Result<MissionState, StoreError> {
+    pub fn load_mission(&self) -> Result<SavedMission, StoreError> {
         match self.read(MISSION_FILE)? {
-            None => Ok(MissionState::default()),
+            None => Ok(SavedMission::default()),
             Some(t) => serde_json::from_str(&t).map_err(|e| self.damaged(MISSION_FILE, e)),
         }
     }
 
     /// Persists `m`.
-    pub fn save_mission(&self, m: &MissionState) -> Result<(), StoreError> {
+    pub fn save_mission(&self, m: &SavedMission) -> Result<(), StoreError> {
         let text = serde_json::to_string_pretty(m).expect("a mission serializes");
         self.write(MISSION_FILE, &text)
     }

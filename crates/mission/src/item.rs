@@ -58,16 +58,24 @@ pub enum Cmd {
     ChangeSpeed { speed_ms: Option<f64> },
 }
 
-/// The wire fields of an item, as received (and as persisted).
+/// The wire fields of an item, as received (and as persisted: JSON has no NaN, so a NaN
+/// parameter, meaningful where [`nan_allowed`], is written `null` and read back as NaN).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WireItem {
     pub command: u16,
     pub frame: u8,
+    #[serde(deserialize_with = "params_or_nan")]
     pub params: [f32; 4],
     pub x: i32,
     pub y: i32,
     pub z: f32,
     pub autocontinue: u8,
+}
+
+/// param1..4 as persisted: a number, or `null` for NaN (what serde_json writes for it).
+fn params_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f32; 4], D::Error> {
+    let p: [Option<f32>; 4] = Deserialize::deserialize(d)?;
+    Ok(p.map(|v| v.unwrap_or(f32::NAN)))
 }
 
 /// Where the model frame is and what it covers: the context of every point check.
@@ -415,6 +423,27 @@ mod tests {
             )),
             MAV_MISSION_INVALID_PARAM5_X
         );
+    }
+
+    #[test]
+    fn a_nan_parameter_survives_persisting() {
+        let w = WireItem {
+            command: MavCmd::MAV_CMD_NAV_WAYPOINT as u16,
+            frame: MavFrame::MAV_FRAME_LOCAL_NED as u8,
+            params: [1.0, 2.0, 0.0, f32::NAN],
+            x: 500_000,
+            y: -3,
+            z: 0.5,
+            autocontinue: 1,
+        };
+        let back: WireItem = serde_json::from_str(&serde_json::to_string(&w).unwrap()).unwrap();
+        assert!(back.params[3].is_nan());
+        assert_eq!(back.params[..3], w.params[..3]);
+        assert_eq!(
+            (back.command, back.frame, back.x, back.y),
+            (w.command, w.frame, w.x, w.y)
+        );
+        assert_eq!((back.z, back.autocontinue), (w.z, w.autocontinue));
     }
 
     #[test]

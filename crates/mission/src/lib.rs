@@ -19,4 +19,4 @@ pub mod plan;
 pub mod server;
 
 pub use item::{Cmd, Geo, MissionItem, WireItem};
-pub use server::{Change, Ctx, Home, Options, Request, Server};
+pub use server::{Accept, Change, Ctx, Home, Options, Request, Server};

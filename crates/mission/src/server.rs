@@ -15,7 +15,8 @@
 //! `DENIED`, from the same sender it restarts; a count beyond [`Options::max_items`] is
 //! `NO_SPACE`; an item out of turn is `INVALID_SEQUENCE` and one from another sender `DENIED`,
 //! neither ending the upload; an item that fails its check ([`crate::item`]) is answered with
-//! its code and ends the upload; an item when no upload is under way is `ERROR`; while an
+//! its code and ends the upload (so does one the server's own check, [`Ctx::accept`], refuses);
+//! an item when no upload is under way is `ERROR`; while an
 //! upload is under way downloads are `DENIED`; the request is sent again after
 //! [`Options::resend_s`] without an item, and the upload is given up after
 //! [`Options::abandon_s`] of silence (MISSION_ACK `OPERATION_CANCELLED`, STATUSTEXT "Mission
@@ -81,7 +82,7 @@ impl Options {
 }
 
 /// Home, as item 0 reports it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Home {
     pub lat_e7: i32,
     pub lon_e7: i32,
@@ -89,14 +90,22 @@ pub struct Home {
     pub alt_m: f32,
 }
 
+/// A server's own check of an uploaded item, after the item's ([`MissionItem::from_wire`]):
+/// the guidance refuses the commands it does not fly and points on land. The error is the
+/// MISSION_ACK result.
+pub type Accept<'a> = &'a dyn Fn(&MissionItem) -> Result<(), MavMissionResult>;
+
 /// What a request is answered from besides the stored items.
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone, Copy)]
 pub struct Ctx<'a> {
     /// Where uploaded points are checked.
     pub geo: Geo<'a>,
     /// The item reported `current = 1` on download.
     pub current: u16,
+    /// Item 0 on download, with [`Options::home_at_0`] (unused without).
     pub home: Home,
+    /// A further check of each uploaded item (none: the item's own checks alone).
+    pub accept: Option<Accept<'a>>,
 }
 
 /// A change of the stored items.
@@ -401,7 +410,9 @@ impl Server {
             if seq < offset {
                 w.check_coordinates().map(|()| (w, None))
             } else {
-                MissionItem::from_wire(w.clone(), &ctx.geo).map(|i| (w, Some(i)))
+                MissionItem::from_wire(w.clone(), &ctx.geo)
+                    .and_then(|i| ctx.accept.map_or(Ok(()), |accept| accept(&i)).map(|()| i))
+                    .map(|i| (w, Some(i)))
             }
         });
         let (w, item) = match checked {

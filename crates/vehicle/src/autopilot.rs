@@ -500,6 +500,7 @@ impl<F: FlowField> Autopilot<F> {
                 lon_e7: flowguide_core::frames::deg_e7(hlon),
                 alt_m: self.v.alt_amsl_m as f32,
             },
+            accept: None,
         };
         let mut msgs = Vec::new();
         let change = self.v.mission.handle(from, msg, wall_s, &ctx, &mut msgs);

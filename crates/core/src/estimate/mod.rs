@@ -52,7 +52,7 @@ use std::collections::VecDeque;
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::step;
-use crate::flow::{FlowField, Vec2};
+use crate::flow::{DataEnd, FlowField, Vec2};
 
 use bias::BiasFilter;
 use field::FieldFit;
@@ -279,6 +279,43 @@ impl Estimator {
         substeps: usize,
     ) -> Vec2 {
         step(&self.model(forecast, x, t), x, u, t, h, substeps)
+    }
+
+    /// The model times of the forecast the estimators read while a plan made at `t` looks
+    /// ahead to `t_end`: from the oldest fix they hold (the dead reckoning's anchor, the
+    /// guard's past fixes, the phase fit's window) to `t_end`, widened by the phase fit's
+    /// largest shift either way.
+    pub fn reads(&self, t: f64, t_end: f64) -> (f64, f64) {
+        let oldest = [
+            self.forecast.anchor_time(),
+            self.past.front().map(|p| p.t),
+            self.phase.as_ref().and_then(PhaseFit::window_start),
+        ]
+        .into_iter()
+        .flatten()
+        .fold(t, f64::min);
+        let shift = self.phase.as_ref().map_or(0.0, PhaseFit::max_shift);
+        (oldest - shift, t_end + shift)
+    }
+
+    /// Makes `forecast`'s data resident for a plan made at `t` that looks ahead to `t_end`,
+    /// and for what the estimators read ([`Self::reads`]) as far as the data go; fails only
+    /// if the data do not cover `[t, t_end]` itself.
+    pub fn cover<F: FlowField + ?Sized>(
+        &self,
+        forecast: &mut F,
+        t: f64,
+        t_end: f64,
+    ) -> Result<(), DataEnd> {
+        let (mut lo, mut hi) = if self.is_on() {
+            self.reads(t, t_end)
+        } else {
+            (t, t_end)
+        };
+        if let Some((a, b)) = forecast.data_span() {
+            (lo, hi) = (lo.max(a).min(t), hi.min(b).max(t_end));
+        }
+        forecast.cover(lo, hi)
     }
 
     /// The thrust `u` held from model time `t` for `h`: every candidate dead-reckons.

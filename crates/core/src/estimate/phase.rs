@@ -1,8 +1,8 @@
 //! The forecast's timing, strength and placement, fitted on line: a forecast late by `s`,
 //! with speeds `1 / k` of the truth's and its features displaced by `-d`.
 //!
-//! Over the fixes of the last `window` model time (segments `z_0 -> z_1` with their thrusts),
-//! the fit minimises
+//! Over the fixes of the last `window` model time, and at least the last `min_segments`
+//! (segments `z_0 -> z_1` with their thrusts), the fit minimises
 //!
 //! ```text
 //! J(s, k, d) = (1 / n) sum_seg |z_1 - Phi_{s,k,d}(z_0)|^2 / h_seg^2
@@ -15,7 +15,11 @@
 //! once the window holds `search_segments` segments, and two damped Gauss-Newton steps in `(s, k, d)` at
 //! every fix, with `k` kept in
 //! `[1 - e, 1 + e]` and each component of `d` in `[-d_max, d_max]` (`d_max = 0`: no
-//! displacement fitted). The fit integrates one RK4 step per thrust piece (the MPC's own
+//! displacement fitted). A new fit replaces the one held only when the fixes tell them
+//! apart: the likelihood ratio `sum_seg (|r_held|^2 - |r_new|^2) h_seg^2 / (2 sigma^2)`
+//! must exceed the chi-squared quantile of `significance` for the fitted parameters (with
+//! noisy fixes over a short track, as while keeping station, the fit otherwise follows the
+//! noise). The fit integrates one RK4 step per thrust piece (the MPC's own
 //! discretisation at the seed's step). No bias is added: a local bias carried over the whole
 //! horizon is what plans badly where the error's correlation length is short; the guard
 //! combines estimators by choosing.
@@ -113,6 +117,16 @@ impl PhaseFit {
         self.jumped
     }
 
+    /// The earliest model time the window's segments start at (`None` while empty).
+    pub fn window_start(&self) -> Option<f64> {
+        self.segs.front().map(|g| g.t0)
+    }
+
+    /// The largest time shift the fit may read the forecast at (model time).
+    pub fn max_shift(&self) -> f64 {
+        self.s.max_shift
+    }
+
     fn correction_of(p: &Params) -> Correction {
         Correction::Retimed {
             shift: p[0],
@@ -142,7 +156,7 @@ impl PhaseFit {
             return;
         };
         self.segs.push_back(seg);
-        while self.segs.len() > 2 && self.segs[0].t0 < t - self.s.window {
+        while self.segs.len() > self.s.min_segments && self.segs[0].t0 < t - self.s.window {
             self.segs.pop_front();
         }
         if self.segs.len() >= 2 {
@@ -192,6 +206,33 @@ impl PhaseFit {
             p[2].clamp(-d, d),
             p[3].clamp(-d, d),
         ]
+    }
+
+    /// Whether the window's fixes tell the fit `new` from the one held, `old`: the
+    /// likelihood ratio `sum_seg (|r_old|^2 - |r_new|^2) h^2 / (2 sigma^2)` beyond the
+    /// chi-squared quantile of `significance` with `free` degrees of freedom (always, with
+    /// exact fixes or `significance = 0`).
+    fn tells_apart<F: FlowField + ?Sized>(
+        &self,
+        f: &F,
+        old: &Params,
+        new: &Params,
+        free: usize,
+    ) -> bool {
+        if self.s.significance <= 0.0 || self.fix_noise <= 0.0 {
+            return true;
+        }
+        let weighted = |p: &Params| -> f64 {
+            let r = self.residuals(f, p);
+            self.segs
+                .iter()
+                .zip(r.chunks(2))
+                .map(|(g, v)| (v[0] * v[0] + v[1] * v[1]) * g.duration * g.duration)
+                .sum::<f64>()
+                / (2.0 * self.fix_noise * self.fix_noise)
+        };
+        let ratio = weighted(old) - weighted(new);
+        ratio.is_finite() && ratio > chi_squared_quantile(self.s.significance, free)
     }
 
     fn refit<F: FlowField + ?Sized>(&mut self, f: &F) {
@@ -282,6 +323,9 @@ impl PhaseFit {
                 break;
             }
         }
+        if !self.tells_apart(f, &self.p, &p, free) {
+            p = self.p;
+        }
         self.jumped = (p[0] - self.p[0]).abs() > JUMP;
         self.p = p;
         let power = |r: &[f64]| r.iter().map(|v| v * v).sum::<f64>();
@@ -299,6 +343,33 @@ impl PhaseFit {
             0.0
         };
     }
+}
+
+/// The `prob` quantile of the chi-squared distribution with an even number `dof` of degrees
+/// of freedom, by bisection on its CDF `1 - exp(-x/2) sum_{j < dof/2} (x/2)^j / j!`.
+fn chi_squared_quantile(prob: f64, dof: usize) -> f64 {
+    debug_assert!(dof.is_multiple_of(2) && dof > 0);
+    let cdf = |x: f64| {
+        let (mut term, mut sum) = (1.0, 1.0);
+        for j in 1..dof / 2 {
+            term *= x / 2.0 / j as f64;
+            sum += term;
+        }
+        1.0 - (-x / 2.0).exp() * sum
+    };
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while cdf(hi) < prob {
+        hi *= 2.0;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if cdf(mid) < prob {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 #[cfg(test)]
@@ -322,6 +393,16 @@ mod tests {
             fit.fix(&g, x, t + h);
         }
         fit
+    }
+
+    /// Against the tabulated 95 % points of the chi-squared distribution (2 and 4 degrees of
+    /// freedom: 5.991, 9.488) and the closed form of 2 (`-2 ln(1 - p)`).
+    #[test]
+    fn chi_squared_quantiles() {
+        const TOL: f64 = 1e-3;
+        assert!((chi_squared_quantile(0.95, 2) - 5.991).abs() < TOL);
+        assert!((chi_squared_quantile(0.95, 4) - 9.488).abs() < TOL);
+        assert!((chi_squared_quantile(0.5, 2) + 2.0 * 0.5f64.ln()).abs() < 1e-9);
     }
 
     /// A truth one time unit ahead of the forecast: the fit explains the fixes, with the

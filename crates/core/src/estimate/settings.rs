@@ -76,6 +76,10 @@ impl Default for KalmanSettings {
 pub struct PhaseSettings {
     /// Length of the window of fixes the fit uses (model time). Default 3.
     pub window: f64,
+    /// Segments (fix to fix) the window keeps however old they are: sparse fixes need a
+    /// longer window to tell the fit from their noise. Default 10 (a fix every step keeps
+    /// 30 in the 3-unit window; a fix every 10 steps keeps 10 time units).
+    pub min_segments: usize,
     /// Largest time shift searched, either way (model time). Default 5 (half the gyre's period).
     pub max_shift: f64,
     /// Spacing of the global search over the shift (model time). Default 0.1.
@@ -94,12 +98,20 @@ pub struct PhaseSettings {
     /// Largest displacement of the forecast's features fitted, per axis (model length; 0: none
     /// fitted). Default 0.25 (a quarter of the gyre's height).
     pub max_displacement: f64,
+    /// A new fit replaces the one held only when the fixes tell them apart: the drop of the
+    /// window's residuals, in units of the fixes' noise (`fix_noise`), must exceed the
+    /// chi-squared quantile of this probability for the fitted parameters' count (0: every
+    /// fit is taken). Default 0 (measured on the tuning seeds, docs/forecast.md: at 0.95 it
+    /// held back the fit of a truth 25 % faster, 1.318 against 1.024, and settled no more
+    /// runs under noisy fixes).
+    pub significance: f64,
 }
 
 impl Default for PhaseSettings {
     fn default() -> Self {
         Self {
             window: 3.0,
+            min_segments: 10,
             max_shift: 5.0,
             grid_step: 0.1,
             search_every: 1,
@@ -107,6 +119,7 @@ impl Default for PhaseSettings {
             max_scale_error: 0.5,
             shift_prior: 3.0,
             max_displacement: 0.25,
+            significance: 0.0,
         }
     }
 }
@@ -144,8 +157,10 @@ impl Default for FieldSettings {
 #[serde(deny_unknown_fields, default)]
 pub struct GuardSettings {
     /// How far ahead a candidate is scored (model time): its model as it was at the fix this
-    /// long ago predicts where the vehicle is now. Default 2 (half the seed's horizon: a plan
-    /// uses the model that far ahead and beyond).
+    /// long ago predicts where the vehicle is now. Default 4 (the seed's horizon: how far a
+    /// plan uses the model; chosen on the tuning seeds, docs/forecast.md: scored 2 ahead, a
+    /// local bias that predicts the next 2 units well but plans the whole horizon badly won
+    /// under small lags).
     pub lead: f64,
     /// Time constant of the forgetting of past residuals (model time). Default 2.
     pub window: f64,
@@ -161,9 +176,10 @@ pub struct GuardSettings {
     /// `evidence_leave`. Defaults 0.9 and 0.7 (chosen on the tuning seeds, docs/forecast.md).
     pub evidence_enter: f64,
     pub evidence_leave: f64,
-    /// Which estimators the guard may choose beside the forecast. Default: `phase` alone
-    /// (chosen on the tuning seeds, docs/forecast.md: the local estimators, carried over a
-    /// whole horizon, planned worse than the forecast itself).
+    /// Which estimators the guard may choose beside the forecast. Default: `phase` and
+    /// `kalman` (chosen on the tuning seeds, docs/forecast.md: the Kalman filter's bias,
+    /// fading with distance and scored over the horizon, plans eddies the phase fit cannot
+    /// explain; the plain bias and the error field add nothing).
     pub bias: bool,
     pub kalman: bool,
     pub phase: bool,
@@ -173,14 +189,14 @@ pub struct GuardSettings {
 impl Default for GuardSettings {
     fn default() -> Self {
         Self {
-            lead: 2.0,
+            lead: 4.0,
             window: 2.0,
             margin: 0.1,
             min_fixes: 2,
             evidence_enter: 0.9,
             evidence_leave: 0.7,
             bias: false,
-            kalman: false,
+            kalman: true,
             phase: true,
             field: false,
         }
@@ -203,7 +219,8 @@ pub struct CorrectionSettings {
     /// three times the double gyre's peak speed).
     pub max_innovation: f64,
     /// Length `L` over which the bias fades about where it was measured (model length);
-    /// 0: it does not fade with distance. Default 0.
+    /// 0: it does not fade with distance. Default 0.3 (an eddy's correlation length: a bias
+    /// measured in one eddy says little about the next; chosen on the tuning seeds).
     pub length: f64,
     /// Time `T_d` over which the bias fades along the horizon (model time); 0: it does not
     /// fade. Default 0.
@@ -221,7 +238,7 @@ impl Default for CorrectionSettings {
             fix_noise: 0.001,
             time_constant: 0.25,
             max_innovation: 1.0,
-            length: 0.0,
+            length: 0.3,
             horizon_decay: 0.0,
             kalman: KalmanSettings::default(),
             phase: PhaseSettings::default(),
@@ -281,6 +298,12 @@ impl CorrectionSettings {
         pos("kalman.initial_bias", k.initial_bias)?;
         let ph = &self.phase;
         pos("phase.window", ph.window)?;
+        if ph.min_segments < 2 {
+            return Err(invalid(
+                &format!("{p}.phase.min_segments"),
+                "must be at least 2",
+            ));
+        }
         nonneg("phase.max_shift", ph.max_shift)?;
         pos("phase.grid_step", ph.grid_step)?;
         if ph.search_every == 0 {
@@ -304,6 +327,12 @@ impl CorrectionSettings {
         }
         pos("phase.shift_prior", ph.shift_prior)?;
         nonneg("phase.max_displacement", ph.max_displacement)?;
+        if !(0.0..1.0).contains(&ph.significance) {
+            return Err(invalid(
+                &format!("{p}.phase.significance"),
+                format!("must be in [0, 1), got {}", ph.significance),
+            ));
+        }
         let f = &self.field;
         pos("field.length", f.length)?;
         pos("field.time", f.time)?;
@@ -343,5 +372,41 @@ impl CorrectionSettings {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A change that spoils one field.
+    type Spoil = fn(&mut CorrectionSettings);
+
+    /// A bad value of the phase fit's and the guard's settings is refused, naming its field.
+    #[test]
+    fn bad_values_name_their_field() {
+        let cases: [(&str, Spoil); 5] = [
+            ("mpc.correction.phase.min_segments", |s| {
+                s.phase.min_segments = 1
+            }),
+            ("mpc.correction.phase.significance", |s| {
+                s.phase.significance = 1.0
+            }),
+            ("mpc.correction.phase.significance", |s| {
+                s.phase.significance = -0.1
+            }),
+            ("mpc.correction.phase.max_scale_error", |s| {
+                s.phase.max_scale_error = 1.0
+            }),
+            ("mpc.correction.guard.evidence_leave", |s| {
+                s.guard.evidence_leave = s.guard.evidence_enter + 0.05
+            }),
+        ];
+        assert!(CorrectionSettings::default().validate().is_ok());
+        for (field, spoil) in cases {
+            let mut s = CorrectionSettings::default();
+            spoil(&mut s);
+            assert_eq!(s.validate().unwrap_err().field, field);
+        }
     }
 }

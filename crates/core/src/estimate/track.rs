@@ -76,6 +76,11 @@ impl Track {
         self.x
     }
 
+    /// The model time of the fix dead-reckoned from (`None` before a fix).
+    pub fn anchor_time(&self) -> Option<f64> {
+        self.anchor.map(|(_, t)| t)
+    }
+
     /// The time dead-reckoned since the fix, if there is one (a fix now would close a segment
     /// of this length).
     pub fn segment_time(&self) -> Option<f64> {

@@ -46,7 +46,7 @@ pub mod sqp;
 use serde::{Deserialize, Serialize};
 
 use crate::estimate::CorrectionSettings;
-use crate::flow::{DataEnd, FlowField, Vec2};
+use crate::flow::{FlowField, Vec2};
 use crate::validate::{check_min, invalid, variant_from_str, InvalidField};
 
 pub use controller::{Clock, Controller, NoClock};
@@ -107,7 +107,7 @@ impl std::str::FromStr for Hessian {
 }
 
 /// The MPC's parameters. Defaults: the seed paper's (`T_H = 4`, `dt = 0.1`, `Q = 1`,
-/// `R/Q = 2` as in the first panel of its Fig. 3, `umax = 0.1`, box thrust, no terminal cost).
+/// `R/Q = 2` as in the first panel of its Fig. 2, `umax = 0.1`, box thrust, no terminal cost).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MpcSettings {
@@ -194,16 +194,6 @@ impl MpcSettings {
         t + self.intervals() as f64 * self.dt
     }
 
-    /// Makes `flow`'s data resident over the horizon of a plan made at model time `t`,
-    /// `[t, t + N dt]`, or says why not (a plan there would read NaN).
-    pub fn cover_horizon<F: FlowField + ?Sized>(
-        &self,
-        flow: &mut F,
-        t: f64,
-    ) -> Result<(), DataEnd> {
-        flow.cover(t, self.horizon_end(t))
-    }
-
     /// Checks every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), InvalidField> {
         check_min("mpc.dt", self.dt, 0.0, true)?;
@@ -227,7 +217,7 @@ impl MpcSettings {
             ));
         }
         check_min("mpc.q", self.q, 0.0, true)?;
-        // R = 0 (free thrust) is the first point of the seed's Fig. 3 grid.
+        // R = 0 (free thrust) is the first point of the seed's Fig. 2 grid.
         check_min("mpc.r_over_q", self.r_over_q, 0.0, false)?;
         check_min("mpc.q_terminal", self.q_terminal, 0.0, false)?;
         check_min("mpc.umax", self.umax, 0.0, true)?;
