@@ -84,7 +84,7 @@ for name in ("rq-linear", "rq-linear-cold", FREQ, "thrust", "dt"):
         print(f"{name} sweep: {len(rs)} rows, {sum('error' in r for r in rs)} failed")
 
 def _s00():
-    section("Fig. 3: T_H = 4 along R/Q on the seed's linear grid and on the log grid",
+    section("Fig. 2: T_H = 4 along R/Q on the seed's linear grid and on the log grid",
             "rq-linear.jsonl, seed.jsonl (flowguide sweep)")
     for grid, rs in (("linear", by_hq(rows("rq-linear.jsonl")) if have("rq-linear.jsonl") else {}), ("log", S)):
         for (h, q), r in sorted(rs.items()):
@@ -103,7 +103,7 @@ def _s00():
 
 
 def _s01():
-    section("Fig. 3: energy falls and J_u grows with R/Q (T_H = 4), monotone steps",
+    section("Fig. 2: energy falls and J_u grows with R/Q (T_H = 4), monotone steps",
             "seed.jsonl, rq-linear.jsonl")
     for grid, name in (("log", "seed.jsonl"), ("linear", "rq-linear.jsonl")):
         if not have(name):
@@ -121,7 +121,7 @@ def _s01():
 
 
 def _s02():
-    section("Fig. 3: jumps of J along R/Q at T_H = 4", "seed-METRIC.json, rq-linear-METRIC.json (flowguide analyze --metric)")
+    section("Fig. 2: jumps of J along R/Q at T_H = 4", "seed-METRIC.json, rq-linear-METRIC.json (flowguide analyze --metric)")
     for name in ("seed", "rq-linear"):
         for m in METRICS:
             if not have(f"{name}-{m}.json"):
@@ -132,7 +132,7 @@ def _s02():
 
 
 def _s03():
-    section("Fig. 3: the orbit radius between R/Q = 25 and 26", "th4-rqN-analysis.json (flowguide analyze th4-rqN.json)")
+    section("Fig. 2: the orbit radius between R/Q = 25 and 26", "th4-rqN-analysis.json (flowguide analyze th4-rqN.json)")
     for rq in (2, 3, 15, 25, 26, 50, 100):
         a = load(f"th4-rq{rq}-analysis.json")
         o = a["orbit"]
@@ -140,7 +140,7 @@ def _s03():
 
 
 def _s04():
-    section("Fig. 3 inset: the settled agent against the intersections of repelling and attracting ridges",
+    section("Fig. 2 inset: the settled agent against the intersections of repelling and attracting ridges",
             "th4-rqN-lcs-{stretch15,exponent15,exponent5}.json (flowguide analyze RUN --lcs)")
     for rq in (2, 3, 15, 25, 50, 100):
         for field in ("stretch15", "exponent15", "exponent5"):
@@ -154,7 +154,7 @@ def _s04():
 
 
 def _s05():
-    section("Fig. 4 and appendix: bifurcations against the ridges between the parting runs",
+    section("Fig. 3 and appendix: bifurcations against the ridges between the parting runs",
             "split-*.json (flowguide analyze A --lcs --against B)")
     for p in sorted(glob.glob(path("split-*.json"))):
         a = load(os.path.basename(p))
@@ -172,7 +172,7 @@ def _s05():
 
 
 def _s06():
-    section("Fig. 4: horizons at R/Q = 2 (the sweep's R/Q nearest 2)", "seed.jsonl")
+    section("Fig. 3: horizons at R/Q = 2 (the sweep's R/Q nearest 2)", "seed.jsonl")
     q2 = min({q for _, q in S}, key=lambda q: abs(q - 2.0))
     for (h, q), r in sorted(S.items()):
         if q == q2:
@@ -241,7 +241,7 @@ def _s10():
 
 
 def _s11():
-    section("Fig. 5: energy spikes at repelling crossings, T_H = 4", "th4-rqN-lcs-*.json (flowguide analyze RUN --lcs ...)")
+    section("Fig. 4: energy spikes at repelling crossings, T_H = 4", "th4-rqN-lcs-*.json (flowguide analyze RUN --lcs ...)")
     for rq in (2, 3, 15, 25, 50, 100):
         for field in ("stretch15", "exponent15", "exponent5"):
             if not have(f"th4-rq{rq}-lcs-{field}.json"):
@@ -254,7 +254,7 @@ def _s11():
 
 
 def _s12():
-    section("Fig. 6 / 7: orbits, locking and spectra", f"th4-rq2-analysis.json, {FREQ}.jsonl")
+    section("Fig. 5 / 6: orbits, locking and spectra", f"th4-rq2-analysis.json, {FREQ}.jsonl")
     o = load("th4-rq2-analysis.json")["orbit"]
     print(f"  T_H 4 R/Q 2: radius {o['mean_radius']:.3f}, period {o['period']}, locked {o['locked']}, peaks at "
           + ", ".join(f"{p['gyre_multiple']:.2f}" for p in o["energy_peaks"]))
@@ -274,7 +274,7 @@ def _s12():
 
 
 def _s13():
-    section("Fig. 8: fronts and knees per horizon (depth: how evident the break point is)", "seed-METRIC.json")
+    section("Fig. 7: fronts and knees per horizon (depth: how evident the break point is)", "seed-METRIC.json")
     for m in METRICS:
         st = load(f"seed-{m}.json")
         print(f"  {m}:")
@@ -284,11 +284,11 @@ def _s13():
                   + (f"R/Q {k['r_over_q']:.3g} (state {k['state_error']:.2f}, energy {k['energy']:.4f}), depth {f['knee_depth']:.3f}" if k else "none"))
         for t in st["knee_trend"]:
             sub = [d for d in t["depths"] if 1 <= d[0] <= 10 and float(d[0]).is_integer()]
-            print(f"    knee depth against T_H: Spearman {t['spearman']:.2f} (all horizons), {spearman(sub):.2f} (T_H = 1..10, the seed's Fig. 8)")
+            print(f"    knee depth against T_H: Spearman {t['spearman']:.2f} (all horizons), {spearman(sub):.2f} (T_H = 1..10, the seed's Fig. 7)")
 
 
 def _s14():
-    section("Fig. 8 / abstract: how near each horizon comes to the front of all horizons", "seed-METRIC.json")
+    section("Fig. 7 / abstract: how near each horizon comes to the front of all horizons", "seed-METRIC.json")
     for m in METRICS:
         st = load(f"seed-{m}.json")
         print(f"  {m}: T_H: median distance, within 5% / 10%, median distance at R/Q < 1 / > 10")
@@ -305,7 +305,7 @@ def _s14():
 
 
 def _s15():
-    section("Fig. 8: longer horizons more efficient, more so at large R/Q: means per T_H over R/Q bands", "seed.jsonl")
+    section("Fig. 7: longer horizons more efficient, more so at large R/Q: means per T_H over R/Q bands", "seed.jsonl")
     for m in METRICS:
         print(f"  {m}: T_H: mean state error / energy / J over R/Q < 1 | over R/Q > 10")
         for h in sorted({k[0] for k in S}):
@@ -320,14 +320,14 @@ def _s15():
 
 
 def _s16():
-    section("Fig. 8: J ratio to the best horizon at equal R/Q (our earlier rule)", "seed-METRIC.json")
+    section("Fig. 7: J ratio to the best horizon at equal R/Q (our earlier rule)", "seed-METRIC.json")
     for m in METRICS:
         st = load(f"seed-{m}.json")
         print(f"  {m}: " + ", ".join(f"{h['horizon']:g}: {h['median_ratio_to_best']:.2f}/{100 * h['within_5_percent']:.0f}%" for h in st["horizons"]))
 
 
 def _s17():
-    section("Fig. 8: the three ringed runs (T_H = 2)", "seed.jsonl")
+    section("Fig. 7: the three ringed runs (T_H = 2)", "seed.jsonl")
     for q in (1.905, 14.45, 75.86):
         qq = min({k for _, k in S}, key=lambda k: abs(k - q))
         r = S[(2.0, qq)]
@@ -341,7 +341,7 @@ def _s18():
                         ("thrust", "per thrust bound"), ("dt", "per MPC step")):
         if not have(f"{name}-squared.json"):
             continue
-        section(f"Fig. 8 {label}: knees and the best state error at low energy", f"{name}-METRIC.json")
+        section(f"Fig. 7 {label}: knees and the best state error at low energy", f"{name}-METRIC.json")
         for m in METRICS:
             st = load(f"{name}-{m}.json")
             lo = 0.1 if m == "squared" else 2.0
@@ -361,7 +361,7 @@ def _s18():
 
 
 def _s19():
-    section("Fig. 9: thrust against flow by R/Q (T_H = 4): saturation, angle to the flow", "seed.jsonl (features.thrust)")
+    section("Fig. 8: thrust against flow by R/Q (T_H = 4): saturation, angle to the flow", "seed.jsonl (features.thrust)")
     for (h, q), r in sorted(S.items()):
         if h == 4.0 and (q in sorted({k for _, k in S})[::8] or abs(q - 1) < 0.05):
             t = r["features"]["thrust"]
@@ -377,7 +377,7 @@ def _s19():
 
 
 def _s20():
-    section("Fig. 9: the histogram runs (T_H = 4, R/Q = 2, 15, 100)", "th4-rqN-analysis.json histograms")
+    section("Fig. 8: the histogram runs (T_H = 4, R/Q = 2, 15, 100)", "th4-rqN-analysis.json histograms")
     for rq in (2, 15, 100):
         hg = load(f"th4-rq{rq}-analysis.json")["histograms"]
         e = hg["speed"]["flow"]["edges"]

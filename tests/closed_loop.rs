@@ -101,7 +101,7 @@ fn real_time_iteration_runs_without_fallbacks() {
 
 #[test]
 fn free_thrust_r_zero_runs_and_costs_only_state_error() {
-    // R/Q = 0, the first point of the seed's Fig. 3 grid: thrust costs nothing.
+    // R/Q = 0, the first point of the seed's Fig. 2 grid: thrust costs nothing.
     let mut cfg = Config::default();
     cfg.mpc.r_over_q = 0.0;
     cfg.scenario.duration = 30.0;

@@ -12,7 +12,8 @@
 //!
 //! Beside them, [`Metrics::authors`]: the same sums over magnitudes, as the seed's code
 //! accumulates them (`double_sweep.py`, `mpc_bundle_rq.py`: `|x - g|` and `|u|` per step;
-//! `read_d_sweep.py` plots them times `dt`), although the seed paper's captions say squared:
+//! `read_d_sweep.py` and `read_slide_rq.py`, Fig. 2's cost panel, plot them times `dt`),
+//! although the seed paper's captions say squared:
 //!
 //! ```text
 //! state_error = dt sum_m |x_m - g_m|        energy = dt sum_m |u_m|

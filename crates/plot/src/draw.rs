@@ -1,6 +1,6 @@
 //! PNG figures (plotters): the closed-loop trajectory over the flow, coloured by energy.
 //!
-//! Drawn like the seed's Fig. 3 panels: the double gyre's velocity at the final time as a
+//! Drawn like the seed's Fig. 2 panels: the double gyre's velocity at the final time as a
 //! quiver on a coarse grid, the trajectory as segments coloured by the instantaneous energy
 //! `|u|^2` (colour bar on the right), the start as a circle and the goal as a cross. Several
 //! tracks of one mission side by side ([`tracks_png`]): each in its own colour over the same

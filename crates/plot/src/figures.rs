@@ -4,12 +4,12 @@
 //!
 //! | function | seed | layout |
 //! |---|---|---|
-//! | [`panels_and_cost_png`] | Figs. 3, 4 | trajectory panels (3 a row, colour bar of `|u|^2`) above one cost chart |
-//! | [`ridge_png`] | Fig. 5 | FTLE with the forecast bundle and the run so far; energy and forecast costs around the snapshot |
-//! | [`orbit_png`] | Fig. 6 | the settled orbit in a square window; its amplitude spectrum |
-//! | [`frequency_png`] | Fig. 7 | orbit panels (3 a row) with one colour bar |
-//! | [`pareto_png`] | Fig. 8 | scatter, fronts and knees per panel (3 a row), colour = T_H |
-//! | [`histograms_png`] | Fig. 9 | a column per run: four histogram panels above its trajectory |
+//! | [`panels_and_cost_png`] | Figs. 2, 3 | trajectory panels (3 a row, colour bar of `|u|^2`) above one cost chart |
+//! | [`ridge_png`] | Fig. 4 | FTLE with the forecast bundle and the run so far; energy and forecast costs around the snapshot |
+//! | [`orbit_png`] | Fig. 5 | the settled orbit in a square window; its amplitude spectrum |
+//! | [`frequency_png`] | Fig. 6 | orbit panels (3 a row) with one colour bar |
+//! | [`pareto_png`] | Fig. 7 | scatter, fronts and knees per panel (3 a row), colour = T_H |
+//! | [`histograms_png`] | Fig. 8 | a column per run: four histogram panels above its trajectory |
 //! | [`Animation`] | Fig. 1 | GIF frames: the run over the moving FTLE field with its forecast |
 //!
 //! Axes are model units (x east, y north) unless a chart says otherwise.
@@ -54,7 +54,7 @@ pub fn panels_and_cost_png<F: FlowField + Clone>(
     })
 }
 
-/// The snapshot of a run at a repelling-ridge crossing (seed Fig. 5).
+/// The snapshot of a run at a repelling-ridge crossing (seed Fig. 4).
 #[derive(Debug, Clone)]
 pub struct RidgeFigure<'a> {
     pub title: String,
@@ -116,7 +116,7 @@ pub fn ridge_png(f: &RidgeFigure<'_>) -> Result<Vec<u8>, PlotError> {
     })
 }
 
-/// A settled orbit (seed Fig. 6).
+/// A settled orbit (seed Fig. 5).
 #[derive(Debug, Clone)]
 pub struct OrbitFigure<'a> {
     pub caption: String,
@@ -216,7 +216,7 @@ pub struct ParetoPanel {
     pub rings: Vec<(f64, f64, f64)>,
 }
 
-/// Energy against state error (seed Fig. 8).
+/// Energy against state error (seed Fig. 7).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParetoFigure {
     pub panels: Vec<ParetoPanel>,
@@ -343,7 +343,7 @@ pub struct HistogramColumn<'a, F> {
     pub trajectory: TrajectoryPanel<'a, F>,
 }
 
-/// A column per run (seed Fig. 9): its four histogram panels, then its trajectory coloured by
+/// A column per run (seed Fig. 8): its four histogram panels, then its trajectory coloured by
 /// `|u|^2` on the scale of all columns.
 pub fn histograms_png<F: FlowField + Clone>(
     columns: &[HistogramColumn<'_, F>],

@@ -41,7 +41,7 @@ pub fn cost_series(rows: &[Row], x: &str, c: Convention, keep: impl Fn(&Row) -> 
 }
 
 /// Whether values (of one axis) are better drawn on a log axis: all positive and not evenly
-/// spaced (the seed's Fig. 3 grid R/Q = 0, 1, ..., 99 is linear, its Fig. 8 grid logarithmic).
+/// spaced (the seed's Fig. 2 grid R/Q = 0, 1, ..., 99 is linear, its Fig. 7 grid logarithmic).
 pub fn log_axis(values: &[f64]) -> bool {
     let mut v: Vec<f64> = values.to_vec();
     v.sort_by(f64::total_cmp);

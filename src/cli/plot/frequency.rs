@@ -1,4 +1,4 @@
-//! `flowguide plot frequency` (seed Fig. 7): a run per gyre period `2 pi / omega` (model
+//! `flowguide plot frequency` (seed Fig. 6): a run per gyre period `2 pi / omega` (model
 //! time), in grey, its settled orbit coloured by `|u|^2` on one scale, captioned with the
 //! orbit's period and whether it locks to the gyre's.
 

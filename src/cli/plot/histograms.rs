@@ -1,4 +1,4 @@
-//! `flowguide plot histograms` (seed Fig. 9 and appendix): a column per R/Q, each with the
+//! `flowguide plot histograms` (seed Fig. 8 and appendix): a column per R/Q, each with the
 //! vehicle's thrust against the flow as fractions of the steps: `|u|` against `|v|`, the
 //! heading of `dx/dt` against the flow's (degrees), `u_x` against `v_x` (with the saturated
 //! fraction), `u_y` against `v_y`; below them the run's trajectory.

@@ -1,4 +1,4 @@
-//! `flowguide plot horizon` (seed Fig. 4): trajectories for several horizons at one R/Q,
+//! `flowguide plot horizon` (seed Fig. 3): trajectories for several horizons at one R/Q,
 //! coloured by `|u|^2`, above the cost against T_H, from a sweep's rows at its R/Q nearest
 //! the asked one (lines) or the panels' own runs (points).
 

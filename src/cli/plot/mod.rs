@@ -5,13 +5,13 @@
 //!
 //! | figure | module | seed | what it shows |
 //! |---|---|---|---|
-//! | `rq` | [`rq`] | Fig. 3, appendix | trajectories for several R/Q at one horizon, coloured by `|u|^2`; cost against R/Q (linear axis on a linear grid) |
-//! | `horizon` | [`horizon`] | Fig. 4 | trajectories for several horizons at one R/Q; cost against T_H |
-//! | `ridge` | [`ridge`] | Fig. 5 | the energy spike at a repelling-ridge crossing, with the prediction bundle |
-//! | `orbit` | [`orbit`] | Fig. 6 | the settled orbit and the amplitude spectrum of `|u|^2` |
-//! | `frequency` | [`frequency`] | Fig. 7 | settled orbits at several gyre frequencies |
-//! | `pareto` | [`pareto`] | Fig. 8 | energy against state error per horizon (a panel per other swept value), fronts, break points, ringed runs |
-//! | `histograms` | [`histograms`] | Fig. 9, appendix | `|u|` vs `|v|`, headings, `u_x` vs `v_x`, `u_y` vs `v_y` |
+//! | `rq` | [`rq`] | Fig. 2, appendix | trajectories for several R/Q at one horizon, coloured by `|u|^2`; cost against R/Q (linear axis on a linear grid) |
+//! | `horizon` | [`horizon`] | Fig. 3 | trajectories for several horizons at one R/Q; cost against T_H |
+//! | `ridge` | [`ridge`] | Fig. 4 | the energy spike at a repelling-ridge crossing, with the prediction bundle |
+//! | `orbit` | [`orbit`] | Fig. 5 | the settled orbit and the amplitude spectrum of `|u|^2` |
+//! | `frequency` | [`frequency`] | Fig. 6 | settled orbits at several gyre frequencies |
+//! | `pareto` | [`pareto`] | Fig. 7 | energy against state error per horizon (a panel per other swept value), fronts, break points, ringed runs |
+//! | `histograms` | [`histograms`] | Fig. 8, appendix | `|u|` vs `|v|`, headings, `u_x` vs `v_x`, `u_y` vs `v_y` |
 //! | `animation` | [`animation`] | Fig. 1 | GIF: the run over the moving FTLE field with the predicted horizon |
 //!
 //! Axes are model units (x east, y north); trajectories are coloured by `|u|^2`; costs and
@@ -47,19 +47,19 @@ pub struct PlotCmd {
 /// The figures.
 #[derive(Debug, Clone, Subcommand)]
 pub enum Figure {
-    /// Trajectories for several R/Q at one horizon, and cost against R/Q (seed Fig. 3).
+    /// Trajectories for several R/Q at one horizon, and cost against R/Q (seed Fig. 2).
     Rq(rq::RqArgs),
-    /// Trajectories for several horizons at one R/Q, and cost against T_H (seed Fig. 4).
+    /// Trajectories for several horizons at one R/Q, and cost against T_H (seed Fig. 3).
     Horizon(horizon::HorizonArgs),
-    /// The energy spike at a repelling FTLE ridge, with the prediction bundle (seed Fig. 5).
+    /// The energy spike at a repelling FTLE ridge, with the prediction bundle (seed Fig. 4).
     Ridge(ridge::RidgeArgs),
-    /// The settled orbit and the spectrum of the instantaneous energy (seed Fig. 6).
+    /// The settled orbit and the spectrum of the instantaneous energy (seed Fig. 5).
     Orbit(orbit::OrbitArgs),
-    /// Settled orbits at several gyre frequencies (seed Fig. 7).
+    /// Settled orbits at several gyre frequencies (seed Fig. 6).
     Frequency(frequency::FrequencyArgs),
-    /// Energy against state error from a sweep, fronts and break points (seed Fig. 8).
+    /// Energy against state error from a sweep, fronts and break points (seed Fig. 7).
     Pareto(pareto::ParetoArgs),
-    /// Thrust against flow: magnitudes, headings, components (seed Fig. 9 and appendix).
+    /// Thrust against flow: magnitudes, headings, components (seed Fig. 8 and appendix).
     Histograms(histograms::HistogramArgs),
     /// An animated GIF of a run over the moving FTLE field (seed Fig. 1).
     Animation(animation::AnimationArgs),

@@ -1,4 +1,4 @@
-//! `flowguide plot orbit` (seed Fig. 6): the settled orbit around the goal, coloured by
+//! `flowguide plot orbit` (seed Fig. 5): the settled orbit around the goal, coloured by
 //! `|u|^2`, with its period and mean radius; beside it the amplitude spectrum `|FFT(|u|^2)| / n`
 //! over the settled window, against frequency in multiples of the gyre's `f_gyre = omega / 2 pi`
 //! (up to 8).

@@ -1,4 +1,4 @@
-//! `flowguide plot pareto` (seed Fig. 8): from a sweep's rows, energy against state error in
+//! `flowguide plot pareto` (seed Fig. 7): from a sweep's rows, energy against state error in
 //! the `--metric` convention (a log energy axis for `squared`, linear for `authors`), one
 //! panel per combination of the other swept values; per horizon its front and knee (break
 //! point), colour = T_H; the asked runs ringed.
@@ -23,10 +23,10 @@ pub struct ParetoArgs {
     #[arg(long, value_delimiter = ',')]
     pub horizons: Vec<f64>,
     /// Runs to ring, as T_H:R/Q (the row of that horizon with the nearest R/Q), e.g.
-    /// `2:1.905,2:14.45,2:75.86` (the seed's Fig. 8).
+    /// `2:1.905,2:14.45,2:75.86` (the seed's Fig. 7).
     #[arg(long, value_delimiter = ',', value_parser = parse_pair)]
     pub highlight: Vec<(f64, f64)>,
-    /// The sums on the axes: `squared` (log energy) or `authors` (linear, as the seed's Fig. 8).
+    /// The sums on the axes: `squared` (log energy) or `authors` (linear, as the seed's Fig. 7).
     #[arg(long, default_value = "squared")]
     pub metric: Convention,
     /// Output image.

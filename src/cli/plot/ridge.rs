@@ -1,4 +1,4 @@
-//! `flowguide plot ridge` (seed Fig. 5): a run at the snapshot time (by default the largest
+//! `flowguide plot ridge` (seed Fig. 4): a run at the snapshot time (by default the largest
 //! energy spike next to a repelling ridge crossing) over the forward (blue) and backward (red)
 //! FTLE fields, with the forecasts of the steps before it; beside it `|u|^2` and the costs
 //! along each step's forecast, `Q sum |x_k - g|^2 dt` and `R sum |u_k|^2 dt`, within 10 model

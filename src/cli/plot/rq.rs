@@ -1,4 +1,4 @@
-//! `flowguide plot rq` (seed Fig. 3 and appendix): trajectories for several R/Q at one
+//! `flowguide plot rq` (seed Fig. 2 and appendix): trajectories for several R/Q at one
 //! horizon, coloured by `|u|^2`, above the cost against R/Q, from a sweep's rows at that
 //! horizon (lines; a log axis unless the R/Q grid is linear) or the panels' own runs (points).
 

@@ -1,4 +1,4 @@
-//! Distributions of the thrust against the flow along a run (the seed's Fig. 9 and its
+//! Distributions of the thrust against the flow along a run (the seed's Fig. 8 and its
 //! appendix): `|u|` against `|v|`, the heading of `dx/dt = v + u` against the flow's heading,
 //! and `u_x`, `u_y` against `v_x`, `v_y`.
 //!

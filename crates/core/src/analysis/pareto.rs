@@ -6,7 +6,7 @@
 //!
 //! The break point is the knee of the front: with both coordinates scaled to `[0, 1]` over the
 //! front (energy on a log10 axis, as our squared sums span decades, or linear, as the seed's
-//! Fig. 8 draws its sums of magnitudes), the point farthest below the chord from the front's
+//! Fig. 7 draws its sums of magnitudes), the point farthest below the chord from the front's
 //! first to its last point. Past it, state error grows fast for little energy saved. Its
 //! depth, the scaled distance `1 - x - y` below the chord (0 for a straight front, towards 1
 //! for a sharp corner), says how evident it is.

@@ -1,6 +1,6 @@
 //! Where the settled agent sits relative to the flow's structures: the distance from each
 //! settled step to the nearest point where a repelling and an attracting FTLE ridge cross (the
-//! seed's Fig. 3 inset: "the sensor moves ... right on top of this intersection point for most
+//! seed's Fig. 2 inset: "the sensor moves ... right on top of this intersection point for most
 //! of the time when R/Q = 2").
 //!
 //! Over the steps `m` with `t_m >= window_start` (the settled orbit), with `I(t)` the

@@ -7,7 +7,7 @@
 //! comparisons group by all but both: the cost ratio compares horizons at equal R/Q, the
 //! nearness ([`super::pareto::distance_to_front`]) puts each run against the front pooled over
 //! the group's horizons (the seed's "short horizons are often nearly optimal", read on its
-//! Fig. 8), and the knee trend ranks the knees' depths against T_H (Spearman). Rows with an
+//! Fig. 7), and the knee trend ranks the knees' depths against T_H (Spearman). Rows with an
 //! error are left out (and counted).
 //!
 //! Which sums are the axes (and the cost that jumps) is the [`Convention`]'s, and so are the
@@ -49,7 +49,7 @@ pub enum Convention {
     /// The seed's captions and our default: `sum |x - g|^2 dt`, `sum |u|^2 dt`, `j_total`;
     /// knees on log energy.
     Squared,
-    /// The seed's code (its sweep scripts and Fig. 8 axes): `sum |x - g| dt`, `sum |u| dt`
+    /// The seed's code (its sweep scripts and Fig. 7 axes): `sum |x - g| dt`, `sum |u| dt`
     /// and `Q sum |x - g| dt + R sum |u| dt` ([`Summary::authors`]); knees on linear axes.
     Authors,
 }
