@@ -47,6 +47,7 @@ pub struct Guard {
     selected: Candidate,
     fixes: usize,
     switches: u64,
+    held: [f64; 5],
 }
 
 impl Guard {
@@ -60,6 +61,7 @@ impl Guard {
             selected: Candidate::Forecast,
             fixes: 0,
             switches: 0,
+            held: [0.0; 5],
         }
     }
 
@@ -69,6 +71,11 @@ impl Guard {
 
     pub fn switches(&self) -> u64 {
         self.switches
+    }
+
+    /// How long `c` has been the choice: the model time between fixes from the first on.
+    pub fn held(&self, c: Candidate) -> f64 {
+        self.held[c.index()]
     }
 
     /// Candidate `c`'s model changed in kind: its score starts again from the forecast's.
@@ -87,9 +94,9 @@ impl Guard {
         residuals: &[Option<Vec2>; 5],
         evidence: &[Option<f64>; 5],
     ) {
-        let decay = self
-            .t_last
-            .map_or(1.0, |t0| (-(t - t0).max(0.0) / self.s.window).exp());
+        let since = self.t_last.map_or(0.0, |t0| (t - t0).max(0.0));
+        self.held[self.selected.index()] += since;
+        let decay = (-since / self.s.window).exp();
         self.t_last = Some(t);
         for (i, r) in residuals.iter().enumerate() {
             self.score[i] *= decay;
@@ -195,6 +202,28 @@ mod tests {
             Candidate::Forecast,
             "vetoed by its predictions"
         );
+    }
+
+    /// The time each candidate was held adds up to the time since the first fix, and goes
+    /// to the one chosen at each fix until the next.
+    #[test]
+    fn counts_how_long_each_candidate_is_held() {
+        const TOL: f64 = 1e-12;
+        let s = GuardSettings::default();
+        let mut g = Guard::new(&s);
+        let res = [Some([0.01, 0.0]), Some([0.001, 0.0]), None, None, None];
+        let h = 0.1;
+        let fixes = 3 * s.min_fixes;
+        for m in 0..fixes {
+            g.observe(h * m as f64, h, &res, &[None; 5]);
+        }
+        assert_eq!(g.selected(), Candidate::Bias);
+        let (f, b) = (g.held(Candidate::Forecast), g.held(Candidate::Bias));
+        assert!(
+            (f - h * (s.min_fixes - 1) as f64).abs() < TOL,
+            "forecast {f}"
+        );
+        assert!((f + b - h * (fixes - 1) as f64).abs() < TOL, "{f} + {b}");
     }
 
     /// The candidate that predicts better is chosen after the first fixes; one only

@@ -135,6 +135,13 @@ pub struct CorrectionReport {
     /// How often the guard changed its choice.
     #[serde(skip_serializing_if = "is_zero", default)]
     pub switches: u64,
+    /// How long the guard held each candidate, in [`Candidate::ALL`]'s order (forecast,
+    /// bias, kalman, phase, field; model time from its first fix on; `on` only).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub held: Option<[f64; 5]>,
+    /// How often the phase fit jumped to another shift's basin.
+    #[serde(skip_serializing_if = "is_zero", default)]
+    pub jumps: u64,
 }
 
 fn is_zero(v: &u64) -> bool {
@@ -156,6 +163,7 @@ pub struct Estimator {
     pieces: VecDeque<Piece>,
     accepted: u64,
     rejected: u64,
+    jumps: u64,
 }
 
 impl Estimator {
@@ -173,6 +181,7 @@ impl Estimator {
             pieces: VecDeque::new(),
             accepted: 0,
             rejected: 0,
+            jumps: 0,
         };
         e.build();
         e
@@ -456,6 +465,7 @@ impl Estimator {
                         }
                     }
                     self.guard.restart(Candidate::Phase);
+                    self.jumps += 1;
                 }
                 if on {
                     self.remember(z, t);
@@ -561,6 +571,9 @@ impl Estimator {
             scale: self.phase.as_ref().map(|p| p.scale()),
             displacement: self.phase.as_ref().map(|p| p.displacement()),
             switches: self.guard.switches(),
+            held: (self.settings.mode == CorrectionMode::On)
+                .then(|| Candidate::ALL.map(|c| self.guard.held(c))),
+            jumps: self.jumps,
         }
     }
 }

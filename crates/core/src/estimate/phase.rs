@@ -31,8 +31,10 @@
 //! e = 1 - max(P(s, k, d) - P_n, 0) / (P(0, 1, 0) - P_n),   P_n = sum_seg 4 sigma^2 / h_seg^2
 //! ```
 //!
-//! (`P`: the residuals' summed squares, `sigma` = `[mpc.correction] fix_noise`; `e = 0` while
-//! the forecast's own residuals are within twice the noise: nothing to explain).
+//! (`P`: the residuals' summed squares, `sigma` = `[mpc.correction] fix_noise`). While the
+//! forecast's own residuals over the window are within twice the noise, `P(0, 1, 0) <= 2 P_n`
+//! (a late forecast near a gyre's still centre is nearly right), the window tells nothing
+//! either way: `e` stays as it was (a gate once open is not closed by a still stretch).
 //!
 //! Why: a lagged or displaced forecast's error is a structured field that changes sign along
 //! the horizon, which no bias can represent; a shift of the forecast's clock and of its
@@ -337,11 +339,14 @@ impl PhaseFit {
             .iter()
             .map(|g| 4.0 * self.fix_noise.powi(2) / (g.duration * g.duration))
             .sum();
-        self.explained = if j0 > 2.0 * floor && j.is_finite() {
-            (1.0 - (j - floor).max(0.0) / (j0 - floor)).max(0.0)
-        } else {
-            0.0
-        };
+        // With the forecast's own residuals within twice the noise (as in a gyre's still
+        // centre, where a late forecast is nearly right) the window tells nothing either
+        // way: the evidence stays what it was.
+        if !j.is_finite() {
+            self.explained = 0.0;
+        } else if j0 > 2.0 * floor {
+            self.explained = (1.0 - (j - floor).max(0.0) / (j0 - floor)).max(0.0);
+        }
     }
 }
 
@@ -423,6 +428,40 @@ mod tests {
             "explained {}",
             p.explained()
         );
+    }
+
+    /// Where the fixes tell nothing (a vehicle resting at a corner of the gyre, where truth
+    /// and forecast are both still at every time), the evidence stays as it was once the
+    /// window holds nothing else: it read 0 there before, and closed the guard's gate.
+    #[test]
+    fn keeps_its_evidence_where_the_fixes_tell_nothing() {
+        let g = DoubleGyre::default();
+        let lag = Perturbation {
+            time_shift: 1.0,
+            ..Perturbation::default()
+        };
+        let mut fit = fitted_along_a_crossing(&lag);
+        let truth = Perturbed::new(g, &lag);
+        let (mut x, u, h) = ([0.0, 0.0], [0.0, 0.0], 0.1);
+        let t0 = 6.0;
+        fit.anchor(x, t0);
+        let window = PhaseSettings::default().window;
+        let rest = |fit: &mut PhaseFit, x: &mut Vec2, from: usize, to: usize| {
+            for m in from..to {
+                let t = t0 + m as f64 * h;
+                fit.advance(&g, u, t, h, 4);
+                *x = step(&truth, *x, u, t, h, 4);
+                fit.fix(&g, *x, t + h);
+            }
+        };
+        // Past the window: only the corner's segments are left.
+        let full = (1.5 * window / h) as usize;
+        rest(&mut fit, &mut x, 0, full);
+        let explained = fit.explained();
+        assert!(explained > 0.0, "{explained}");
+        rest(&mut fit, &mut x, full, 2 * full);
+        assert_eq!(x, [0.0, 0.0], "the corner is still");
+        assert_eq!(fit.explained(), explained);
     }
 
     /// A truth whose features sit 0.1 east of the forecast's: the fit finds the

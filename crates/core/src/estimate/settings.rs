@@ -211,7 +211,10 @@ pub struct CorrectionSettings {
     pub mode: CorrectionMode,
     /// Standard deviation of a position fix per axis (model length), for every estimator:
     /// the Kalman filter's measurement noise, the error field's innovation noise, the phase
-    /// fit's noise floor. Default 0.001 (fixes nearly exact; set it to the sensor's).
+    /// fit's noise floor. Default 0.0001 (fixes nearly exact; set it to the sensor's. Chosen
+    /// on the tuning seeds, docs/forecast.md: at 0.001 the phase fit's noise floor, 4
+    /// sigma^2 / h^2 a segment of h = 0.1, hid a lag of 0.25 and the first units of an
+    /// omega error from the guard's evidence gate).
     pub fix_noise: f64,
     /// Time constant `tau` of the bias filter (`bias`; model time). Default 0.25 (chosen on the eddy study's tuning seeds, docs/forecast.md).
     pub time_constant: f64,
@@ -235,7 +238,7 @@ impl Default for CorrectionSettings {
     fn default() -> Self {
         Self {
             mode: CorrectionMode::Off,
-            fix_noise: 0.001,
+            fix_noise: 0.0001,
             time_constant: 0.25,
             max_innovation: 1.0,
             length: 0.3,
