@@ -172,12 +172,15 @@ def _s05():
 
 
 def _s06():
-    section("Fig. 3: horizons at R/Q = 2 (the sweep's R/Q nearest 2)", "seed.jsonl")
-    q2 = min({q for _, q in S}, key=lambda q: abs(q - 2.0))
-    for (h, q), r in sorted(S.items()):
-        if q == q2:
-            print(f"  T_H {h:4}: {r['features']['approach']['class']:8s} reach {r['features']['approach']['reach_time']}, "
-                  f"squared J {costs(r['summary'], 'squared')[2]:.2f}, authors J {costs(r['summary'], 'authors')[2]:.2f}")
+    section("Fig. 3: horizons at R/Q = 2 (the linear grid's R/Q 2, where T_H = 4 loops)", "rq-linear.jsonl")
+    if not have("rq-linear.jsonl"):
+        return
+    for (h, q), r in sorted(by_hq(rows("rq-linear.jsonl")).items()):
+        if q == 2.0:
+            s, a = r["summary"], r["features"]["approach"]
+            print(f"  T_H {h:4}: {a['class']:8s} reach {a['reach_time']:.1f}, squared J {costs(s, 'squared')[2]:.2f} "
+                  f"(energy {costs(s, 'squared')[1]:.3f}), authors J {costs(s, 'authors')[2]:.2f} "
+                  f"(energy {costs(s, 'authors')[1]:.3f})")
 
 
 def _s07():
