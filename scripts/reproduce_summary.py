@@ -397,7 +397,25 @@ def _s21():
               f"authors J {a['authors']['j_total']:.3f} -> {b['authors']['j_total']:.3f}; final error {a['final_error']:.3f} -> {b['final_error']:.3f}")
 
 
-for part in (_s00, _s01, _s02, _s03, _s04, _s05, _s06, _s07, _s08, _s09, _s10, _s11, _s12, _s13, _s14, _s15, _s16, _s17, _s18, _s19, _s20, _s21,):
+def _s22():
+    section("Appendix: how monotone J is along R/Q, per horizon (the seed's linear grid)",
+            "rq-linear.jsonl")
+    # Along increasing R/Q: the steps where J falls, of all steps, and the share of J's total
+    # variation TV that runs against its net change, (TV - |J_last - J_first|) / (2 TV)
+    # (0: monotone; 0.5: no net change).
+    hq = by_hq(rows("rq-linear.jsonl"))
+    for m in METRICS:
+        cells = []
+        for h in sorted({h for h, _ in hq}):
+            j = [costs(hq[(h, q)]["summary"], m)[2] for q in sorted(q for hh, q in hq if hh == h)]
+            d = [b - a for a, b in zip(j, j[1:])]
+            tv = sum(abs(x) for x in d)
+            back = (tv - abs(j[-1] - j[0])) / (2 * tv) if tv > 0 else 0.0
+            cells.append(f"{h:g}: {sum(x < 0 for x in d)}/{len(d)} falls, {100 * back:.0f}% back")
+        print(f"  {m:7s}: " + "; ".join(cells))
+
+
+for part in (_s00, _s01, _s02, _s03, _s04, _s05, _s06, _s07, _s08, _s09, _s10, _s11, _s12, _s13, _s14, _s15, _s16, _s17, _s18, _s19, _s20, _s21, _s22,):
     try:
         part()
     except FileNotFoundError as e:
