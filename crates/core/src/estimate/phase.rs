@@ -387,17 +387,31 @@ mod tests {
     /// the truth `p` makes of the gyre the fit knows.
     fn fitted_along_a_crossing(p: &Perturbation) -> PhaseFit {
         let g = DoubleGyre::default();
-        let truth = Perturbed::new(g, p);
         let mut fit = PhaseFit::new(&PhaseSettings::default(), 0.0);
-        let (mut x, u, h) = ([1.9, 0.9], [-0.05, -0.03], 0.1);
+        let x = [1.9, 0.9];
         fit.anchor(x, 0.0);
-        for m in 0..60 {
-            let t = m as f64 * h;
+        drive(&mut fit, &Perturbed::new(g, p), x, [-0.05, -0.03], 0.0, 60);
+        fit
+    }
+
+    /// Fixes every 0.1 for `n` steps from `x` at `t0`, thrusting `u` in `truth`, learnt by
+    /// `fit` against the gyre it knows; where the vehicle ends.
+    fn drive<P: FlowField>(
+        fit: &mut PhaseFit,
+        truth: &P,
+        mut x: Vec2,
+        u: Vec2,
+        t0: f64,
+        n: usize,
+    ) -> Vec2 {
+        let (g, h) = (DoubleGyre::default(), 0.1);
+        for m in 0..n {
+            let t = t0 + m as f64 * h;
             fit.advance(&g, u, t, h, 4);
-            x = step(&truth, x, u, t, h, 4);
+            x = step(truth, x, u, t, h, 4);
             fit.fix(&g, x, t + h);
         }
-        fit
+        x
     }
 
     /// Against the tabulated 95 % points of the chi-squared distribution (2 and 4 degrees of
@@ -442,24 +456,14 @@ mod tests {
         };
         let mut fit = fitted_along_a_crossing(&lag);
         let truth = Perturbed::new(g, &lag);
-        let (mut x, u, h) = ([0.0, 0.0], [0.0, 0.0], 0.1);
-        let t0 = 6.0;
-        fit.anchor(x, t0);
-        let window = PhaseSettings::default().window;
-        let rest = |fit: &mut PhaseFit, x: &mut Vec2, from: usize, to: usize| {
-            for m in from..to {
-                let t = t0 + m as f64 * h;
-                fit.advance(&g, u, t, h, 4);
-                *x = step(&truth, *x, u, t, h, 4);
-                fit.fix(&g, *x, t + h);
-            }
-        };
+        let (corner, still, h, t0) = ([0.0, 0.0], [0.0, 0.0], 0.1, 6.0);
+        fit.anchor(corner, t0);
         // Past the window: only the corner's segments are left.
-        let full = (1.5 * window / h) as usize;
-        rest(&mut fit, &mut x, 0, full);
+        let full = (1.5 * PhaseSettings::default().window / h) as usize;
+        let x = drive(&mut fit, &truth, corner, still, t0, full);
         let explained = fit.explained();
         assert!(explained > 0.0, "{explained}");
-        rest(&mut fit, &mut x, full, 2 * full);
+        let x = drive(&mut fit, &truth, x, still, t0 + full as f64 * h, full);
         assert_eq!(x, [0.0, 0.0], "the corner is still");
         assert_eq!(fit.explained(), explained);
     }
