@@ -10,6 +10,7 @@ pub mod analyze;
 pub mod flow;
 pub mod ftle;
 pub mod guide;
+pub mod optimal;
 pub mod output;
 pub mod plot;
 pub mod simulate;
@@ -39,6 +40,9 @@ pub struct Cli {
 pub enum Command {
     /// Run the closed loop (MPC + simulated vehicle) and write its trajectory and metrics.
     Simulate(simulate::SimulateArgs),
+    /// The whole-mission optimum: the open-loop optimal control of the scenario, from several
+    /// starts (no thrust, MPC closed loops), the yardstick of every horizon's cost.
+    Optimal(optimal::OptimalArgs),
     /// Compute FTLE fields of the double gyre (forward: repelling, backward: attracting).
     Ftle(ftle::FtleArgs),
     /// Sample forward / backward FTLE along a simulated run and find its ridge crossings.
@@ -256,6 +260,7 @@ pub fn load_config(path: Option<&std::path::Path>) -> Result<flowguide_config::C
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Simulate(args) => simulate::run(&args),
+        Command::Optimal(args) => optimal::run(&args),
         Command::Ftle(args) => ftle::run(&args),
         Command::FtleAlong(args) => along::run(&args),
         Command::Guide(args) => guide::run(&args),

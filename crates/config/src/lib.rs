@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 use flowguide_core::flow::{Domain, Flow, FlowField, Perturbed};
 use flowguide_core::frames::ModelFrame;
 use flowguide_core::mpc::MpcSettings;
+use flowguide_core::optimum::OptimumSettings;
 use flowguide_core::sim::Scenario;
 pub use flowguide_core::validate::{check_min, invalid, InvalidField};
 use flowguide_guidance_settings::{GuidanceConfig, GuidanceSettings};
@@ -74,6 +75,9 @@ pub struct Config {
     pub vehicle: VehicleSettings,
     /// The MAVLink guidance process.
     pub guidance: GuidanceSettings,
+    /// `flowguide optimal`'s whole-mission solve (serialised only when not the defaults).
+    #[serde(skip_serializing_if = "OptimumSettings::is_default")]
+    pub optimal: OptimumSettings,
 }
 
 impl ConfigError {
@@ -134,6 +138,7 @@ impl Config {
         self.frames.validate()?;
         self.vehicle.validate()?;
         self.guidance.validate()?;
+        self.optimal.validate(self.mpc.dt)?;
         Ok(())
     }
 

@@ -20,6 +20,7 @@
 //! | [`dynamics`] | the discrete vehicle dynamics `x+ = Phi(x, u, t)` and its exact derivatives |
 //! | [`mpc`] | the MPC problem, SQP / RTI with an active-set Riccati QP path and Clarabel, the receding-horizon controller |
 //! | [`metrics`] | the one metrics function of a trajectory (state error, energy, costs) |
+//! | [`optimum`] | the whole-mission optimum: the open-loop optimal control of a whole scenario, from several starts |
 //! | [`sim`] | the offline closed loop and the scenario it runs, with the truth apart from the forecast |
 //! | [`estimate`] | the on-line correction of the forecast from the vehicle's own fixes: bias, Kalman filter, phase fit, error field, and the guard that chooses |
 //! | [`lcs`] | FTLE fields, their composed time series, ridges, FTLE along a trajectory |
@@ -63,6 +64,7 @@ pub mod integrate;
 pub mod lcs;
 pub mod metrics;
 pub mod mpc;
+pub mod optimum;
 pub mod random;
 pub mod sensing;
 pub mod sim;
