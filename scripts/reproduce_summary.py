@@ -415,7 +415,53 @@ def _s22():
         print(f"  {m:7s}: " + "; ".join(cells))
 
 
-for part in (_s00, _s01, _s02, _s03, _s04, _s05, _s06, _s07, _s08, _s09, _s10, _s11, _s12, _s13, _s14, _s15, _s16, _s17, _s18, _s19, _s20, _s21, _s22,):
+# The p-values of the other rows, as the doc's Holm table lists them (rows 5, 9, 14: printed by
+# their sections, row 9's derived there): the family the fronts' tests join.
+OTHER_P = {
+    "14 sigma |T|=5 R/Q 100": 0.009, "5 sigma |T|=15": 0.051, "14 sigma |T|=5 R/Q 25": 0.056,
+    "14 sigma |T|=15 R/Q 50": 0.066, "9 sigma |T|=15": 0.109, "14 sigma |T|=5 R/Q 50": 0.142,
+    "14 sigma |T|=15 R/Q 100": 0.174, "14 sigma |T|=15 R/Q 25": 0.251, "5 sigma |T|=5": 0.308,
+    "14 sigma |T|=15 R/Q 2": 0.735, "14 sigma |T|=15 R/Q 3": 0.735, "14 sigma |T|=15 R/Q 15": 0.735,
+}
+
+
+def holm(ps):
+    """Holm's step-down adjusted p-values of the dict `ps` (name -> p)."""
+    order = sorted(ps, key=lambda k: ps[k])
+    m, out, run = len(ps), {}, 0.0
+    for i, k in enumerate(order):
+        run = max(run, min(1.0, (m - i) * ps[k]))
+        out[k] = run
+    return out
+
+
+def _s23():
+    section("Fig. 7: fronts and knees against random pairings (tests that can fail), with Holm "
+            "over every p-value of the doc", "seed-METRIC.json")
+    ps, rows_ = dict(OTHER_P), []
+    for m in METRICS:
+        st = load(f"seed-{m}.json")
+        for f in sorted(st["fronts"], key=lambda f: f["group"]["mpc.horizon"]):
+            h, n = f["group"]["mpc.horizon"], f["null"]
+            for stat, row in (("front_fraction", 15), ("knee_depth", 16)):
+                ps[f"{row} {m} T_H {h:g}"] = n[stat]["p"]
+            rows_.append((m, h, n))
+    adj = holm(ps)
+    print(f"  {len(ps)} p-values in the family ({len(OTHER_P)} of rows 5, 9, 14; {len(ps) - len(OTHER_P)} here); "
+          f"{rows_[0][2]['draws']} random pairings per front")
+    for m in METRICS:
+        print(f"  {m}: T_H: on the front observed / null mean (p95), p, Holm | knee depth observed / null mean (p95), p, Holm")
+        for mm, h, n in rows_:
+            if mm != m:
+                continue
+            a, k = n["front_fraction"], n["knee_depth"]
+            print(f"    T_H {h:4}: {a['observed']:.2f} / {a['null_mean']:.3f} ({a['null_p95']:.2f}), p {a['p']:.2g}, "
+                  f"{adj[f'15 {m} T_H {h:g}']:.2g} | {k['observed']:.3f} / {k['null_mean']:.3f} ({k['null_p95']:.3f}), "
+                  f"p {k['p']:.3g}, {adj[f'16 {m} T_H {h:g}']:.3g}")
+    print("  rows 5, 9, 14 in the larger family: " + ", ".join(f"{k}: {v} -> {adj[k]:.3g}" for k, v in OTHER_P.items()))
+
+
+for part in (_s00, _s01, _s02, _s03, _s04, _s05, _s06, _s07, _s08, _s09, _s10, _s11, _s12, _s13, _s14, _s15, _s16, _s17, _s18, _s19, _s20, _s21, _s22, _s23,):
     try:
         part()
     except FileNotFoundError as e:

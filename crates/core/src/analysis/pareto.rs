@@ -15,8 +15,18 @@
 //! `delta = max over f in F of min(p.state_error / f.state_error, p.energy / f.energy) - 1`,
 //! the factor by which some front point beats it in both coordinates at once (0 on the front;
 //! the multiplicative epsilon indicator).
+//!
+//! Whether a set of runs traces a front at all, and whether its knee is sharper than chance
+//! ([`against_shuffles`]): every finite point set has a non-empty front, and a knee whenever a
+//! front point lies below the chord, so their existence cannot fail as a test. The null model
+//! keeps both coordinates' values and pairs them at random (a permutation of the energies
+//! against the state errors: no trade-off between them); the statistics are the fraction of
+//! points on the front and the knee's depth (0 without a knee), and each one-sided
+//! permutation p-value is `(1 + #{null >= observed}) / (1 + draws)`.
 
 use serde::{Deserialize, Serialize};
+
+use crate::random::SplitMix64;
 
 /// A candidate point with the index of the run it came from.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -99,6 +109,91 @@ pub fn distance_to_front(p: &Point, front: &[Point]) -> f64 {
         - 1.0
 }
 
+/// A statistic against its null distribution.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NullTest {
+    pub observed: f64,
+    /// The mean over the null draws.
+    pub null_mean: f64,
+    /// The null draws' 95th percentile (nearest rank).
+    pub null_p95: f64,
+    /// One-sided permutation p-value of a statistic this large.
+    pub p: f64,
+}
+
+impl NullTest {
+    fn of(observed: f64, mut null: Vec<f64>) -> Self {
+        let n = null.len();
+        let above = null.iter().filter(|&&v| v >= observed).count();
+        null.sort_by(f64::total_cmp);
+        let rank = ((0.95 * n as f64).ceil() as usize).clamp(1, n.max(1));
+        Self {
+            observed,
+            null_mean: null.iter().sum::<f64>() / n.max(1) as f64,
+            null_p95: null.get(rank - 1).copied().unwrap_or(f64::NAN),
+            p: (1 + above) as f64 / (1 + n) as f64,
+        }
+    }
+}
+
+/// A point set's front and knee against random pairings of its coordinates (see the module
+/// header).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FrontNull {
+    pub draws: usize,
+    /// The fraction of the finite points on the front.
+    pub front_fraction: NullTest,
+    /// The front's knee depth on `axes` (0 without a knee).
+    pub knee_depth: NullTest,
+}
+
+/// [`FrontNull`] of `points` over `draws` random pairings from `seed` (`None` below 3 finite
+/// points).
+pub fn against_shuffles(
+    points: &[Point],
+    axes: KneeAxes,
+    draws: usize,
+    seed: u64,
+) -> Option<FrontNull> {
+    let finite: Vec<Point> = points
+        .iter()
+        .copied()
+        .filter(|q| q.state_error.is_finite() && q.energy.is_finite())
+        .collect();
+    let n = finite.len();
+    if n < 3 || draws == 0 {
+        return None;
+    }
+    let stats = |pts: &[Point]| {
+        let f = front(pts);
+        let depth = knee(&f, axes).map_or(0.0, |(_, d)| d);
+        (f.len() as f64 / n as f64, depth)
+    };
+    let (frac, depth) = stats(&finite);
+    let mut rng = SplitMix64(seed);
+    let mut energies: Vec<f64> = finite.iter().map(|q| q.energy).collect();
+    let mut shuffled = finite.clone();
+    let (mut fracs, mut depths) = (Vec::with_capacity(draws), Vec::with_capacity(draws));
+    for _ in 0..draws {
+        // Fisher-Yates.
+        for i in (1..n).rev() {
+            let j = (rng.next_u64() % (i as u64 + 1)) as usize;
+            energies.swap(i, j);
+        }
+        for (q, e) in shuffled.iter_mut().zip(&energies) {
+            q.energy = *e;
+        }
+        let (f, d) = stats(&shuffled);
+        fracs.push(f);
+        depths.push(d);
+    }
+    Some(FrontNull {
+        draws,
+        front_fraction: NullTest::of(frac, fracs),
+        knee_depth: NullTest::of(depth, depths),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -173,5 +268,41 @@ mod tests {
         assert!((distance_to_front(&pt(2.2, 2.1, 3), &f) - 0.05).abs() < 1e-12);
         // (3, 3): (2, 2) beats it by 50% in both.
         assert!((distance_to_front(&pt(3.0, 3.0, 4), &f) - 0.5).abs() < 1e-12);
+    }
+
+    /// Points on a trade-off curve are all on the front, far beyond random pairings of the
+    /// same coordinates; points with no trade-off (error and energy rising together) are not.
+    #[test]
+    fn a_trade_off_beats_its_shuffles_and_no_trade_off_does_not() {
+        const DRAWS: usize = 999;
+        let curve: Vec<Point> = (0..40)
+            .map(|i| {
+                let x = 1.0 + i as f64;
+                pt(x, 1.0 / x, i)
+            })
+            .collect();
+        let t = against_shuffles(&curve, KneeAxes::Linear, DRAWS, 1).expect("test");
+        assert_eq!(t.front_fraction.observed, 1.0);
+        assert!(t.front_fraction.null_mean < 0.3, "{t:?}");
+        assert_eq!(t.front_fraction.p, 1.0 / (DRAWS + 1) as f64);
+        let rising: Vec<Point> = (0..40)
+            .map(|i| pt(1.0 + i as f64, 1.0 + i as f64, i))
+            .collect();
+        let t = against_shuffles(&rising, KneeAxes::Linear, DRAWS, 1).expect("test");
+        assert_eq!(t.front_fraction.observed, 1.0 / 40.0);
+        assert!(t.front_fraction.p > 0.5, "{t:?}");
+        assert_eq!(t.knee_depth.observed, 0.0);
+        assert_eq!(t.knee_depth.p, 1.0);
+    }
+
+    /// The same seed gives the same null; too few points give none.
+    #[test]
+    fn shuffles_are_seeded() {
+        let pts: Vec<Point> = (0..12)
+            .map(|i| pt((i * 7 % 12) as f64 + 1.0, (i * 5 % 12) as f64 + 1.0, i))
+            .collect();
+        let a = against_shuffles(&pts, KneeAxes::LogEnergy, 200, 9);
+        assert_eq!(a, against_shuffles(&pts, KneeAxes::LogEnergy, 200, 9));
+        assert!(against_shuffles(&pts[..2], KneeAxes::LogEnergy, 200, 9).is_none());
     }
 }

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use super::bifurcation::{bifurcations, Bifurcation, JumpSettings, SeqPoint};
 use super::median;
-use super::pareto::{distance_to_front, front, knee, KneeAxes, Point};
+use super::pareto::{against_shuffles, distance_to_front, front, knee, FrontNull, KneeAxes, Point};
 use super::row::{ParamValue, Row};
 use crate::metrics::Magnitudes;
 use crate::sim::Summary;
@@ -105,7 +105,17 @@ pub struct Front {
     pub knee: Option<FrontPoint>,
     /// Its depth below the front's chord (see [`super::pareto`]).
     pub knee_depth: Option<f64>,
+    /// The front's size and knee depth against random pairings of the same state errors and
+    /// energies ([`against_shuffles`], [`NULL_DRAWS`] draws, seed [`NULL_SEED`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub null: Option<FrontNull>,
 }
+
+/// Random pairings per front in its null test: enough that the smallest p-value,
+/// `1 / (1 + NULL_DRAWS)`, survives a Holm correction over a hundred tests.
+pub const NULL_DRAWS: usize = 19_999;
+/// The null test's seed (the same for every front: the result is a function of the points).
+pub const NULL_SEED: u64 = 1;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FrontPoint {
@@ -335,8 +345,10 @@ pub fn study(rows: &[Row], convention: Convention) -> Study {
     let fronts: Vec<Front> = groups(&ok, &[R_OVER_Q])
         .into_iter()
         .map(|(group, members)| {
-            let f = front(&points_of(&members, c));
+            let pts = points_of(&members, c);
+            let f = front(&pts);
             let k = knee(&f, c.knee_axes());
+            let null = against_shuffles(&pts, c.knee_axes(), NULL_DRAWS, NULL_SEED);
             let fp = |p: &Point| FrontPoint {
                 r_over_q: members[p.id].param(R_OVER_Q).unwrap_or(f64::NAN),
                 state_error: p.state_error,
@@ -349,6 +361,7 @@ pub fn study(rows: &[Row], convention: Convention) -> Study {
                 knee: k.map(|(i, _)| fp(&f[i])),
                 knee_depth: k.map(|(_, d)| d),
                 front: f.iter().map(fp).collect(),
+                null,
             }
         })
         .collect();
