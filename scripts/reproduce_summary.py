@@ -377,6 +377,17 @@ def _s19():
           f"saturated {spearman([(q, t['saturated_fraction']) for q, t in seq]):.2f}")
     sat = [(q, t["saturated_fraction"]) for q, t in seq]
     print("  R/Q with more than 10% of steps saturated: " + ", ".join(f"{q:.3g}" for q, s in sat if s > 0.1))
+    # As the figure reads: |u| at the bound and at the box's corner, and the marginal heading
+    # histograms of dx/dt against the flow's (total-variation distance; folded: the seed's
+    # arctan(ydot / xdot)).
+    for q, t in seq[::8]:
+        print(f"  R/Q {q:8.4f}: |u| >= umax {100 * t['magnitude_at_bound_fraction']:3.0f}%, at the corner "
+              f"{100 * t['corner_fraction']:3.0f}%; heading TV {t['heading_distance']:.3f} (folded {t['heading_distance_folded']:.3f})")
+    print(f"  Spearman against R/Q: heading TV {spearman([(q, t['heading_distance']) for q, t in seq]):.2f}, "
+          f"folded {spearman([(q, t['heading_distance_folded']) for q, t in seq]):.2f}")
+    for key, label in (("magnitude_at_bound_fraction", "|u| >= umax"), ("corner_fraction", "|u| at the corner")):
+        big = [q for q, t in seq if t[key] > 0.1]
+        print(f"  {label} at more than 10% of steps: {len(big)} of {len(seq)} R/Q, up to {max(big, default=float('nan')):.3g}")
 
 
 def _s20():

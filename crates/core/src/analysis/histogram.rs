@@ -10,7 +10,14 @@
 //! of steps with a thrust component at its bound ("rarely uses the maximum control velocity"),
 //! and the angle between the thrust `u` and the flow `v`,
 //! `acos(u . v / (|u| |v|))` in degrees (0: with the flow, 90: across it, 180: against it),
-//! over the steps with thrust (`|u| > THRUST_FLOOR umax`) and flow.
+//! over the steps with thrust (`|u| > THRUST_FLOOR umax`) and flow. For the figure's own
+//! reading, by `|u|`: the fractions of steps with `|u| >= 0.99 umax` (at the bound of one
+//! axis or beyond) and `|u| >= 0.99 sqrt(2) umax` (the box's corner: both at their bounds);
+//! and, for the marginal heading histograms the seed overlays, their total-variation
+//! distance `TV = (1/2) sum_b |p_b - q_b|` over [`HEADING_BINS`] bins of the full circle
+//! (0: the vehicle moves in the flow's directions, as often; 1: never), and the same with
+//! both headings folded as `arctan(ydot / xdot)` folds them, into `(-90, 90]` (the seed's
+//! `mpc_hist_lzy.py`, which loses the quadrant).
 
 use serde::{Deserialize, Serialize};
 
@@ -87,6 +94,56 @@ pub struct ThrustUse {
     pub along_fraction: f64,
     pub across_fraction: f64,
     pub against_fraction: f64,
+    /// Fraction of steps with `|u| >= 0.99 umax`.
+    #[serde(default)]
+    pub magnitude_at_bound_fraction: f64,
+    /// Fraction of steps with `|u| >= 0.99 sqrt(2) umax` (both components at their bounds).
+    #[serde(default)]
+    pub corner_fraction: f64,
+    /// Total-variation distance of the headings of `dx/dt` and of `v` (full circle).
+    #[serde(default)]
+    pub heading_distance: f64,
+    /// The same with both headings folded into `(-90, 90]` as `arctan(ydot / xdot)` does.
+    #[serde(default)]
+    pub heading_distance_folded: f64,
+}
+
+/// Bins of the full circle in [`ThrustUse::heading_distance`] (10 degrees each).
+pub const HEADING_BINS: usize = 36;
+
+/// `atan2(y, x)` in degrees, or NaN for a zero vector.
+fn heading(x: f64, y: f64) -> f64 {
+    if x == 0.0 && y == 0.0 {
+        f64::NAN
+    } else {
+        y.atan2(x).to_degrees()
+    }
+}
+
+/// A heading folded into `(-90, 90]`, as `arctan(y / x)` gives it.
+fn folded(a: f64) -> f64 {
+    if a > 90.0 {
+        a - 180.0
+    } else if a <= -90.0 {
+        a + 180.0
+    } else {
+        a
+    }
+}
+
+/// Total-variation distance of the histograms of `a` and `b` on `bins` bins of `[lo, hi]`.
+fn tv_distance(a: &[f64], b: &[f64], lo: f64, hi: f64, bins: usize) -> f64 {
+    let (ha, hb) = (
+        Histogram::of(a.iter().copied(), lo, hi, bins),
+        Histogram::of(b.iter().copied(), lo, hi, bins),
+    );
+    let (na, nb) = (ha.total().max(1) as f64, hb.total().max(1) as f64);
+    0.5 * ha
+        .counts
+        .iter()
+        .zip(&hb.counts)
+        .map(|(&x, &y)| (x as f64 / na - y as f64 / nb).abs())
+        .sum::<f64>()
 }
 
 /// The thrust use of `records` for thrust bound `umax`.
@@ -106,7 +163,30 @@ pub fn thrust_use(records: &[StepRecord], umax: f64) -> ThrustUse {
         .collect();
     let k = angles.len().max(1) as f64;
     let frac = |f: &dyn Fn(f64) -> bool| angles.iter().filter(|&&a| f(a)).count() as f64 / k;
+    let at = |level: f64| {
+        records
+            .iter()
+            .filter(|r| r.ux.hypot(r.uy) >= level)
+            .count() as f64
+            / n
+    };
+    let moving: Vec<f64> = records
+        .iter()
+        .map(|r| heading(r.vx + r.ux, r.vy + r.uy))
+        .collect();
+    let flowing: Vec<f64> = records.iter().map(|r| heading(r.vx, r.vy)).collect();
+    let fold = |v: &[f64]| v.iter().map(|&a| folded(a)).collect::<Vec<f64>>();
     ThrustUse {
+        magnitude_at_bound_fraction: at(0.99 * umax),
+        corner_fraction: at(0.99 * std::f64::consts::SQRT_2 * umax),
+        heading_distance: tv_distance(&moving, &flowing, -180.0, 180.0, HEADING_BINS),
+        heading_distance_folded: tv_distance(
+            &fold(&moving),
+            &fold(&flowing),
+            -90.0,
+            90.0,
+            HEADING_BINS / 2,
+        ),
         saturated_fraction: saturated as f64 / n,
         thrusting_fraction: angles.len() as f64 / n,
         mean_angle_to_flow: if angles.is_empty() {
@@ -209,5 +289,39 @@ mod tests {
         assert_eq!(u.against_fraction, 0.0);
         assert!((u.mean_angle_to_flow - 67.5).abs() < 1e-9, "{u:?}");
         assert_eq!(u.saturated_fraction, 0.2);
+    }
+
+    /// `|u|` at the bound and at the box's corner; the heading distance by hand: 30 steps
+    /// moving at atan2(0.05, 0.2) = 14 degrees in a flow heading 0, 20 moving with it.
+    #[test]
+    fn magnitudes_at_the_bound_and_heading_distances_by_hand() {
+        let mut recs: Vec<StepRecord> = (0..30)
+            .map(|m| record(m as f64 * 0.1, [0.5, 0.5], [0.0, 0.05], [0.2, 0.0]))
+            .collect();
+        recs.extend(
+            (0..10).map(|m| record(3.0 + m as f64 * 0.1, [0.5, 0.5], [0.1, 0.0], [0.2, 0.0])),
+        );
+        recs.extend(
+            (0..10).map(|m| record(4.0 + m as f64 * 0.1, [0.5, 0.5], [0.1, -0.1], [0.3, 0.0])),
+        );
+        let u = thrust_use(&recs, 0.1);
+        assert_eq!(u.magnitude_at_bound_fraction, 0.4);
+        assert_eq!(u.corner_fraction, 0.2);
+        // Moving: 30 at 14 deg (bin 19), 10 at 0 (bin 18), 10 at atan2(-0.1, 0.4) = -14 deg
+        // (bin 16); the flow: all 50 at 0 (bin 18). TV = (0.6 + 0.8 + 0.2) / 2.
+        assert!((u.heading_distance - 0.8).abs() < 1e-12, "{u:?}");
+        assert!((u.heading_distance_folded - 0.8).abs() < 1e-12, "{u:?}");
+    }
+
+    /// Moving east in a westward flow: the full circle tells them apart, the folded headings
+    /// of `arctan(ydot / xdot)` do not.
+    #[test]
+    fn folding_loses_the_quadrant() {
+        let recs: Vec<StepRecord> = (0..20)
+            .map(|m| record(m as f64 * 0.1, [0.5, 0.5], [0.3, 0.0], [-0.2, 0.0]))
+            .collect();
+        let u = thrust_use(&recs, 0.1);
+        assert_eq!(u.heading_distance, 1.0);
+        assert_eq!(u.heading_distance_folded, 0.0);
     }
 }
