@@ -380,7 +380,7 @@ def _s19():
     # As the figure reads: |u| at the bound and at the box's corner, and the marginal heading
     # histograms of dx/dt against the flow's (total-variation distance; folded: the seed's
     # arctan(ydot / xdot)).
-    for q, t in seq[::8]:
+    for q, t in [x for i, x in enumerate(seq) if i % 8 == 0 or abs(x[0] - 1) < 0.05]:
         print(f"  R/Q {q:8.4f}: |u| >= umax {100 * t['magnitude_at_bound_fraction']:3.0f}%, at the corner "
               f"{100 * t['corner_fraction']:3.0f}%; heading TV {t['heading_distance']:.3f} (folded {t['heading_distance_folded']:.3f})")
     print(f"  Spearman against R/Q: heading TV {spearman([(q, t['heading_distance']) for q, t in seq]):.2f}, "
