@@ -446,10 +446,30 @@ def holm(ps):
     return out
 
 
+def horizon_tests():
+    """Fig. 4's second panel: spikes of the cost along each step's horizon against repelling
+    crossings at T_H 4, R/Q 100 (the run keeps its plans), in the fields with crossings."""
+    out_ = {}
+    for field, label in (("exponent5", "sigma |T|=5"), ("exponent15", "sigma |T|=15"), ("stretch15", "stretch |T|=15")):
+        name = f"th4-rq100-lcs-{field}.json"
+        if not have(name):
+            continue
+        l = load(name)["lcs"]
+        h = l.get("horizon_alignment")
+        if h is None or l["repelling_alignment"]["crossings"] == 0:
+            continue
+        for k in ("control", "total"):
+            out_[f"14h {label} {k}"] = h[k]
+    return out_
+
+
 def _s23():
     section("Fig. 7: fronts and knees against random pairings (tests that can fail), with Holm "
-            "over every p-value of the doc", "seed-METRIC.json")
+            "over every p-value of the doc", "seed-METRIC.json, th4-rq100-lcs-*.json")
     ps, rows_ = dict(OTHER_P), []
+    hz = horizon_tests()
+    for k, a in hz.items():
+        ps[k] = a["p_value"]
     for m in METRICS:
         st = load(f"seed-{m}.json")
         for f in sorted(st["fronts"], key=lambda f: f["group"]["mpc.horizon"]):
@@ -458,7 +478,8 @@ def _s23():
                 ps[f"{row} {m} T_H {h:g}"] = n[stat]["p"]
             rows_.append((m, h, n))
     adj = holm(ps)
-    print(f"  {len(ps)} p-values in the family ({len(OTHER_P)} of rows 5, 9, 14; {len(ps) - len(OTHER_P)} here); "
+    print(f"  {len(ps)} p-values in the family ({len(OTHER_P)} of rows 5, 9, 14; {len(hz)} of Fig. 4's second panel; "
+          f"{len(ps) - len(OTHER_P) - len(hz)} of the fronts); "
           f"{rows_[0][2]['draws']} random pairings per front")
     for m in METRICS:
         print(f"  {m}: T_H: on the front observed / null mean (p95), p, Holm | knee depth observed / null mean (p95), p, Holm")
@@ -469,6 +490,10 @@ def _s23():
             print(f"    T_H {h:4}: {a['observed']:.2f} / {a['null_mean']:.3f} ({a['null_p95']:.2f}), p {a['p']:.2g}, "
                   f"{adj[f'15 {m} T_H {h:g}']:.2g} | {k['observed']:.3f} / {k['null_mean']:.3f} ({k['null_p95']:.3f}), "
                   f"p {k['p']:.3g}, {adj[f'16 {m} T_H {h:g}']:.3g}")
+    print("  Fig. 4's second panel (T_H 4, R/Q 100): spikes of the horizon's J_u (control) and J (total) against repelling crossings:")
+    for k, a in hz.items():
+        print(f"    {k[4:]}: {len(a['spikes'])} spikes, aligned {a['aligned_fraction']:.2f} against {a['baseline_fraction']:.3f}, "
+              f"p {a['p_value']:.3g}, Holm {adj[k]:.3g}")
     print("  rows 5, 9, 14 in the larger family: " + ", ".join(f"{k}: {v} -> {adj[k]:.3g}" for k, v in OTHER_P.items()))
 
 

@@ -21,7 +21,7 @@ use super::output::write_atomic;
 use super::CliError;
 use flowguide_config::{check_min, Config};
 use flowguide_core::analysis::histogram::{histograms, Histograms};
-use flowguide_core::analysis::lcs::{alignment, AlignSettings, Alignment};
+use flowguide_core::analysis::lcs::{alignment, horizon_costs, AlignSettings, Alignment};
 use flowguide_core::analysis::orbit::{orbit, Orbit, OrbitSettings};
 use flowguide_core::analysis::split::{split, Split, SplitSettings};
 use flowguide_core::analysis::station::{station, Station, StationSettings};
@@ -206,6 +206,17 @@ pub struct LcsReport {
     pub crossings: Vec<Crossing>,
     /// Energy spikes against repelling-ridge crossings.
     pub repelling_alignment: Alignment,
+    /// Spikes of the costs along each step's predicted horizon against the same crossings
+    /// (runs made with `simulate --predictions`; the seed's Fig. 4, second panel).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub horizon_alignment: Option<HorizonAlignment>,
+}
+
+/// The horizon's costs against repelling crossings: `J_u`, and `J = J_u + J_e`.
+#[derive(Debug, Serialize)]
+pub struct HorizonAlignment {
+    pub control: Alignment,
+    pub total: Alignment,
 }
 
 /// A run's analysis.
@@ -233,6 +244,7 @@ fn track(records: &[StepRecord]) -> Vec<(f64, f64, f64)> {
 /// The LCS report of a run.
 pub fn lcs_report(
     records: &[StepRecord],
+    cfg: &Config,
     series: &[along::FieldSeries; 2],
     a: &LcsArgs,
 ) -> LcsReport {
@@ -258,6 +270,13 @@ pub fn lcs_report(
         measure: a.measure,
         crossings: all,
         repelling_alignment: alignment(&t, &e, &rep, &AlignSettings::default()),
+        horizon_alignment: horizon_costs(records, &cfg.mpc, cfg.scenario.goal).map(|(ju, je)| {
+            let total: Vec<f64> = ju.iter().zip(&je).map(|(a, b)| a + b).collect();
+            HorizonAlignment {
+                control: alignment(&t, &ju, &rep, &AlignSettings::default()),
+                total: alignment(&t, &total, &rep, &AlignSettings::default()),
+            }
+        }),
     }
 }
 
@@ -302,7 +321,7 @@ pub fn analyze_run(
                 &SplitSettings::default(),
             )
         });
-        report = Some(lcs_report(&doc.records, &s, a));
+        report = Some(lcs_report(&doc.records, cfg, &s, a));
     }
     Ok(RunAnalysis {
         summary: doc.summary.clone(),

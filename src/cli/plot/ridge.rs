@@ -1,8 +1,8 @@
 //! `flowguide plot ridge` (seed Fig. 4): a run at the snapshot time (by default the largest
 //! energy spike next to a repelling ridge crossing) over the forward (blue) and backward (red)
 //! FTLE fields, with the forecasts of the steps before it; beside it `|u|^2` and the costs
-//! along each step's forecast, `Q sum |x_k - g|^2 dt` and `R sum |u_k|^2 dt`, within 10 model
-//! time units of the snapshot.
+//! along each step's forecast, `Q sum_{k<N} |x_k - g|^2 dt` and `R sum_{k<N} |u_k|^2 dt`
+//! ([`horizon_costs`]), within 10 model time units of the snapshot.
 
 use clap::Args;
 
@@ -11,6 +11,7 @@ use super::runs::{config_for, drawable, model, runs};
 use super::Common;
 use crate::cli::analyze::{lcs_report, run_series, LcsArgs};
 use crate::cli::CliError;
+use flowguide_core::analysis::lcs::horizon_costs;
 use flowguide_core::flow::FlowField;
 use flowguide_core::sim::StepRecord;
 use flowguide_plot::figures::{ridge_png, RidgeFigure};
@@ -65,7 +66,7 @@ pub fn figure(a: &RidgeArgs) -> Result<Vec<u8>, CliError> {
     let cfg = config_for(&base, a.horizon, a.r_over_q, None)?;
     let run = runs(std::slice::from_ref(&cfg), true).remove(0);
     let series = run_series(&cfg, &run.records, &a.ftle)?;
-    let rep = lcs_report(&run.records, &series, &a.ftle);
+    let rep = lcs_report(&run.records, &cfg, &series, &a.ftle);
     let repelling: Vec<f64> = rep
         .crossings
         .iter()
@@ -88,8 +89,6 @@ pub fn figure(a: &RidgeArgs) -> Result<Vec<u8>, CliError> {
         .unwrap_or(records.len() - 1);
     let k = series[0].nearest(records[m_star].t);
     let fields = [series[0].fields[k].clone(), series[1].fields[k].clone()];
-    let (q, r_w, dt) = (cfg.mpc.q, cfg.mpc.r(), cfg.mpc.dt);
-    let g = cfg.scenario.goal;
 
     let (t0, t1) = (
         (records[m_star].t - 10.0).max(records[0].t),
@@ -104,21 +103,16 @@ pub fn figure(a: &RidgeArgs) -> Result<Vec<u8>, CliError> {
     let mut marks: Vec<f64> = repelling.iter().copied().filter(|&t| inside(t)).collect();
     marks.push(records[m_star].t);
     // The cost of each step's forecast: J_e and J_u along its own horizon.
-    let (mut je, mut ju) = (Vec::new(), Vec::new());
-    for r in records.iter().filter(|r| inside(r.t)) {
-        if let (Some(x), Some(u)) = (&r.predicted, &r.predicted_controls) {
-            let e: f64 = x[1..]
-                .iter()
-                .map(|p| q * ((p[0] - g[0]).powi(2) + (p[1] - g[1]).powi(2)) * dt)
-                .sum();
-            let c: f64 = u
-                .iter()
-                .map(|v| r_w * (v[0] * v[0] + v[1] * v[1]) * dt)
-                .sum();
-            je.push((r.t, e));
-            ju.push((r.t, c));
-        }
-    }
+    let (ju_all, je_all) = horizon_costs(records, &cfg.mpc, cfg.scenario.goal).unwrap_or_default();
+    let pick = |v: &[f64]| -> Vec<(f64, f64)> {
+        records
+            .iter()
+            .zip(v)
+            .filter(|(r, _)| inside(r.t))
+            .map(|(r, c)| (r.t, *c))
+            .collect()
+    };
+    let (je, ju) = (pick(&je_all), pick(&ju_all));
     let line = |label: &str, rgb, points| Line {
         label: label.into(),
         rgb,
@@ -156,7 +150,7 @@ pub fn figure(a: &RidgeArgs) -> Result<Vec<u8>, CliError> {
         fields: &fields,
         records,
         now: m_star,
-        goal: g,
+        goal: cfg.scenario.goal,
         energy: energy_chart,
         forecast_cost,
     })?)

@@ -163,13 +163,7 @@ pub fn thrust_use(records: &[StepRecord], umax: f64) -> ThrustUse {
         .collect();
     let k = angles.len().max(1) as f64;
     let frac = |f: &dyn Fn(f64) -> bool| angles.iter().filter(|&&a| f(a)).count() as f64 / k;
-    let at = |level: f64| {
-        records
-            .iter()
-            .filter(|r| r.ux.hypot(r.uy) >= level)
-            .count() as f64
-            / n
-    };
+    let at = |level: f64| records.iter().filter(|r| r.ux.hypot(r.uy) >= level).count() as f64 / n;
     let moving: Vec<f64> = records
         .iter()
         .map(|r| heading(r.vx + r.ux, r.vy + r.uy))

@@ -7,10 +7,22 @@
 //! circularly over the run's span, for `shuffles` offsets drawn by a fixed-seed generator, so
 //! the crossings keep their spacing but lose their timing. The p-value is
 //! `(1 + #{baseline >= observed}) / (1 + shuffles)`.
+//!
+//! The same test runs on the cost along each step's predicted horizon (the seed's Fig. 4,
+//! second panel: its `J_u` and `J_e` summed "only along the forward dashed line"), from runs
+//! that kept their plans (`simulate --predictions`), [`horizon_costs`]:
+//!
+//! ```text
+//! J_u(m) = R dt sum_{k<N} |u_{m,k}|^2      J_e(m) = Q dt sum_{k<N} |x_{m,k} - g|^2
+//! ```
+//!
+//! (`u_{m,k}`, `x_{m,k}`: step `m`'s planned controls and predicted states, model units).
 
 use serde::{Deserialize, Serialize};
 
+use crate::mpc::MpcSettings;
 use crate::random::SplitMix64;
+use crate::sim::StepRecord;
 
 /// Thresholds of the alignment statistic.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,6 +62,28 @@ pub struct Alignment {
     /// Mean aligned fraction over the shifted baselines.
     pub baseline_fraction: f64,
     pub p_value: f64,
+}
+
+/// The costs `(J_u, J_e)` along each step's predicted horizon (see the module header) for
+/// the MPC `s` and goal `g`; `None` unless every record kept its plan.
+pub fn horizon_costs(
+    records: &[StepRecord],
+    s: &MpcSettings,
+    g: [f64; 2],
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let (mut ju, mut je) = (Vec::with_capacity(records.len()), Vec::new());
+    for r in records {
+        let (x, u) = (r.predicted.as_ref()?, r.predicted_controls.as_ref()?);
+        ju.push(s.r() * s.dt * u.iter().map(|v| v[0] * v[0] + v[1] * v[1]).sum::<f64>());
+        je.push(
+            s.q * s.dt
+                * x.iter()
+                    .take(u.len())
+                    .map(|p| (p[0] - g[0]).powi(2) + (p[1] - g[1]).powi(2))
+                    .sum::<f64>(),
+        );
+    }
+    Some((ju, je))
 }
 
 /// Spike times of the energy series `(t_m, e_m)`.
