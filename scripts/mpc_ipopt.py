@@ -93,13 +93,11 @@ def build(args):
     return solver, N, np.array(lbw), np.array(ubw)
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--horizon", type=float, default=4.0)
+def scenario_args(ap):
+    """The flags of the scenario, the weights and the gyre (flowguide's names and defaults)."""
     ap.add_argument("--dt", type=float, default=0.1)
     ap.add_argument("--r-over-q", type=float, default=2.0)
     ap.add_argument("--q", type=float, default=1.0)
-    ap.add_argument("--q-terminal", type=float, default=0.0)
     ap.add_argument("--umax", type=float, default=0.1)
     ap.add_argument("--amplitude", type=float, default=0.1)
     ap.add_argument("--epsilon", type=float, default=0.25)
@@ -108,6 +106,13 @@ def main():
     ap.add_argument("--start", type=float, nargs=2, default=[2.0, 1.0])
     ap.add_argument("--goal", type=float, nargs=2, default=[0.5, 0.5])
     ap.add_argument("--plant-substeps", type=int, default=10)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    scenario_args(ap)
+    ap.add_argument("--horizon", type=float, default=4.0)
+    ap.add_argument("--q-terminal", type=float, default=0.0)
     ap.add_argument("--model-substeps", type=int, default=1)
     ap.add_argument("--tol", type=float, default=1e-8)
     ap.add_argument("--trajectory", help="also write the trajectory as JSON lines here")

@@ -6,7 +6,7 @@ For each R/Q of the seed's log grid (R = 10^(0.04 k - 2), Q = 1; every `--every`
 of the MPC at every horizon of the seed's sweep (T_H = 0.5, 1.0, ..., 10, plus 12): each
 start's `start_score` is that horizon's closed loop, the best local optimum is J_opt. The
 ratio is given in both metric conventions: the squared cost the MPC and the optimum minimise
-(`j_total`), and the seed's code's sums of magnitudes (`authors_j_total`) of the same two
+(`j_total`), and the seed's code's sums of magnitudes (`authors.j_total`) of the same two
 trajectories (the optimum minimises the first, not the second, so that ratio can be < 1).
 
 Usage: scripts/optimal_gap.py --flowguide target/ci/flowguide --out DIR [--every 5] [--figure PNG]
@@ -70,9 +70,9 @@ def main():
                 "j_mpc": m["j_total"],
                 "j_opt": b["j_total"],
                 "gap": m["j_total"] / b["j_total"],
-                "authors_j_mpc": m["authors_j_total"],
-                "authors_j_opt": b["authors_j_total"],
-                "authors_gap": m["authors_j_total"] / b["authors_j_total"],
+                "authors_j_mpc": m["authors"]["j_total"],
+                "authors_j_opt": b["authors"]["j_total"],
+                "authors_gap": m["authors"]["j_total"] / b["authors"]["j_total"],
                 "reach": sum(abs(x["score"]["j_total"] / b["j_total"] - 1) < 1e-6
                              for x in doc["starts"]),
                 "optima": len(distinct([x["score"]["j_total"] for x in doc["starts"]])),

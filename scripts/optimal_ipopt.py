@@ -13,28 +13,17 @@ out through the plant in numpy (`j_total` and the rest, flowguide's names).
 """
 import argparse
 import json
-import math
 import time
 
 import casadi as ca
 import numpy as np
 
-from mpc_ipopt import gyre_np, gyre_sx, rk4
+from mpc_ipopt import gyre_np, gyre_sx, rk4, scenario_args
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--dt", type=float, default=0.1)
-    ap.add_argument("--r-over-q", type=float, default=2.0)
-    ap.add_argument("--q", type=float, default=1.0)
-    ap.add_argument("--umax", type=float, default=0.1)
-    ap.add_argument("--amplitude", type=float, default=0.1)
-    ap.add_argument("--epsilon", type=float, default=0.25)
-    ap.add_argument("--omega", type=float, default=2 * math.pi / 10)
-    ap.add_argument("--duration", type=float, default=80.0)
-    ap.add_argument("--start", type=float, nargs=2, default=[2.0, 1.0])
-    ap.add_argument("--goal", type=float, nargs=2, default=[0.5, 0.5])
-    ap.add_argument("--plant-substeps", type=int, default=10)
+    scenario_args(ap)
     ap.add_argument("--tol", type=float, default=1e-10)
     ap.add_argument("--init", help="start from this document's trajectory thrusts")
     args = ap.parse_args()

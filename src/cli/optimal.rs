@@ -128,47 +128,21 @@ pub fn resolve(args: &OptimalArgs) -> Result<Config, CliError> {
     Ok(cfg)
 }
 
-/// A trajectory's costs (the closed loop's metrics and the seed's code's sums).
-#[derive(Debug, Serialize)]
-struct Score {
-    j_total: f64,
-    j_state: f64,
-    j_control: f64,
-    state_error: f64,
-    energy: f64,
-    final_error: f64,
-    /// `j_total` as the seed's code sums it (magnitudes, not squares).
-    authors_j_total: f64,
-}
-
-impl From<&Metrics> for Score {
-    fn from(m: &Metrics) -> Self {
-        Self {
-            j_total: m.j_total,
-            j_state: m.j_state,
-            j_control: m.j_control,
-            state_error: m.state_error,
-            energy: m.energy,
-            final_error: m.final_error,
-            authors_j_total: m.authors.j_total,
-        }
-    }
-}
-
 /// One start and where it led.
 #[derive(Debug, Serialize)]
 struct StartReport<'a> {
     start: &'a StartKind,
-    /// The start's own thrusts through the plant: for an MPC start, that closed loop's score.
-    start_score: Score,
+    /// The start's own thrusts through the plant: for an MPC start, that closed loop's
+    /// metrics (`j_total` ..., `authors`: the seed's code's sums).
+    start_score: &'a Metrics,
     /// How the SQP ended: `converged`, `iteration_limit`, `qp_failed: ...`, `non_finite`.
     status: String,
     iterations: u32,
     kkt_residual: f64,
     /// Whether the optimised trajectory stays in water on the grid.
     in_water: bool,
-    /// The local optimum's score (its thrusts through the plant).
-    score: Score,
+    /// The local optimum's metrics (its thrusts through the plant).
+    score: &'a Metrics,
     /// Wall-clock seconds of this start's whole-mission solve (0 with `--no-timing`).
     solve_s: f64,
 }
@@ -360,12 +334,12 @@ fn run_in<F: FlowField + Clone + Sync>(
             .zip(&solved)
             .map(|(o, (_, secs))| StartReport {
                 start: &o.kind,
-                start_score: Score::from(&o.start),
+                start_score: &o.start,
                 status: status_name(&o.status),
                 iterations: o.iterations,
                 kkt_residual: o.kkt_residual,
                 in_water: o.in_water,
-                score: Score::from(&o.metrics),
+                score: &o.metrics,
                 solve_s: *secs,
             })
             .collect(),

@@ -56,7 +56,7 @@ impl Sample {
 }
 
 /// The metrics of a trajectory (see the module's equations).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Metrics {
     pub j_total: f64,
     pub j_state: f64,
