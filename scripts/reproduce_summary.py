@@ -10,6 +10,10 @@ import sys
 
 out = sys.argv[1] if len(sys.argv) > 1 else "out/reproduce"
 METRICS = ("squared", "authors")
+# The LCS fields of the single runs: the seed code's stretch (|T| = 15) and sigma (|T| = 15, 5)
+# with half-maximum crests on our grid; then, on the seed's grid (dx 0.005, frames every 0.2,
+# the stretch at |T| = 15), its drawn contour at 0.15 and crests with no threshold.
+FIELDS = ("stretch15", "exponent15", "exponent5", "seedgrid-contour", "seedgrid-crest0")
 
 
 def path(name):
@@ -141,14 +145,14 @@ def _s03():
 
 def _s04():
     section("Fig. 2 inset: the settled agent against the intersections of repelling and attracting ridges",
-            "th4-rqN-lcs-{stretch15,exponent15,exponent5}.json (flowguide analyze RUN --lcs)")
+            "th4-rqN-lcs-{" + ",".join(FIELDS) + "}.json (flowguide analyze RUN --lcs ...)")
     for rq in (2, 3, 15, 25, 50, 100):
-        for field in ("stretch15", "exponent15", "exponent5"):
+        for field in FIELDS:
             if not have(f"th4-rq{rq}-lcs-{field}.json"):
                 continue
             # A median over no intersections is infinite (null in JSON).
             st = {k: float("inf") if v is None else v for k, v in load(f"th4-rq{rq}-lcs-{field}.json")["station"].items()}
-            print(f"  R/Q {rq:3} {field:10s}: {st['mean_intersections']:6.1f} intersections a frame; median distance "
+            print(f"  R/Q {rq:3} {field:16s}: {st['mean_intersections']:6.1f} intersections a frame; median distance "
                   f"{st['median_distance']:.3f}, {100 * st['within_fraction']:3.0f}% within 0.05; goal {st['goal_median_distance']:.3f} "
                   f"({100 * st['goal_within_fraction']:3.0f}%); shifted baseline {st['baseline_median_distance']:.3f}, p {st['p_value']:.3f}")
 
@@ -246,13 +250,13 @@ def _s10():
 def _s11():
     section("Fig. 4: energy spikes at repelling crossings, T_H = 4", "th4-rqN-lcs-*.json (flowguide analyze RUN --lcs ...)")
     for rq in (2, 3, 15, 25, 50, 100):
-        for field in ("stretch15", "exponent15", "exponent5"):
+        for field in FIELDS:
             if not have(f"th4-rq{rq}-lcs-{field}.json"):
                 continue
             a = load(f"th4-rq{rq}-lcs-{field}.json")["lcs"]
             al = a["repelling_alignment"]
             rep = sum(c["kind"] == "repelling" for c in a["crossings"])
-            print(f"  R/Q {rq:3} {field:10s}: {len(al['spikes'])} spikes, {rep:3d} repelling crossings, "
+            print(f"  R/Q {rq:3} {field:16s}: {len(al['spikes'])} spikes, {rep:3d} repelling crossings, "
                   f"aligned {al['aligned_fraction']:.2f} vs baseline {al['baseline_fraction']:.2f}, p {al['p_value']:.3f}")
 
 
@@ -450,7 +454,8 @@ def horizon_tests():
     """Fig. 4's second panel: spikes of the cost along each step's horizon against repelling
     crossings at T_H 4, R/Q 100 (the run keeps its plans), in the fields with crossings."""
     out_ = {}
-    for field, label in (("exponent5", "sigma |T|=5"), ("exponent15", "sigma |T|=15"), ("stretch15", "stretch |T|=15")):
+    for field, label in (("exponent5", "sigma |T|=5"), ("exponent15", "sigma |T|=15"), ("stretch15", "stretch |T|=15"),
+                         ("seedgrid-contour", "the seed's contours"), ("seedgrid-crest0", "crests on the seed's grid")):
         name = f"th4-rq100-lcs-{field}.json"
         if not have(name):
             continue
@@ -463,6 +468,27 @@ def horizon_tests():
     return out_
 
 
+def seedgrid_tests():
+    """Rows 5 and 14 on the seed's grid (its drawn contours; crests with no threshold): the
+    settled agent against the intersections at R/Q 2, and the spikes against repelling
+    crossings at each R/Q with crossings."""
+    out_ = {}
+    for field in ("seedgrid-contour", "seedgrid-crest0"):
+        name = f"th4-rq2-lcs-{field}.json"
+        if have(name):
+            st = load(name)["station"]
+            if st["mean_intersections"] > 0:
+                out_[f"5 {field}"] = st["p_value"]
+        for rq in (2, 3, 15, 25, 50, 100):
+            name = f"th4-rq{rq}-lcs-{field}.json"
+            if not have(name):
+                continue
+            al = load(name)["lcs"]["repelling_alignment"]
+            if al["crossings"] > 0 and al["spikes"]:
+                out_[f"14 {field} R/Q {rq}"] = al["p_value"]
+    return out_
+
+
 def _s23():
     section("Fig. 7: fronts and knees against random pairings (tests that can fail), with Holm "
             "over every p-value of the doc", "seed-METRIC.json, th4-rq100-lcs-*.json")
@@ -470,6 +496,8 @@ def _s23():
     hz = horizon_tests()
     for k, a in hz.items():
         ps[k] = a["p_value"]
+    sg = seedgrid_tests()
+    ps.update(sg)
     for m in METRICS:
         st = load(f"seed-{m}.json")
         for f in sorted(st["fronts"], key=lambda f: f["group"]["mpc.horizon"]):
@@ -479,7 +507,7 @@ def _s23():
             rows_.append((m, h, n))
     adj = holm(ps)
     print(f"  {len(ps)} p-values in the family ({len(OTHER_P)} of rows 5, 9, 14; {len(hz)} of Fig. 4's second panel; "
-          f"{len(ps) - len(OTHER_P) - len(hz)} of the fronts); "
+          f"{len(sg)} of rows 5 and 14 on the seed's grid; {len(ps) - len(OTHER_P) - len(hz) - len(sg)} of the fronts); "
           f"{rows_[0][2]['draws']} random pairings per front")
     for m in METRICS:
         print(f"  {m}: T_H: on the front observed / null mean (p95), p, Holm | knee depth observed / null mean (p95), p, Holm")
@@ -494,6 +522,7 @@ def _s23():
     for k, a in hz.items():
         print(f"    {k[4:]}: {len(a['spikes'])} spikes, aligned {a['aligned_fraction']:.2f} against {a['baseline_fraction']:.3f}, "
               f"p {a['p_value']:.3g}, Holm {adj[k]:.3g}")
+    print("  rows 5 and 14 on the seed's grid: " + (", ".join(f"{k}: p {v:.3g} -> {adj[k]:.3g}" for k, v in sg.items()) or "no test (no crossing or intersection)"))
     print("  rows 5, 9, 14 in the larger family: " + ", ".join(f"{k}: {v} -> {adj[k]:.3g}" for k, v in OTHER_P.items()))
 
 

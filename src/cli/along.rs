@@ -94,6 +94,9 @@ pub fn run(a: &AlongArgs) -> Result<(), CliError> {
         ny: a.ny,
         frame_step: a.frame_step,
         measure: flowguide_core::lcs::ftle::Measure::Exponent,
+        ridges: super::analyze::RidgeChoice::Crest,
+        ridge_fraction: RidgeSettings::default().sigma_fraction,
+        contour_level: flowguide_core::lcs::ridges::SEED_CONTOUR_LEVEL,
     };
     let span = (traj[0].0, traj[traj.len() - 1].0);
     let series = super::analyze::series_over(&flow, span, &lcs, a.step)?;

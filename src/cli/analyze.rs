@@ -30,7 +30,7 @@ use flowguide_core::analysis::trajectory::{approach, Approach, ApproachSettings}
 use flowguide_core::flow::FlowField;
 use flowguide_core::lcs::along::{self, crossings, Crossing};
 use flowguide_core::lcs::ftle::{validate_times, Grid, Measure, DEFAULT_STEP};
-use flowguide_core::lcs::ridges::RidgeSettings;
+use flowguide_core::lcs::ridges::{RidgeKind, RidgeSettings, SEED_CONTOUR_LEVEL};
 use flowguide_core::sim::{StepRecord, Summary};
 
 /// The FTLE series computed along a run (for `--lcs` and the figures).
@@ -54,6 +54,54 @@ pub struct LcsArgs {
     /// Time between FTLE frames (model time).
     #[arg(long = "frame-step", default_value_t = 0.5)]
     pub frame_step: f64,
+    /// What counts as a structure: `crest` (second-derivative ridges above
+    /// `--ridge-fraction` of the frame's maximum) or `contour` (the seed's drawing: the
+    /// contour of the min-max normalised field at `--contour-level`).
+    #[arg(long = "ridges", default_value = "crest")]
+    pub ridges: RidgeChoice,
+    /// Crests keep points above this fraction of the frame's maximum (0: every crest).
+    #[arg(long = "ridge-fraction", default_value_t = RidgeSettings::default().sigma_fraction)]
+    pub ridge_fraction: f64,
+    /// The contour's level of the normalised field (0.15: the lowest of the levels matplotlib
+    /// draws by default for a field spanning [0, 1], as `sim_ftle.py` does).
+    #[arg(long = "contour-level", default_value_t = SEED_CONTOUR_LEVEL)]
+    pub contour_level: f64,
+}
+
+/// `--ridges`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RidgeChoice {
+    Crest,
+    Contour,
+}
+
+impl LcsArgs {
+    /// The ridge settings the flags ask for; the error names the bad flag.
+    pub fn ridge_settings(&self) -> Result<RidgeSettings, CliError> {
+        if !(0.0..=1.0).contains(&self.ridge_fraction) {
+            return Err(bad(format!(
+                "invalid `--ridge-fraction`: must be in [0, 1], got {}",
+                self.ridge_fraction
+            )));
+        }
+        if !(self.contour_level > 0.0 && self.contour_level < 1.0) {
+            return Err(bad(format!(
+                "invalid `--contour-level`: must be in (0, 1), got {}",
+                self.contour_level
+            )));
+        }
+        Ok(RidgeSettings {
+            kind: match self.ridges {
+                RidgeChoice::Crest => RidgeKind::Crest,
+                RidgeChoice::Contour => RidgeKind::Contour {
+                    level: self.contour_level,
+                },
+            },
+            sigma_fraction: self.ridge_fraction,
+            ..RidgeSettings::default()
+        })
+    }
 }
 
 /// Arguments of `flowguide analyze`.
@@ -172,7 +220,7 @@ pub fn series_over<F: FlowField + ?Sized>(
         )
         .expect("static template"),
     );
-    let rs = RidgeSettings::default();
+    let rs = a.ridge_settings()?;
     let d = a.ftle_duration.abs();
     let mk = |dur: f64| {
         along::series(
@@ -197,6 +245,8 @@ pub fn series_over<F: FlowField + ?Sized>(
 #[derive(Debug, Serialize)]
 pub struct LcsReport {
     pub ftle_duration: f64,
+    /// What counted as a structure.
+    pub ridges: RidgeSettings,
     pub frame_step: f64,
     pub grid: [usize; 2],
     /// Forward / backward FTLE at each step's position and time.
@@ -257,6 +307,7 @@ pub fn lcs_report(
     let e: Vec<f64> = records.iter().map(|r| r.ux * r.ux + r.uy * r.uy).collect();
     LcsReport {
         ftle_duration: a.ftle_duration,
+        ridges: a.ridge_settings().unwrap_or_default(),
         frame_step: a.frame_step,
         grid: [a.nx, a.ny],
         ftle_forward: traj

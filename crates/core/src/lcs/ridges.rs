@@ -15,6 +15,13 @@
 //! columns, with no second derivatives, carry none. Forward-time fields
 //! give repelling structures, backward-time fields attracting ones.
 //!
+//! The same extraction gives the structures as the seed's code draws them
+//! ([`RidgeKind::Contour`]): the level set `sigma_n = level` of the min-max normalised field
+//! `sigma_n = (sigma - min) / (max - min)` (`ftle_calc.py` normalises each frame so, and
+//! `sim_ftle.py` draws matplotlib's default contour levels of it, of which 0.15 is the lowest
+//! for a field spanning `[0, 1]`): zero crossings of `sigma_n - level` on grid edges, joined
+//! into polylines the same way, with no curvature or fraction-of-maximum condition.
+//!
 //! Geometry on ridges: whether a segment crosses one ([`segment_crosses`]), and the points where
 //! a repelling and an attracting ridge cross ([`intersections`]), by segment intersection with
 //! bounding boxes of runs of [`CHUNK`] segments.
@@ -25,10 +32,28 @@ use serde::{Deserialize, Serialize};
 
 use crate::lcs::ftle::FtleField;
 
+/// The lowest contour level matplotlib draws by default for a field spanning `[0, 1]` (its
+/// levels are 0, 0.15, ..., 1.05), as the seed's `sim_ftle.py` draws the normalised FTLE.
+pub const SEED_CONTOUR_LEVEL: f64 = 0.15;
+
+/// What counts as a structure.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum RidgeKind {
+    /// The second-derivative ridge of the module header (above `sigma_fraction` of the
+    /// maximum; 0: every crest).
+    Crest,
+    /// The level set `sigma_n = level` of the min-max normalised field (the seed's drawing).
+    Contour { level: f64 },
+}
+
 /// Ridge-extraction thresholds.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RidgeSettings {
-    /// Keep points with sigma at least this fraction of the field's maximum. Default 0.5.
+    /// Crests (default) or contour lines.
+    pub kind: RidgeKind,
+    /// Keep crest points with sigma at least this fraction of the field's maximum. Default
+    /// 0.5.
     pub sigma_fraction: f64,
     /// Drop polylines with fewer points. Default 8.
     pub min_points: usize,
@@ -37,6 +62,7 @@ pub struct RidgeSettings {
 impl Default for RidgeSettings {
     fn default() -> Self {
         Self {
+            kind: RidgeKind::Crest,
             sigma_fraction: 0.5,
             min_points: 8,
         }
@@ -97,36 +123,66 @@ fn derivatives(f: &FtleField) -> Vec<NodeData> {
     out
 }
 
+/// Where the crest condition holds on the edge `a`-`b` (nodes): the interpolation weight from
+/// `a` and the sigma there, if a ridge crosses it above `level`.
+fn crest_crossing(
+    field: &FtleField,
+    d: &[NodeData],
+    level: f64,
+    a: usize,
+    b: usize,
+) -> Option<(f64, f64)> {
+    let (na, nb) = (&d[a], &d[b]);
+    let flip = if na.xi[0] * nb.xi[0] + na.xi[1] * nb.xi[1] < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    let xb = [flip * nb.xi[0], flip * nb.xi[1]];
+    let fa = na.grad[0] * na.xi[0] + na.grad[1] * na.xi[1];
+    let fb = nb.grad[0] * xb[0] + nb.grad[1] * xb[1];
+    if fa == fb || fa.signum() == fb.signum() {
+        return None;
+    }
+    let w = fa / (fa - fb);
+    let sig = field.sigma[a] + w * (field.sigma[b] - field.sigma[a]);
+    let curv = |n: &NodeData, x: [f64; 2]| {
+        x[0] * (n.hess[0][0] * x[0] + n.hess[0][1] * x[1])
+            + x[1] * (n.hess[1][0] * x[0] + n.hess[1][1] * x[1])
+    };
+    let c = (1.0 - w) * curv(na, na.xi) + w * curv(nb, xb);
+    if sig < level || c >= 0.0 {
+        return None;
+    }
+    Some((w, sig))
+}
+
 /// Extracts the ridges of `field`.
 pub fn extract(field: &FtleField, s: &RidgeSettings) -> Vec<Ridge> {
     let g = field.grid;
     let (nx, ny) = (g.nx, g.ny);
     let d = derivatives(field);
     let level = s.sigma_fraction * field.max();
+    let (lo, hi) = field
+        .sigma
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     // Crossing on the edge between nodes a and b, if any: (point, sigma).
     let crossing = |a: usize, b: usize, pa: [f64; 2], pb: [f64; 2]| -> Option<([f64; 2], f64)> {
-        let (na, nb) = (&d[a], &d[b]);
-        let flip = if na.xi[0] * nb.xi[0] + na.xi[1] * nb.xi[1] < 0.0 {
-            -1.0
-        } else {
-            1.0
+        let (w, sig) = match s.kind {
+            RidgeKind::Crest => crest_crossing(field, &d, level, a, b)?,
+            RidgeKind::Contour { level: l } => {
+                let at = lo + l * (hi - lo);
+                let (fa, fb) = (field.sigma[a] - at, field.sigma[b] - at);
+                if !(fa.is_finite() && fb.is_finite()) || fa == fb || fa.signum() == fb.signum() {
+                    return None;
+                }
+                (fa / (fa - fb), at)
+            }
         };
-        let xb = [flip * nb.xi[0], flip * nb.xi[1]];
-        let fa = na.grad[0] * na.xi[0] + na.grad[1] * na.xi[1];
-        let fb = nb.grad[0] * xb[0] + nb.grad[1] * xb[1];
-        if fa == fb || fa.signum() == fb.signum() {
-            return None;
-        }
-        let w = fa / (fa - fb);
-        let sig = field.sigma[a] + w * (field.sigma[b] - field.sigma[a]);
-        let curv = |n: &NodeData, x: [f64; 2]| {
-            x[0] * (n.hess[0][0] * x[0] + n.hess[0][1] * x[1])
-                + x[1] * (n.hess[1][0] * x[0] + n.hess[1][1] * x[1])
-        };
-        let c = (1.0 - w) * curv(na, na.xi) + w * curv(nb, xb);
-        if sig < level || c >= 0.0 {
-            return None;
-        }
         Some((
             [pa[0] + w * (pb[0] - pa[0]), pa[1] + w * (pb[1] - pa[1])],
             sig,
