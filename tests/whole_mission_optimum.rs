@@ -161,6 +161,12 @@ fn bad_input_is_refused_by_name() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("optimal.start_horizons"), "{err}");
 
+    // Longer than one solve can take: refused before any work, by the flag's name.
+    let o = optimal(&["--duration", "1000", "--out", out.to_str().expect("utf-8")]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--duration") && err.contains("5000"), "{err}");
+
     let short = dir.join("short.json");
     std::fs::write(&short, r#"{"trajectory": [{"ux": 0.0, "uy": 0.0}]}"#).expect("write");
     let o = optimal(&[

@@ -125,6 +125,7 @@ pub fn resolve(args: &OptimalArgs) -> Result<Config, CliError> {
         o.kkt_tol = v;
     }
     cfg.validate()?;
+    optimum::check_length(&cfg.mpc, &cfg.scenario)?;
     Ok(cfg)
 }
 
@@ -223,6 +224,24 @@ fn starts<F: FlowField + Clone + Sync>(
 ) -> Result<Vec<Start>, CliError> {
     let (s, sc) = (&cfg.mpc, &cfg.scenario);
     let steps = sc.steps(s.dt);
+    // The given thrusts first: a bad file is refused before the long work.
+    let mut given = Vec::with_capacity(init.len());
+    for path in init {
+        let u = read_init(path)?;
+        if u.len() != steps {
+            return Err(CliError::Input(format!(
+                "--init {}: {} thrusts, the scenario has {steps} steps",
+                path.display(),
+                u.len()
+            )));
+        }
+        given.push(Start {
+            kind: StartKind::Given {
+                name: path.display().to_string(),
+            },
+            u,
+        });
+    }
     let horizons = &cfg.optimal.start_horizons;
     let bar = indicatif::ProgressBar::new((steps * horizons.len()) as u64);
     bar.set_style(
@@ -255,22 +274,7 @@ fn starts<F: FlowField + Clone + Sync>(
             None => tracing::warn!(horizon = h, "the MPC start stopped early: left out"),
         }
     }
-    for path in init {
-        let u = read_init(path)?;
-        if u.len() != steps {
-            return Err(CliError::Input(format!(
-                "--init {}: {} thrusts, the scenario has {steps} steps",
-                path.display(),
-                u.len()
-            )));
-        }
-        out.push(Start {
-            kind: StartKind::Given {
-                name: path.display().to_string(),
-            },
-            u,
-        });
-    }
+    out.extend(given);
     Ok(out)
 }
 
@@ -311,7 +315,7 @@ fn run_in<F: FlowField + Clone + Sync>(
         })
         .collect::<Result<_, _>>()?;
     bar.finish_and_clear();
-    let optima: Vec<LocalOptimum> = solved.iter().map(|(o, _)| o.clone()).collect();
+    let (optima, secs): (Vec<LocalOptimum>, Vec<f64>) = solved.into_iter().unzip();
     let Some(best) = optimum::best(&optima) else {
         return Err(CliError::Other(
             "no start led to a finite trajectory in water".into(),
@@ -331,8 +335,8 @@ fn run_in<F: FlowField + Clone + Sync>(
         best,
         starts: optima
             .iter()
-            .zip(&solved)
-            .map(|(o, (_, secs))| StartReport {
+            .zip(&secs)
+            .map(|(o, secs)| StartReport {
                 start: &o.kind,
                 start_score: &o.start,
                 status: status_name(&o.status),
@@ -357,7 +361,7 @@ fn run_in<F: FlowField + Clone + Sync>(
         .map_err(|e| CliError::Other(format!("cannot encode JSON: {e}")))?;
     json.push(b'\n');
     write_atomic(&args.out, &json)?;
-    for (o, (_, secs)) in optima.iter().zip(&solved) {
+    for (o, secs) in optima.iter().zip(&secs) {
         let name = match &o.kind {
             StartKind::Drift => "drift".to_string(),
             StartKind::Mpc { horizon } => format!("MPC T_H {horizon}"),

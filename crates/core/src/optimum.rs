@@ -17,10 +17,10 @@
 //! terminal weight, solved by the same SQP ([`crate::mpc::Sqp`]) over the whole mission.
 //! Model frame and units as everywhere: x east, y north, model lengths and times.
 //!
-//! The problem is not convex (a vehicle can pass a gyre on either side; the seed's case has
-//! local optima of 7.85 and 15.6 at R/Q 2), so [`solve_one`] starts the SQP from several thrust
-//! sequences ([`Start`]: no thrust, the closed loops of receding-horizon MPCs) and keeps the
-//! best local optimum. Each local optimum is re-scored by rolling its thrusts out through the
+//! The problem is not convex (a vehicle can pass a gyre on either side: at the seed's R/Q 2
+//! the SQP ends at 7.85 from the MPCs' closed loops and at 195 from no thrust), so the SQP is
+//! started ([`solve_one`]) from several thrust sequences ([`Start`]: no thrust, the closed
+//! loops of receding-horizon MPCs, given ones) and the best local optimum kept ([`best`]). Each local optimum is re-scored by rolling its thrusts out through the
 //! plant ([`rollout`]), so the `j_total` reported is the closed loop's metric of that thrust
 //! sequence, not the solver's own (they agree to the dynamics' defect).
 
@@ -129,6 +129,22 @@ pub enum OptimumError {
     StartLength { got: usize, steps: usize },
 }
 
+/// Whether the scenario is short enough for one whole-mission solve (at most
+/// [`crate::mpc::MAX_INTERVALS`] steps, the MPC's own bound).
+pub fn check_length(s: &MpcSettings, sc: &Scenario) -> Result<(), InvalidField> {
+    let steps = sc.steps(s.dt);
+    if steps > crate::mpc::MAX_INTERVALS {
+        return Err(invalid(
+            "scenario.duration",
+            format!(
+                "the whole-mission solve takes at most {} steps, got {steps}",
+                crate::mpc::MAX_INTERVALS
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The MPC settings of the whole-mission problem: `s` over `T_H = M dt` with the plant's
 /// substeps, no terminal weight, no correction, SQP with the solve's own cap and tolerance.
 pub fn whole_settings(s: &MpcSettings, sc: &Scenario, o: &OptimumSettings) -> MpcSettings {
@@ -170,8 +186,9 @@ pub fn rollout<F: FlowField + ?Sized>(
 }
 
 /// The start [`StartKind::Mpc`]: the thrusts of the closed loop of the MPC `s` with the
-/// horizon `horizon`, planning in the flow the plant drifts in, `flow` (the scenario's feedback
-/// and fixes, no correction), and the loop's own summary; `None` if the loop stopped before the scenario's end.
+/// horizon `horizon`, planning in the flow the plant drifts in, `flow` (the scenario's
+/// feedback and fixes, no correction), and the loop's own summary; `None` if the loop
+/// stopped before the scenario's end.
 pub fn mpc_start<F: FlowField + Clone>(
     flow: &F,
     s: &MpcSettings,
@@ -226,6 +243,7 @@ pub fn solve_one<F: FlowField + ?Sized>(
     st: &Start,
 ) -> Result<LocalOptimum, OptimumError> {
     o.validate(s.dt)?;
+    check_length(s, sc)?;
     let steps = sc.steps(s.dt);
     if st.u.len() != steps {
         return Err(OptimumError::StartLength {
