@@ -14,6 +14,7 @@ pub mod output;
 pub mod plot;
 pub mod simulate;
 pub mod sweep;
+pub mod terminal;
 
 use clap::{Parser, Subcommand};
 

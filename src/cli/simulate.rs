@@ -93,6 +93,14 @@ pub struct SimulateArgs {
     /// Start every solve cold from the drift trajectory (no warm start from the last plan).
     #[arg(long = "no-warm-start")]
     pub no_warm_start: bool,
+    /// Terminal cost-to-go of the MPC: none, or value (the relative value function of the
+    /// flow, built for the run's flow and weights or read from the cache).
+    #[arg(long)]
+    pub terminal: Option<flowguide_core::mpc::TerminalKind>,
+    /// Where value tables are cached (default `$XDG_CACHE_HOME/flowguide/terminal` or
+    /// `~/.cache/flowguide/terminal`).
+    #[arg(long = "terminal-cache", value_name = "DIR")]
+    pub terminal_cache: Option<PathBuf>,
     /// Keep each step's predicted horizon in the JSON.
     #[arg(long)]
     pub predictions: bool,
@@ -136,6 +144,7 @@ pub fn resolve(args: &SimulateArgs) -> Result<Config, CliError> {
     if args.no_warm_start {
         m.warm_start = false;
     }
+    set!(m.terminal.kind, args.terminal);
     set!(m.correction.mode, args.correction);
     set!(m.correction.time_constant, args.correction_tau);
     args.flow.apply(&mut cfg)?;
@@ -178,8 +187,13 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         }
     };
     let forecast = super::load_flow(&mut cfg)?;
+    let cache = args
+        .terminal_cache
+        .clone()
+        .unwrap_or_else(super::terminal::default_cache_dir);
+    let terminal = super::terminal::table_for(&cfg, &forecast.flow, &cache, true)?;
     let ClosedLoop { run, flow } =
-        cfg.run_closed_loop_in(forecast, clock, args.predictions, &mut progress)?;
+        cfg.run_closed_loop_with(forecast, terminal, clock, args.predictions, &mut progress)?;
     bar.finish_and_clear();
 
     let s = &run.summary;

@@ -9,7 +9,10 @@
 
 use flowguide_core::flow::Flow;
 use flowguide_core::mpc::Clock;
-use flowguide_core::sim::{simulate, simulate_in, Run};
+use std::sync::Arc;
+
+use flowguide_core::mpc::ValueTable;
+use flowguide_core::sim::{simulate_with, Run};
 
 use crate::{Config, ConfigError, LoadedFlow};
 
@@ -41,17 +44,51 @@ impl Config {
         keep_predictions: bool,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<ClosedLoop, ConfigError> {
+        self.run_closed_loop_with(forecast, None, clock, keep_predictions, progress)
+    }
+
+    /// [`Config::run_closed_loop_in`] with the MPC's terminal value table (`terminal`: built
+    /// or loaded by the caller for `[mpc.terminal] kind = "value"`; `None` for `"none"`).
+    pub fn run_closed_loop_with(
+        &self,
+        forecast: LoadedFlow,
+        terminal: Option<Arc<ValueTable>>,
+        clock: &dyn Clock,
+        keep_predictions: bool,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<ClosedLoop, ConfigError> {
+        let wants = self.mpc.terminal.kind != flowguide_core::mpc::TerminalKind::None;
+        if wants != terminal.is_some() {
+            return Err(ConfigError::Invalid(flowguide_core::validate::invalid(
+                "mpc.terminal.kind",
+                if wants {
+                    "this command cannot build the value table (use `flowguide simulate`)"
+                } else {
+                    "a value table was given with kind = \"none\""
+                },
+            )));
+        }
         let truth = self.load_plant_flow(&forecast)?;
         let flow = forecast.flow;
         let known = self.plant_flow.as_ref().is_some_and(|p| p.known);
         let (m, sc) = (&self.mpc, &self.scenario);
         let run = match &truth {
-            Some(t) if known => simulate(t, m, sc, clock, keep_predictions, progress),
-            _ => simulate_in(
+            Some(t) if known => simulate_with(
+                t,
+                None::<&Flow>,
+                m,
+                sc,
+                terminal,
+                clock,
+                keep_predictions,
+                progress,
+            ),
+            _ => simulate_with(
                 &flow,
                 truth.as_ref(),
                 m,
                 sc,
+                terminal,
                 clock,
                 keep_predictions,
                 progress,

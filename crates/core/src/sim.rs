@@ -419,6 +419,22 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     keep_predictions: bool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Run {
+    simulate_with(flow, truth, s, sc, None, clock, keep_predictions, progress)
+}
+
+/// [`simulate_in`] with the controller's terminal value table (`mpc.terminal.kind = "value"`;
+/// `None`: no terminal cost-to-go).
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_with<F: FlowField + Clone, P: FlowField + Clone>(
+    flow: &F,
+    truth: Option<&P>,
+    s: &MpcSettings,
+    sc: &Scenario,
+    terminal: Option<std::sync::Arc<crate::mpc::ValueTable>>,
+    clock: &dyn Clock,
+    keep_predictions: bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Run {
     let m_total = sc.steps(s.dt);
     let mut flow = flow.clone();
     let flow = &mut flow;
@@ -427,6 +443,7 @@ pub fn simulate_in<F: FlowField + Clone, P: FlowField + Clone>(
     let mut sensor = Sensor::new(&sc.sensing);
     let mut end = RunEnd::Completed;
     let mut ctl = Controller::new(s, sc.goal);
+    ctl.set_terminal(terminal);
     let mut x = sc.start;
     // The controller's own prediction, with `feedback = "prediction"`.
     let mut predicted: Option<Vec2> = None;

@@ -9,8 +9,10 @@
 //! | [`npy`] | NumPy `.npy` arrays |
 //! | [`clock`] | the wall clock (`WallClock`, a core `Clock`) and Unix microseconds |
 //! | [`logging`] | the binaries' log subscriber (`FLOWGUIDE_LOG`) |
+//! | [`value_table`] | the MPC's terminal value tables cached in files, keyed by what they depend on |
 
 pub mod clock;
 pub mod fsio;
 pub mod logging;
 pub mod npy;
+pub mod value_table;

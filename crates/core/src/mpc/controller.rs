@@ -58,6 +58,12 @@ impl Controller {
         self.sqp.settings()
     }
 
+    /// Sets (or removes) the terminal value table ([`super::terminal`]); it counts only while
+    /// the goal is the one it was built for.
+    pub fn set_terminal(&mut self, table: Option<std::sync::Arc<super::ValueTable>>) {
+        self.sqp.set_terminal(table);
+    }
+
     /// The current goal.
     pub fn goal(&self) -> Vec2 {
         self.goal

@@ -31,6 +31,11 @@
 //! (stationarity, dynamics defect, complementarity; infinity norms) below `kkt_tol`, or
 //! `max_iterations`. The real-time-iteration mode takes one full QP step per control step.
 //!
+//! With `[mpc.terminal] kind = "value"` the SQP adds the relative value function
+//! `h(x_N, p(t_N))` of [`terminal`] to `J` (with its exact gradient and Hessian at the last
+//! stage): the cost-to-go of the rest of the mission in a time-periodic flow, so that a short
+//! horizon plans like a long one.
+//!
 //! [`controller::Controller`] is the receding-horizon loop around it: warm start from the
 //! previous plan shifted by one step, and a fallback to that shifted plan when a solve fails.
 //!
@@ -42,6 +47,7 @@ pub mod controller;
 pub mod qp;
 pub mod riccati;
 pub mod sqp;
+pub mod terminal;
 
 use serde::{Deserialize, Serialize};
 
@@ -52,6 +58,7 @@ use crate::validate::{check_min, invalid, variant_from_str, InvalidField};
 pub use controller::{Clock, Controller, NoClock};
 pub use qp::{QpData, QpError, QpFailure, QpSettings};
 pub use sqp::{Iterate, Sqp, SqpOutcome, SqpStatus};
+pub use terminal::{TerminalKind, TerminalSettings, ValueKey, ValueTable};
 
 /// The shape of the thrust limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -150,6 +157,11 @@ pub struct MpcSettings {
     /// when not the defaults.
     #[serde(skip_serializing_if = "CorrectionSettings::is_default")]
     pub correction: CorrectionSettings,
+    /// The terminal cost-to-go (`[mpc.terminal]`, see [`terminal`]). Default `kind = "none"`;
+    /// serialised only when not the defaults. With `kind = "value"` the caller hands the
+    /// controller its [`ValueTable`] ([`Controller::set_terminal`]).
+    #[serde(skip_serializing_if = "TerminalSettings::is_default")]
+    pub terminal: TerminalSettings,
 }
 
 impl Default for MpcSettings {
@@ -171,6 +183,7 @@ impl Default for MpcSettings {
             qp: QpSettings::default(),
             warm_start: true,
             correction: CorrectionSettings::default(),
+            terminal: TerminalSettings::default(),
         }
     }
 }
@@ -229,6 +242,7 @@ impl MpcSettings {
         }
         check_min("mpc.kkt_tol", self.kkt_tol, 0.0, true)?;
         self.correction.validate()?;
+        self.terminal.validate()?;
         self.qp.validate()
     }
 }

@@ -13,11 +13,19 @@
 //! 5. `z += alpha p`, multipliers `+= alpha (QP duals - multipliers)`.
 //!
 //! Real-time iteration is steps 1, 3 and a full step.
+//!
+//! With a terminal value table ([`Sqp::set_terminal`], [`super::terminal`]) the cost has the
+//! term `h(x_N, p(t_N))`, `t_N = t_0 + N dt`: its gradient joins the stage-`N` gradient, its
+//! Hessian the stage-`N` block (convexified like every block), and its value the merit function,
+//! so the KKT residual, both QP paths and the line search see the same cost.
+
+use std::sync::Arc;
 
 use nalgebra::{Matrix4, SymmetricEigen};
 
 use super::qp::{thrust_rows, var, QpError, StageQp};
 use super::riccati;
+use super::terminal::ValueTable;
 use super::{Hessian, MpcSettings, Thrust};
 use crate::dynamics::{linearize, linearize_with_curvature, step, Linearization, Mat4};
 use crate::flow::{FlowField, Mat2, Vec2};
@@ -152,6 +160,11 @@ pub struct Sqp {
     /// (all zero unless `keeps_out`).
     keep: Vec<(f64, Vec2, Mat2)>,
     keeps_out: bool,
+    /// The terminal value table, if any, and its value, gradient and Hessian at `x_N` of the
+    /// iterate (zero without a table, or when the solve's goal is not the table's).
+    terminal: Option<Arc<ValueTable>>,
+    term: (f64, Vec2, Mat2),
+    term_on: bool,
 }
 
 /// Which solver answered a QP.
@@ -194,6 +207,35 @@ impl Sqp {
             mu: 0.0,
             keep: vec![(0.0, [0.0; 2], [[0.0; 2]; 2]); n + 1],
             keeps_out: false,
+            terminal: None,
+            term: (0.0, [0.0; 2], [[0.0; 2]; 2]),
+            term_on: false,
+        }
+    }
+
+    /// Sets (or, with `None`, removes) the terminal value table. It counts in a solve only
+    /// towards the goal it was built for.
+    pub fn set_terminal(&mut self, table: Option<Arc<ValueTable>>) {
+        self.terminal = table;
+    }
+
+    /// The terminal value table, if any.
+    pub fn terminal(&self) -> Option<&Arc<ValueTable>> {
+        self.terminal.as_ref()
+    }
+
+    /// The table to use towards `goal`.
+    fn table_for(&self, goal: Vec2) -> Option<&ValueTable> {
+        self.terminal.as_deref().filter(|t| t.goal() == goal)
+    }
+
+    /// The terminal value `h(x_N, p(t_N))` of a plan from `t0` towards `goal` (0 without a
+    /// table for that goal).
+    pub fn terminal_value(&self, goal: Vec2, t0: f64, x: &[Vec2]) -> f64 {
+        let n = x.len() - 1;
+        match self.table_for(goal) {
+            Some(t) => t.value(x[n], t0 + n as f64 * self.settings.dt),
+            None => 0.0,
         }
     }
 
@@ -222,7 +264,7 @@ impl Sqp {
         };
         self.mu = 0.0;
         for _ in 0..max_iter {
-            if !self.linearize(flow, t0, it) {
+            if !self.linearize(flow, goal, t0, it) {
                 out.status = SqpStatus::NonFinite;
                 return out;
             }
@@ -281,7 +323,7 @@ impl Sqp {
             }
         }
         // Report the residual at the final iterate.
-        if self.linearize(flow, t0, it) {
+        if self.linearize(flow, goal, t0, it) {
             out.kkt_residual = self.kkt_residual(goal, it);
             if out.kkt_residual <= self.settings.kkt_tol {
                 out.status = SqpStatus::Converged;
@@ -293,7 +335,13 @@ impl Sqp {
     }
 
     /// Linearizes every interval at `it`; false if anything is not finite.
-    fn linearize<F: FlowField + ?Sized>(&mut self, flow: &F, t0: f64, it: &Iterate) -> bool {
+    fn linearize<F: FlowField + ?Sized>(
+        &mut self,
+        flow: &F,
+        goal: Vec2,
+        t0: f64,
+        it: &Iterate,
+    ) -> bool {
         let s = &self.settings;
         let mut ok = true;
         for k in 0..it.u.len() {
@@ -334,6 +382,14 @@ impl Sqp {
                 None => (0.0, [0.0; 2], [[0.0; 2]; 2]),
             };
         }
+        let n = it.u.len();
+        let t_n = t0 + n as f64 * self.settings.dt;
+        let term = self.table_for(goal).map(|t| t.eval(it.x[n], t_n));
+        self.term_on = term.is_some();
+        self.term = term.unwrap_or((0.0, [0.0; 2], [[0.0; 2]; 2]));
+        ok &= self.term.0.is_finite()
+            && self.term.1.iter().all(|v| v.is_finite())
+            && self.term.2.iter().flatten().all(|v| v.is_finite());
         ok
     }
 
@@ -363,6 +419,9 @@ impl Sqp {
                 gx[1] + dt * self.keep[k].1[1],
             ];
         }
+        if self.term_on && k == n {
+            gx = [gx[0] + self.term.1[0], gx[1] + self.term.1[1]];
+        }
         let gu = if k < n {
             [d[2] * it.u[k][0], d[3] * it.u[k][1]]
         } else {
@@ -385,6 +444,13 @@ impl Sqp {
                 for r in 0..2 {
                     for c in 0..2 {
                         h[r][c] += dt * self.keep[k].2[r][c];
+                    }
+                }
+            }
+            if self.term_on && k == n {
+                for r in 0..2 {
+                    for c in 0..2 {
+                        h[r][c] += self.term.2[r][c];
                     }
                 }
             }
@@ -526,6 +592,9 @@ impl Sqp {
         if self.keeps_out {
             cost += super::keep_out_cost(flow, s, x).unwrap_or(0.0);
         }
+        if self.term_on {
+            cost += self.terminal_value(goal, t0, x);
+        }
         let mut viol = 0.0;
         for k in 0..u.len() {
             let next = step(
@@ -574,6 +643,9 @@ impl Sqp {
         let mut f0 = super::plan_cost(&self.settings, goal, &it.x, &it.u);
         if self.keeps_out {
             f0 += self.settings.dt * self.keep[1..].iter().map(|c| c.0).sum::<f64>();
+        }
+        if self.term_on {
+            f0 += self.term.0;
         }
         let phi0 = f0 + self.mu * viol0;
         let dphi = slope - self.mu * viol0;
@@ -743,7 +815,7 @@ mod shortcut_tests {
         let mut sqp = Sqp::new(&cfg.mpc);
         let (mut accepted, mut refused) = (0, 0);
         for (t, it) in warm_starts(&cfg) {
-            assert!(sqp.linearize(&cfg.flow, t, &it));
+            assert!(sqp.linearize(&cfg.flow, cfg.scenario.goal, t, &it));
             sqp.build_stages(cfg.scenario.goal, &it);
             let Some(fast) = riccati::solve(&convexified(&sqp, &it), 1) else {
                 refused += 1;
@@ -786,7 +858,7 @@ mod shortcut_tests {
         // A cold start at the corner: zero thrust, so nothing is guessed active, but the
         // QP's solution saturates the thrust: the guess must be refused.
         let it = Iterate::cold(&cfg.flow, &cfg.mpc, [1.5, 0.8], 0.0);
-        assert!(sqp.linearize(&cfg.flow, 0.0, &it));
+        assert!(sqp.linearize(&cfg.flow, cfg.scenario.goal, 0.0, &it));
         sqp.build_stages(cfg.scenario.goal, &it);
         let data = convexified(&sqp, &it);
         assert!(riccati::solve(&data, 1).is_none());
