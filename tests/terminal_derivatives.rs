@@ -1,0 +1,88 @@
+//! The terminal value `h(x, p(t))` the SQP reads has the gradient and Hessian it reports:
+//! checked against central differences of its value, at random points of the flow's domain
+//! and random times (between the phases too), and at the domain's edge.
+
+use flowguide_core::flow::Flow;
+use flowguide_core::mpc::terminal::build;
+use flowguide_core::mpc::{MpcSettings, TerminalKind, ValueKey};
+use flowguide_core::random::SplitMix64;
+
+/// Step of the central differences (model length).
+const FD_STEP: f64 = 1e-6;
+/// The gradient's difference: `O(FD_STEP^2)` truncation times third derivatives of up to
+/// ~1e4 (the cubic's on a 1/32 grid), plus rounding of values ~10 over `FD_STEP`: ~1e-8,
+/// relative to the size of the gradient.
+const GRAD_TOL: f64 = 1e-6;
+/// The Hessian from differences of the gradient: the same over `FD_STEP`.
+const HESS_TOL: f64 = 1e-4;
+/// Points checked.
+const POINTS: usize = 200;
+
+#[test]
+fn gradient_and_hessian_match_finite_differences() {
+    let mut s = MpcSettings::default();
+    s.terminal.kind = TerminalKind::Value;
+    let table = build(
+        ValueKey::new(&Flow::default(), &s, [0.5, 0.5]),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let h = table.grid().h;
+    let mut rng = SplitMix64(11);
+    let mut checked = 0;
+    for _ in 0..POINTS {
+        let x = [2.0 * rng.next_f64(), rng.next_f64()];
+        let t = 20.0 * rng.next_f64();
+        // The cubic is C1 across cells, its second derivative is not: keep the differences
+        // inside one cell.
+        let frac = |v: f64| (v / h - (v / h).floor()).min((v / h).ceil() - v / h);
+        if frac(x[0]) * h < 10.0 * FD_STEP || frac(x[1]) * h < 10.0 * FD_STEP {
+            continue;
+        }
+        checked += 1;
+        let (_, g, hess) = table.eval(x, t);
+        let scale = 1.0 + g[0].abs().max(g[1].abs());
+        let hscale = 1.0 + hess.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in 0..2 {
+            let mut lo = x;
+            let mut hi = x;
+            lo[i] -= FD_STEP;
+            hi[i] += FD_STEP;
+            let d = (table.value(hi, t) - table.value(lo, t)) / (2.0 * FD_STEP);
+            assert!(
+                (d - g[i]).abs() <= GRAD_TOL * scale,
+                "d/dx_{i} at {x:?}, t {t}: {} vs {d}",
+                g[i]
+            );
+            let (gl, gh) = (table.eval(lo, t).1, table.eval(hi, t).1);
+            for j in 0..2 {
+                let d = (gh[j] - gl[j]) / (2.0 * FD_STEP);
+                assert!(
+                    (d - hess[j][i]).abs() <= HESS_TOL * hscale,
+                    "d2/dx_{j}dx_{i} at {x:?}, t {t}: {} vs {d}",
+                    hess[j][i]
+                );
+            }
+        }
+        assert_eq!(hess[0][1], hess[1][0], "symmetric");
+    }
+    assert!(checked >= POINTS / 2, "only {checked} points checked");
+}
+
+#[test]
+fn outside_the_grid_the_value_is_the_edges_and_flat() {
+    let mut s = MpcSettings::default();
+    s.terminal.kind = TerminalKind::Value;
+    s.terminal.cells = 16;
+    let table = build(
+        ValueKey::new(&Flow::default(), &s, [0.5, 0.5]),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    for (out, edge) in [([2.3, 0.4], [2.0, 0.4]), ([0.7, -0.2], [0.7, 0.0])] {
+        let (v, g, hess) = table.eval(out, 3.0);
+        assert_eq!(v, table.value(edge, 3.0));
+        assert_eq!(g, [0.0; 2]);
+        assert_eq!(hess, [[0.0; 2]; 2]);
+    }
+}
