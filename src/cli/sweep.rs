@@ -63,6 +63,10 @@ pub struct SweepArgs {
     /// Report solve times as 0, so the rows depend only on the inputs.
     #[arg(long = "no-timing")]
     pub no_timing: bool,
+    /// Where value tables are cached, for a sweep with `[mpc.terminal] kind = "value"`
+    /// (default as `simulate --terminal-cache`).
+    #[arg(long = "terminal-cache", value_name = "DIR")]
+    pub terminal_cache: Option<PathBuf>,
 }
 
 /// Arguments of `flowguide sweep merge`.
@@ -232,6 +236,24 @@ pub fn run(cmd: &SweepCmd) -> Result<(), CliError> {
         done.len(),
         pending.len()
     );
+    // The value tables of the pending points (`[mpc.terminal] kind = "value"`), one per key,
+    // built or read from the cache before the runs start.
+    let mut keys: Vec<flowguide_core::mpc::ValueKey> = Vec::new();
+    for &i in &pending {
+        if let Ok(Some(k)) = sweep.value_key(&sweep.point(i)) {
+            if !keys.contains(&k) {
+                keys.push(k);
+            }
+        }
+    }
+    let cache = a
+        .terminal_cache
+        .clone()
+        .unwrap_or_else(super::terminal::default_cache_dir);
+    let tables = keys
+        .into_iter()
+        .map(|k| super::terminal::table_of_key(k, &cache, true))
+        .collect::<Result<Vec<_>, _>>()?;
     let bar = indicatif::ProgressBar::new(pending.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -251,7 +273,7 @@ pub fn run(cmd: &SweepCmd) -> Result<(), CliError> {
         pending
             .par_iter()
             .map(|&i| {
-                let row = sweep.run_point(&sweep.point(i), clock);
+                let row = sweep.run_point_with(&sweep.point(i), clock, &tables);
                 let mut w = writer.lock().unwrap_or_else(|p| p.into_inner());
                 if w.1.is_none() {
                     let res = row_line(&row).and_then(|line| {

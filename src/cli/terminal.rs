@@ -65,11 +65,21 @@ pub fn table_for(
         return Ok(None);
     }
     let key = ValueKey::new(flow, &cfg.mpc, cfg.scenario.goal);
+    table_of_key(key, cache_dir, show_progress).map(Some)
+}
+
+/// The table of `key`: from `cache_dir` if a file of that key is there, else built (a bar
+/// while it builds if `show_progress`) and cached.
+pub fn table_of_key(
+    key: ValueKey,
+    cache_dir: &Path,
+    show_progress: bool,
+) -> Result<Arc<ValueTable>, CliError> {
     let path = cache_path(cache_dir, &key);
     match read(&path, &key) {
         Ok(Some(t)) => {
             tracing::info!(file = %path.display(), "value table from the cache");
-            return Ok(Some(Arc::new(t)));
+            return Ok(Arc::new(t));
         }
         Ok(None) => {}
         Err(ValueFileError::Malformed { path, reason }) => {
@@ -93,6 +103,7 @@ pub fn table_for(
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
+    let tol = key.grid.tol;
     let table = build(key, &mut progress)?;
     bar.finish_and_clear();
     let s = table.stats();
@@ -104,13 +115,13 @@ pub fn table_for(
         file = %path.display(),
         "value table built"
     );
-    if s.change > cfg.mpc.terminal.tol {
+    if s.change > tol {
         tracing::warn!(
             change = s.change,
-            tol = cfg.mpc.terminal.tol,
+            tol,
             "the value iteration stopped at mpc.terminal.max_periods before converging"
         );
     }
     write(&path, &table)?;
-    Ok(Some(Arc::new(table)))
+    Ok(Arc::new(table))
 }

@@ -35,7 +35,9 @@ use serde::{Deserialize, Serialize};
 
 use flowguide_core::analysis::features;
 use flowguide_core::analysis::row::{ParamValue, Row};
-use flowguide_core::mpc::Clock;
+use std::sync::Arc;
+
+use flowguide_core::mpc::{Clock, TerminalKind, ValueKey, ValueTable};
 
 use crate::{invalid, Config, InvalidField};
 
@@ -271,11 +273,41 @@ impl Sweep {
 
     /// Runs one point to its row.
     pub fn run_point(&self, p: &SweepPoint, clock: &dyn Clock) -> Row {
+        self.run_point_with(p, clock, &[])
+    }
+
+    /// The key of the value table the point needs (`None`: `mpc.terminal.kind = "none"`).
+    pub fn value_key(&self, p: &SweepPoint) -> Result<Option<ValueKey>, String> {
+        let cfg = self.config(p)?;
+        if cfg.mpc.terminal.kind == TerminalKind::None {
+            return Ok(None);
+        }
+        let flow = cfg.load_flow().map_err(|e| e.to_string())?.flow;
+        Ok(Some(ValueKey::new(&flow, &cfg.mpc, cfg.scenario.goal)))
+    }
+
+    /// [`SweepSpec::run_point`] with the value tables built for the sweep
+    /// (`[mpc.terminal] kind = "value"`): the point's is the one of its key.
+    pub fn run_point_with(
+        &self,
+        p: &SweepPoint,
+        clock: &dyn Clock,
+        tables: &[Arc<ValueTable>],
+    ) -> Row {
         let params = p.params();
         let outcome = self.config(p).and_then(|cfg| {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                let forecast = cfg.load_flow().map_err(|e| e.to_string())?;
+                let table = match cfg.mpc.terminal.kind {
+                    TerminalKind::None => None,
+                    TerminalKind::Value => {
+                        let key = ValueKey::new(&forecast.flow, &cfg.mpc, cfg.scenario.goal);
+                        let t = tables.iter().find(|t| *t.key() == key).cloned();
+                        Some(t.ok_or("no value table was built for this point")?)
+                    }
+                };
                 let cl = cfg
-                    .run_closed_loop(clock, false, &mut |_, _| {})
+                    .run_closed_loop_with(forecast, table, clock, false, &mut |_, _| {})
                     .map_err(|e| e.to_string())?;
                 let f = features(&cl.run.records, cfg.scenario.goal, &cl.flow, cfg.mpc.umax);
                 Ok((cl.run.summary, f))
