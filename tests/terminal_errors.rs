@@ -49,3 +49,14 @@ fn bad_terminal_settings_are_refused_naming_the_field() {
     let e = refused(d, "", &["--terminal", "value", "--dt", "0.3"]);
     assert!(e.contains("mpc.dt"), "{e}");
 }
+
+#[test]
+fn the_mavlink_guidance_refuses_a_terminal_cost_to_go() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(&cfg, "[mpc.terminal]\nkind = \"value\"\n").unwrap();
+    let o = flowguide(&["guide", "--config", s(&cfg)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("mpc.terminal.kind"), "{err}");
+}

@@ -101,6 +101,7 @@ fn task(
         }),
         _ => None,
     };
+    cfg.guidance_config().validate()?;
     let flow = super::load_flow(&mut cfg.clone())?.flow;
     let guidance = store
         .restore(flow, &cfg.guidance_config())
