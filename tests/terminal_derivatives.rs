@@ -15,6 +15,10 @@ const FD_STEP: f64 = 1e-6;
 const GRAD_TOL: f64 = 1e-6;
 /// The Hessian from differences of the gradient: the same over `FD_STEP`.
 const HESS_TOL: f64 = 1e-4;
+/// Rounding of a value of order ten.
+const ROUNDING: f64 = 1e-12;
+/// The gradient's change over 1e-9 inside the edge (Hessians up to ~1e4 on a 1/16 grid).
+const EDGE_TOL: f64 = 1e-4;
 /// Points checked.
 const POINTS: usize = 200;
 
@@ -70,7 +74,7 @@ fn gradient_and_hessian_match_finite_differences() {
 }
 
 #[test]
-fn outside_the_grid_the_value_is_the_edges_and_flat() {
+fn outside_the_grid_the_value_is_the_edges_first_order_extension() {
     let mut s = MpcSettings::default();
     s.terminal.kind = TerminalKind::Value;
     s.terminal.cells = 16;
@@ -79,10 +83,33 @@ fn outside_the_grid_the_value_is_the_edges_and_flat() {
         &mut |_, _| {},
     )
     .unwrap();
-    for (out, edge) in [([2.3, 0.4], [2.0, 0.4]), ([0.7, -0.2], [0.7, 0.0])] {
-        let (v, g, hess) = table.eval(out, 3.0);
-        assert_eq!(v, table.value(edge, 3.0));
-        assert_eq!(g, [0.0; 2]);
+    let t = 3.0;
+    for (out, edge) in [
+        ([2.3, 0.4], [2.0, 0.4]),
+        ([0.7, -0.2], [0.7, 0.0]),
+        ([-0.1, 1.2], [0.0, 1.0]),
+    ] {
+        let (v, g, hess) = table.eval(out, t);
+        let (ve, ge, _) = table.eval(edge, t);
+        let extended = ve + ge[0] * (out[0] - edge[0]) + ge[1] * (out[1] - edge[1]);
+        assert!(
+            (v - extended).abs() <= ROUNDING * (1.0 + v.abs()),
+            "{out:?}"
+        );
+        assert_eq!(g, ge, "{out:?}");
         assert_eq!(hess, [[0.0; 2]; 2]);
+        assert!((table.value(out, t) - v).abs() <= ROUNDING * (1.0 + v.abs()));
+        // C1 across the edge: the gradient just inside is the extension's.
+        let inside = [
+            edge[0] + (edge[0] - out[0]).signum() * 1e-9,
+            edge[1] + (edge[1] - out[1]).signum() * 1e-9,
+        ];
+        let gi = table.eval(inside, t).1;
+        for i in 0..2 {
+            assert!(
+                (gi[i] - g[i]).abs() <= EDGE_TOL * (1.0 + g[i].abs()),
+                "{out:?}"
+            );
+        }
     }
 }

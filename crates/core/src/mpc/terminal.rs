@@ -39,9 +39,10 @@
 //! (measured). What the MPC reads off the nodes is the bicubic Catmull-Rom interpolant
 //! ([`crate::catmull_rom`]) of the same nodes, so it has an exact gradient and Hessian in `x`;
 //! between phases it is blended linearly (`p(t)` is rarely fractional: the MPC's `t_N` are
-//! whole steps). Stencils at the grid's edge repeat the edge nodes; a point outside the grid
-//! is moved onto its edge (constant extension, zero derivatives there). The grid is the flow's
-//! domain plus `margin_cells` cells on each side.
+//! whole steps). Stencils at the grid's edge repeat the edge nodes. Outside the grid the MPC
+//! reads the first-order extension from the nearest edge point (C1 across the edge); the
+//! iteration moves a point outside onto the edge. The grid is the flow's domain plus
+//! `margin_cells` cells on each side.
 //!
 //! Units: `h` in the cost's units (`Q` length^2 time); `rho` in cost per model time. Frame:
 //! model coordinates ([`crate::flow`]). Deterministic: the grid loop runs in parallel (rayon),
@@ -396,11 +397,11 @@ impl ValueTable {
     /// `h(x, p(t))` alone.
     pub fn value(&self, x: Vec2, t: f64) -> f64 {
         let (p0, p1, w) = self.phase(t);
-        let a = value_at(&self.grid, self.phase_values(p0), x);
+        let a = patch(&self.grid, self.phase_values(p0), x).0;
         if w == 0.0 {
             return a;
         }
-        (1.0 - w) * a + w * value_at(&self.grid, self.phase_values(p1), x)
+        (1.0 - w) * a + w * patch(&self.grid, self.phase_values(p1), x).0
     }
 
     /// The right-hand side of the Bellman equation at `(x, phase p)` for the control `u`:
@@ -453,21 +454,6 @@ fn stencil(g: &ValueGrid, v: &[f64], i: usize, j: usize) -> [[f64; 4]; 4] {
     s
 }
 
-/// The interpolant's value at `x`.
-#[inline(always)]
-fn value_at(g: &ValueGrid, v: &[f64], x: Vec2) -> f64 {
-    let (i, j, fx, fy, _) = locate(g, x);
-    let s = stencil(g, v, i, j);
-    let wx = catmull_rom::weights(fx);
-    let wy = catmull_rom::weights(fy);
-    let mut out = 0.0;
-    for r in 0..4 {
-        let a = wx[0] * s[r][0] + wx[1] * s[r][1] + wx[2] * s[r][2] + wx[3] * s[r][3];
-        out += wy[r] * a;
-    }
-    out
-}
-
 /// The bilinear interpolant's value at `x`: the value iteration's (monotone: a convex
 /// combination of nodes, so the iteration is a contraction of differences and cannot feed on
 /// the cubic's overshoot; measured: with the cubic inside the minimum the iteration diverged).
@@ -480,9 +466,27 @@ fn value_linear(g: &ValueGrid, v: &[f64], x: Vec2) -> f64 {
     (1.0 - fy) * lo + fy * hi
 }
 
-/// The interpolant's value, gradient and Hessian at `x` (zero derivatives outside the grid).
+/// The interpolant's value, gradient and Hessian at `x`; outside the grid its first-order
+/// extension from the nearest point of the grid's edge (value continued along the edge's
+/// gradient, zero Hessian): C1 across the edge, so that a plan ending just outside gets a
+/// consistent gradient (measured: with a constant extension, steps from the corner (2, 1)
+/// at R/Q 100 hit the SQP's iteration cap).
 fn patch(g: &ValueGrid, v: &[f64], x: Vec2) -> (f64, Vec2, Mat2) {
-    let (i, j, fx, fy, inside) = locate(g, x);
+    let edge = [
+        x[0].clamp(g.x0, g.x0 + (g.nx - 1) as f64 * g.h),
+        x[1].clamp(g.y0, g.y0 + (g.ny - 1) as f64 * g.h),
+    ];
+    if edge == x || x.iter().any(|c| c.is_nan()) {
+        return patch_inside(g, v, x);
+    }
+    let (f, d, _) = patch_inside(g, v, edge);
+    let step = [x[0] - edge[0], x[1] - edge[1]];
+    (f + d[0] * step[0] + d[1] * step[1], d, [[0.0; 2]; 2])
+}
+
+/// [`patch`] at a point of the grid (moved onto it if not).
+fn patch_inside(g: &ValueGrid, v: &[f64], x: Vec2) -> (f64, Vec2, Mat2) {
+    let (i, j, fx, fy, _) = locate(g, x);
     let s = stencil(g, v, i, j);
     let (wx, dwx, ddwx) = catmull_rom::weights_and_derivatives(fx);
     let (wy, dwy, ddwy) = catmull_rom::weights_and_derivatives(fy);
@@ -502,9 +506,6 @@ fn patch(g: &ValueGrid, v: &[f64], x: Vec2) -> (f64, Vec2, Mat2) {
         fxx += wy[r] * axx[r];
         fxy += dwy[r] * ax[r];
         fyy += ddwy[r] * a[r];
-    }
-    if !inside {
-        return (f, [0.0; 2], [[0.0; 2]; 2]);
     }
     let (h, h2) = (g.h, g.h * g.h);
     (
