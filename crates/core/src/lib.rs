@@ -18,7 +18,7 @@
 //! | [`integrate`] | the one RK4 integrator (values, jets, drifter batches) |
 //! | [`catmull_rom`] | the Catmull-Rom cubic weights the gridded current and the composed flow maps interpolate with |
 //! | [`dynamics`] | the discrete vehicle dynamics `x+ = Phi(x, u, t)` and its exact derivatives |
-//! | [`mpc`] | the MPC problem, SQP / RTI with an active-set Riccati QP path and Clarabel, the receding-horizon controller |
+//! | [`mpc`] | the MPC problem, SQP / RTI with an active-set Riccati QP path and Clarabel, the receding-horizon controller, the terminal cost-to-go (a value function of a periodic flow) |
 //! | [`metrics`] | the one metrics function of a trajectory (state error, energy, costs) |
 //! | [`sim`] | the offline closed loop and the scenario it runs, with the truth apart from the forecast |
 //! | [`estimate`] | the on-line correction of the forecast from the vehicle's own fixes: bias, Kalman filter, phase fit, error field, and the guard that chooses |
