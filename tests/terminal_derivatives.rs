@@ -84,10 +84,13 @@ fn outside_the_grid_the_value_is_the_edges_first_order_extension() {
     )
     .unwrap();
     let t = 3.0;
+    let g = *table.grid();
+    let (x0, x1) = (g.x0, g.x0 + (g.nx - 1) as f64 * g.h);
+    let (y0, y1) = (g.y0, g.y0 + (g.ny - 1) as f64 * g.h);
     for (out, edge) in [
-        ([2.3, 0.4], [2.0, 0.4]),
-        ([0.7, -0.2], [0.7, 0.0]),
-        ([-0.1, 1.2], [0.0, 1.0]),
+        ([x1 + 0.3, 0.4], [x1, 0.4]),
+        ([0.7, y0 - 0.2], [0.7, y0]),
+        ([x0 - 0.1, y1 + 0.2], [x0, y1]),
     ] {
         let (v, g, hess) = table.eval(out, t);
         let (ve, ge, _) = table.eval(edge, t);

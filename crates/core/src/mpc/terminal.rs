@@ -85,11 +85,13 @@ pub struct TerminalSettings {
     pub kind: TerminalKind,
     /// Grid cells across the flow domain's width (the cell is square). Default 64.
     pub cells: usize,
-    /// Extra cells on every side of the flow's domain. Default 0: the domain's edges are
-    /// streamlines of the double gyre, and a node outside a basin the vehicle cannot leave
-    /// against the current (the mirrored gyres beyond the edges) has a value that grows
-    /// without bound, a cliff at the edge that the cubic turns into huge derivatives inside
-    /// (measured with 4 cells).
+    /// Extra cells on every side of the flow's domain. Default 1. Measured at R/Q 100: with
+    /// none, plans from the corner (2, 1) end just outside the grid, where the value is
+    /// extended, and 4 of the 800 steps hit the SQP's iteration cap; with 1 or 2 cells none
+    /// do. With 4 cells (on a 32-cell grid) the iteration had not converged after 60 periods:
+    /// beyond the domain's edges (streamlines of the double gyre) lie the mirrored gyres, and
+    /// a node deep in one that the vehicle cannot leave against the current has a value that
+    /// grows without bound, a cliff the cubic turns into huge derivatives inside.
     pub margin_cells: usize,
     /// Controls per axis of the first lattice of the minimisation (odd). Default 7.
     pub controls: usize,
@@ -107,7 +109,7 @@ impl Default for TerminalSettings {
         Self {
             kind: TerminalKind::None,
             cells: 64,
-            margin_cells: 0,
+            margin_cells: 1,
             controls: 7,
             refinements: 4,
             max_periods: 60,
