@@ -2,9 +2,11 @@
 """The gap table: J_MPC / J_opt over the seed's horizons and weights.
 
 For each R/Q of the seed's log grid (R = 10^(0.04 k - 2), Q = 1; every `--every`-th k), one
-`flowguide optimal` run starts the whole-mission SQP from no thrust and from the closed loops
-of the MPC at every horizon of the seed's sweep (T_H = 0.5, 1.0, ..., 10, plus 12): each
-start's `start_score` is that horizon's closed loop, the best local optimum is J_opt. The
+`flowguide optimal` run starts the whole-mission SQP from no thrust, from the closed loops
+of the MPC at every horizon of the seed's sweep (T_H = 0.5, 1.0, ..., 10, plus 12) and from
+those at T_H = 2 and 4 with the terminal cost-to-go (`--terminal value`): each plain
+start's `start_score` is that horizon's closed loop, the best local optimum is J_opt (the
+best found: an upper bound on the optimum, so the gaps are lower bounds). The
 ratio is given in both metric conventions: the squared cost the MPC and the optimum minimise
 (`j_total`), and the seed's code's sums of magnitudes (`authors.j_total`) of the same two
 trajectories (the optimum minimises the first, not the second, so that ratio can be < 1).
@@ -22,6 +24,7 @@ import subprocess
 import sys
 
 HORIZONS = [0.5 * i for i in range(1, 21)] + [12.0]
+VALUE_HORIZONS = [2.0, 4.0]
 
 
 def distinct(values, rel=1e-6):
@@ -53,6 +56,8 @@ def main():
                 [
                     args.flowguide, "optimal", "--r-over-q", str(rq),
                     "--start-horizons", ",".join(f"{h:g}" for h in HORIZONS),
+                    "--terminal", "value", "--value-horizons", ",".join(f"{h:g}" for h in VALUE_HORIZONS),
+                    "--terminal-cache", os.path.join(args.out, "terminal-cache"),
                     "--no-timing", "--out", path,
                 ],
                 check=True, stdout=subprocess.DEVNULL,
@@ -61,7 +66,7 @@ def main():
             doc = json.load(f)
         b = doc["starts"][doc["best"]]["score"]
         for s in doc["starts"]:
-            if s["start"]["kind"] != "mpc":
+            if s["start"]["kind"] != "mpc" or s["start"].get("value"):
                 continue
             m = s["start_score"]
             rows.append({
@@ -93,7 +98,7 @@ def main():
             worst = max(g, key=lambda r: r[key])
             print(f"| {h:g} | {statistics.median(v):.3f} | {min(v):.3f} | {max(v):.3f} "
                   f"| {worst['r_over_q']:g} |")
-    n = len(HORIZONS) + 1
+    n = len(HORIZONS) + len(VALUE_HORIZONS) + 1
     print(f"\nJ_opt per R/Q: how many of the {n} starts reach it (within 1e-6), how many distinct"
           " local optima they reach\n")
     print("| R/Q | J_opt | starts reaching it | local optima |")

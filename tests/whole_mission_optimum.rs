@@ -42,7 +42,7 @@ fn solve_all(flow: &Flow, s: &MpcSettings, sc: &Scenario) -> Vec<LocalOptimum> {
     }];
     for h in [2.0, 4.0, 7.5] {
         starts.push(
-            mpc_start(flow, s, sc, h, &mut |_, _| {})
+            mpc_start(flow, s, sc, h, None, &mut |_, _| {})
                 .expect("completes")
                 .0,
         );
@@ -130,7 +130,7 @@ fn the_optimum_is_stationary_in_the_plants_own_metric() {
 #[test]
 fn an_mpc_start_scores_as_its_closed_loop() {
     let (flow, s, sc) = case();
-    let (st, summary) = mpc_start(&flow, &s, &sc, 4.0, &mut |_, _| {}).expect("completes");
+    let (st, summary) = mpc_start(&flow, &s, &sc, 4.0, None, &mut |_, _| {}).expect("completes");
     let o = solve_one(&flow, &s, &sc, &OptimumSettings::default(), &st).expect("solves");
     assert_eq!(o.start.j_total, summary.j_total);
     assert_eq!(o.start.energy, summary.energy);

@@ -3,12 +3,14 @@
 //!
 //! Starts: no thrust, the closed loops of the MPC at `[optimal] start_horizons` (their
 //! `j_total` is reported beside the optimum, so one run gives the gap `J_MPC / J_opt` of each
-//! horizon), and thrust sequences from files (`--init`, a `simulate` or `optimal` document:
+//! horizon), the same with the terminal cost-to-go under `--terminal value`, and thrust
+//! sequences from files (`--init`, a `simulate` or `optimal` document:
 //! its trajectory's `ux`, `uy`). The flow is the one the vehicle drifts in: `[plant_flow]` when
 //! it is set (the optimum in hindsight), else `[flow]`.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use clap::Args;
@@ -21,7 +23,7 @@ use super::CliError;
 use flowguide_config::Config;
 use flowguide_core::flow::{FlowField, Vec2};
 use flowguide_core::metrics::Metrics;
-use flowguide_core::mpc::{MpcSettings, SqpStatus, Thrust};
+use flowguide_core::mpc::{MpcSettings, SqpStatus, TerminalKind, Thrust, ValueTable};
 use flowguide_core::optimum::{self, LocalOptimum, Start, StartKind};
 use flowguide_core::sim::Summary;
 
@@ -64,12 +66,24 @@ pub struct OptimalArgs {
     /// Horizons of the MPC closed loops to start from, comma-separated (model time).
     #[arg(long = "start-horizons", value_delimiter = ',')]
     pub start_horizons: Option<Vec<f64>>,
+    /// Horizons of the closed loops with the terminal cost-to-go to start from too (with
+    /// `--terminal value`), comma-separated.
+    #[arg(long = "value-horizons", value_delimiter = ',')]
+    pub value_horizons: Option<Vec<f64>>,
     /// SQP iteration cap of each start.
     #[arg(long = "max-iterations")]
     pub max_iterations: Option<u32>,
     /// KKT tolerance of a converged whole-mission solve.
     #[arg(long = "kkt-tol")]
     pub kkt_tol: Option<f64>,
+    /// `value`: start also from the closed loops at `--value-horizons` with the terminal
+    /// cost-to-go (the flow's value table, built or read from the cache, as `simulate
+    /// --terminal value`).
+    #[arg(long)]
+    pub terminal: Option<flowguide_core::mpc::TerminalKind>,
+    /// Where value tables are cached (as `simulate --terminal-cache`).
+    #[arg(long = "terminal-cache", value_name = "DIR")]
+    pub terminal_cache: Option<PathBuf>,
     /// Also start from this document's thrusts (`simulate --out` or `optimal --out`); repeatable.
     #[arg(long = "init", value_name = "FILE.json")]
     pub init: Vec<PathBuf>,
@@ -111,12 +125,17 @@ pub fn resolve(args: &OptimalArgs) -> Result<Config, CliError> {
         no_timing: args.no_timing,
         plot: None,
         csv: None,
+        terminal: args.terminal,
+        terminal_cache: args.terminal_cache.clone(),
         out: args.out.clone(),
     };
     let mut cfg = simulate::resolve(&sim)?;
     let o = &mut cfg.optimal;
     if let Some(h) = &args.start_horizons {
         o.start_horizons = h.clone();
+    }
+    if let Some(h) = &args.value_horizons {
+        o.value_horizons = h.clone();
     }
     if let Some(v) = args.max_iterations {
         o.max_iterations = v;
@@ -220,6 +239,7 @@ fn read_init(path: &std::path::Path) -> Result<Vec<Vec2>, CliError> {
 fn starts<F: FlowField + Clone + Sync>(
     flow: &F,
     cfg: &Config,
+    value: Option<Arc<ValueTable>>,
     init: &[PathBuf],
 ) -> Result<Vec<Start>, CliError> {
     let (s, sc) = (&cfg.mpc, &cfg.scenario);
@@ -242,8 +262,14 @@ fn starts<F: FlowField + Clone + Sync>(
             u,
         });
     }
-    let horizons = &cfg.optimal.start_horizons;
-    let bar = indicatif::ProgressBar::new((steps * horizons.len()) as u64);
+    // The start horizons plain, and the value horizons with the table when there is one.
+    let o = &cfg.optimal;
+    let mut loops_of: Vec<(f64, Option<Arc<ValueTable>>)> =
+        o.start_horizons.iter().map(|&h| (h, None)).collect();
+    if let Some(v) = &value {
+        loops_of.extend(o.value_horizons.iter().map(|&h| (h, Some(v.clone()))));
+    }
+    let bar = indicatif::ProgressBar::new((steps * loops_of.len()) as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{bar:40} {pos}/{len} MPC steps (starts)  eta {eta}",
@@ -251,16 +277,16 @@ fn starts<F: FlowField + Clone + Sync>(
         .expect("static template"),
     );
     let done = AtomicU64::new(0);
-    let loops: Vec<Option<Start>> = horizons
+    let loops: Vec<Option<Start>> = loops_of
         .par_iter()
-        .map(|h| {
+        .map(|(h, v)| {
             let mut tick = |m: usize, _: usize| {
                 if m.is_multiple_of(20) {
                     let d = done.fetch_add(20, Ordering::Relaxed) + 20;
                     bar.set_position(d);
                 }
             };
-            optimum::mpc_start(flow, s, sc, *h, &mut tick).map(|(st, _)| st)
+            optimum::mpc_start(flow, s, sc, *h, v.clone(), &mut tick).map(|(st, _)| st)
         })
         .collect();
     bar.finish_and_clear();
@@ -268,7 +294,7 @@ fn starts<F: FlowField + Clone + Sync>(
         kind: StartKind::Drift,
         u: vec![[0.0, 0.0]; steps],
     }];
-    for (h, st) in horizons.iter().zip(loops) {
+    for ((h, _), st) in loops_of.iter().zip(loops) {
         match st {
             Some(st) => out.push(st),
             None => tracing::warn!(horizon = h, "the MPC start stopped early: left out"),
@@ -282,6 +308,7 @@ fn starts<F: FlowField + Clone + Sync>(
 fn run_in<F: FlowField + Clone + Sync>(
     mut flow: F,
     cfg: &Config,
+    value: Option<Arc<ValueTable>>,
     args: &OptimalArgs,
 ) -> Result<(), CliError> {
     let (s, sc) = (&cfg.mpc, &cfg.scenario);
@@ -293,7 +320,7 @@ fn run_in<F: FlowField + Clone + Sync>(
             sc.t0
         ))
     })?;
-    let starts = starts(&flow, cfg, &args.init)?;
+    let starts = starts(&flow, cfg, value, &args.init)?;
     let bar = indicatif::ProgressBar::new(starts.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} whole-mission solves")
@@ -364,7 +391,9 @@ fn run_in<F: FlowField + Clone + Sync>(
     for (o, secs) in optima.iter().zip(&secs) {
         let name = match &o.kind {
             StartKind::Drift => "drift".to_string(),
-            StartKind::Mpc { horizon } => format!("MPC T_H {horizon}"),
+            StartKind::Mpc { horizon, value } => {
+                format!("MPC T_H {horizon}{}", if *value { " + value" } else { "" })
+            }
             StartKind::Given { name } => name.clone(),
         };
         println!(
@@ -388,7 +417,19 @@ pub fn run(args: &OptimalArgs) -> Result<(), CliError> {
     let mut cfg = resolve(args)?;
     let forecast = super::load_flow(&mut cfg)?;
     match cfg.load_plant_flow(&forecast)? {
-        Some(truth) => run_in(truth, &cfg, args),
-        None => run_in(forecast.flow, &cfg, args),
+        Some(_) if cfg.mpc.terminal.kind != TerminalKind::None => Err(CliError::Input(
+            "invalid `mpc.terminal.kind` (--terminal): the value table is of `[flow]`, and the \
+             optimum is solved in `[plant_flow]`; leave one of them out"
+                .into(),
+        )),
+        Some(truth) => run_in(truth, &cfg, None, args),
+        None => {
+            let cache = args
+                .terminal_cache
+                .clone()
+                .unwrap_or_else(super::terminal::default_cache_dir);
+            let value = super::terminal::table_for(&cfg, &forecast.flow, &cache, true)?;
+            run_in(forecast.flow, &cfg, value, args)
+        }
     }
 }

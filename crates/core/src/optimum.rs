@@ -20,15 +20,19 @@
 //! The problem is not convex (a vehicle can pass a gyre on either side: at the seed's R/Q 2
 //! the SQP ends at 7.85 from the MPCs' closed loops and at 195 from no thrust), so the SQP is
 //! started ([`solve_one`]) from several thrust sequences ([`Start`]: no thrust, the closed
-//! loops of receding-horizon MPCs, given ones) and the best local optimum kept ([`best`]). Each local optimum is re-scored by rolling its thrusts out through the
-//! plant ([`rollout`]), so the `j_total` reported is the closed loop's metric of that thrust
+//! loops of receding-horizon MPCs, with or without the terminal cost-to-go, given ones) and
+//! the best local optimum kept ([`best`]); it is the best found, an upper bound on the true
+//! optimum. Each local optimum is re-scored by rolling its thrusts out through the plant
+//! ([`rollout`]), so the `j_total` reported is the closed loop's metric of that thrust
 //! sequence, not the solver's own (they agree to the dynamics' defect).
+
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
 use crate::flow::{FlowField, Place, Vec2};
 use crate::metrics::{metrics, Metrics, Sample};
-use crate::mpc::{Iterate, MpcSettings, Sqp, SqpStatus, Thrust};
+use crate::mpc::{Iterate, MpcSettings, Sqp, SqpStatus, Thrust, ValueTable};
 use crate::sim::Scenario;
 use crate::validate::{check_min, invalid, InvalidField};
 
@@ -43,6 +47,9 @@ pub struct OptimumSettings {
     /// Horizons `T_H` (model time) of the receding-horizon closed loops whose thrusts are
     /// starts; the MPC's own settings otherwise. Default `[2, 4, 7.5, 12]`.
     pub start_horizons: Vec<f64>,
+    /// Horizons of the closed loops with the terminal cost-to-go that are starts too, when
+    /// the MPC has one (`[mpc.terminal] kind = "value"`). Default `[2, 4]`.
+    pub value_horizons: Vec<f64>,
 }
 
 impl Default for OptimumSettings {
@@ -51,6 +58,7 @@ impl Default for OptimumSettings {
             max_iterations: 300,
             kkt_tol: 1e-7,
             start_horizons: vec![2.0, 4.0, 7.5, 12.0],
+            value_horizons: vec![2.0, 4.0],
         }
     }
 }
@@ -67,13 +75,18 @@ impl OptimumSettings {
             return Err(invalid("optimal.max_iterations", "must be >= 1"));
         }
         check_min("optimal.kkt_tol", self.kkt_tol, 0.0, true)?;
-        for h in &self.start_horizons {
-            check_min("optimal.start_horizons", *h, 0.0, true)?;
-            if *h < dt * (1.0 - 1e-9) {
-                return Err(invalid(
-                    "optimal.start_horizons",
-                    format!("each must be at least one step (mpc.dt = {dt}), got {h}"),
-                ));
+        for (name, hs) in [
+            ("optimal.start_horizons", &self.start_horizons),
+            ("optimal.value_horizons", &self.value_horizons),
+        ] {
+            for h in hs {
+                check_min(name, *h, 0.0, true)?;
+                if *h < dt * (1.0 - 1e-9) {
+                    return Err(invalid(
+                        name,
+                        format!("each must be at least one step (mpc.dt = {dt}), got {h}"),
+                    ));
+                }
             }
         }
         Ok(())
@@ -86,8 +99,9 @@ impl OptimumSettings {
 pub enum StartKind {
     /// No thrust at all: the vehicle drifts.
     Drift,
-    /// The closed loop of the receding-horizon MPC with this horizon (model time).
-    Mpc { horizon: f64 },
+    /// The closed loop of the receding-horizon MPC with this horizon (model time), with the
+    /// terminal value table (`value`) or without.
+    Mpc { horizon: f64, value: bool },
     /// A thrust sequence given by the caller (e.g. another solver's).
     Given { name: String },
 }
@@ -146,7 +160,8 @@ pub fn check_length(s: &MpcSettings, sc: &Scenario) -> Result<(), InvalidField> 
 }
 
 /// The MPC settings of the whole-mission problem: `s` over `T_H = M dt` with the plant's
-/// substeps, no terminal weight, no correction, SQP with the solve's own cap and tolerance.
+/// substeps, no terminal weight or cost-to-go, no correction, SQP with the solve's own cap
+/// and tolerance.
 pub fn whole_settings(s: &MpcSettings, sc: &Scenario, o: &OptimumSettings) -> MpcSettings {
     let steps = sc.steps(s.dt);
     MpcSettings {
@@ -157,6 +172,7 @@ pub fn whole_settings(s: &MpcSettings, sc: &Scenario, o: &OptimumSettings) -> Mp
         kkt_tol: o.kkt_tol,
         warm_start: false,
         correction: Default::default(),
+        terminal: Default::default(),
         ..s.clone()
     }
 }
@@ -186,14 +202,15 @@ pub fn rollout<F: FlowField + ?Sized>(
 }
 
 /// The start [`StartKind::Mpc`]: the thrusts of the closed loop of the MPC `s` with the
-/// horizon `horizon`, planning in the flow the plant drifts in, `flow` (the scenario's
-/// feedback and fixes, no correction), and the loop's own summary; `None` if the loop
-/// stopped before the scenario's end.
+/// horizon `horizon` and the terminal value table `value` (if any), planning in the flow the
+/// plant drifts in, `flow` (the scenario's feedback and fixes, no correction), and the loop's
+/// own summary; `None` if the loop stopped before the scenario's end.
 pub fn mpc_start<F: FlowField + Clone>(
     flow: &F,
     s: &MpcSettings,
     sc: &Scenario,
     horizon: f64,
+    value: Option<Arc<ValueTable>>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Option<(Start, crate::sim::Summary)> {
     let m = MpcSettings {
@@ -201,16 +218,23 @@ pub fn mpc_start<F: FlowField + Clone>(
         correction: Default::default(),
         ..s.clone()
     };
-    let run = crate::sim::simulate(flow, &m, sc, &crate::mpc::NoClock, false, progress);
+    let kind = StartKind::Mpc {
+        horizon,
+        value: value.is_some(),
+    };
+    let run = crate::sim::simulate_with(
+        flow,
+        None::<&F>,
+        &m,
+        sc,
+        value,
+        &crate::mpc::NoClock,
+        false,
+        progress,
+    );
     run.end.is_completed().then(|| {
         let u = run.records.iter().map(|r| [r.ux, r.uy]).collect();
-        (
-            Start {
-                kind: StartKind::Mpc { horizon },
-                u,
-            },
-            run.summary,
-        )
+        (Start { kind, u }, run.summary)
     })
 }
 
@@ -300,6 +324,10 @@ mod tests {
         assert_eq!(
             bad(|o| o.start_horizons = vec![0.05]),
             "optimal.start_horizons"
+        );
+        assert_eq!(
+            bad(|o| o.value_horizons = vec![f64::NAN]),
+            "optimal.value_horizons"
         );
     }
 
