@@ -80,17 +80,15 @@ def build(args):
         cons.append(xn - xk)
     J += args.q_terminal * ca.sumsqr(xk - g)
     nlp = {"x": ca.vertcat(*w), "f": J, "g": ca.vertcat(*cons), "p": ca.vertcat(x0, t0)}
-    opts = {
-        "print_time": False,
-        "ipopt.print_level": 0,
-        "ipopt.sb": "yes",
-        "ipopt.tol": args.tol,
-        "ipopt.max_iter": 3000,
-        "ipopt.warm_start_init_point": "yes",
-        "ipopt.mu_init": 1e-4,
-    }
+    opts = ipopt_options(args.tol, {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-4})
     solver = ca.nlpsol("mpc", "ipopt", nlp, opts)
     return solver, N, np.array(lbw), np.array(ubw)
+
+
+def ipopt_options(tol, extra=None):
+    """IPOPT quiet, to `tol`, at most 3000 iterations; `extra` options added."""
+    return {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+            "ipopt.tol": tol, "ipopt.max_iter": 3000, **(extra or {})}
 
 
 def scenario_args(ap):

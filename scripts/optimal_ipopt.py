@@ -18,7 +18,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from mpc_ipopt import gyre_np, gyre_sx, rk4, scenario_args
+from mpc_ipopt import gyre_np, gyre_sx, ipopt_options, rk4, scenario_args
 
 
 def main():
@@ -76,14 +76,7 @@ def main():
         w0 += list(x0[m + 1])
         cons.append(xn - xk)
     nlp = {"x": ca.vertcat(*w), "f": J, "g": ca.vertcat(*cons)}
-    opts = {
-        "print_time": False,
-        "ipopt.print_level": 0,
-        "ipopt.sb": "yes",
-        "ipopt.tol": args.tol,
-        "ipopt.max_iter": 3000,
-    }
-    solver = ca.nlpsol("whole", "ipopt", nlp, opts)
+    solver = ca.nlpsol("whole", "ipopt", nlp, ipopt_options(args.tol))
     c0 = time.perf_counter()
     sol = solver(x0=np.array(w0), lbx=lbw, ubx=ubw, lbg=0, ubg=0)
     secs = time.perf_counter() - c0

@@ -264,18 +264,24 @@ mod tests {
         assert_eq!(h.speed.vehicle.counts, h.speed.flow.counts);
     }
 
+    /// Consecutive runs of `n` steps (0.1 apart, at (0.5, 0.5)) with thrust `u` in flow `v`.
+    fn runs(parts: &[(usize, [f64; 2], [f64; 2])]) -> Vec<StepRecord> {
+        parts
+            .iter()
+            .flat_map(|&(n, u, v)| std::iter::repeat_n((u, v), n))
+            .enumerate()
+            .map(|(m, (u, v))| record(m as f64 * 0.1, [0.5, 0.5], u, v))
+            .collect()
+    }
+
     #[test]
     fn thrust_across_the_flow_and_idle_steps_are_told_apart() {
         // 30 steps thrusting north across an eastward flow, 10 with it, 10 idle.
-        let mut recs: Vec<StepRecord> = (0..30)
-            .map(|m| record(m as f64 * 0.1, [0.5, 0.5], [0.0, 0.05], [0.2, 0.0]))
-            .collect();
-        recs.extend(
-            (0..10).map(|m| record(3.0 + m as f64 * 0.1, [0.5, 0.5], [0.1, 0.0], [0.2, 0.0])),
-        );
-        recs.extend(
-            (0..10).map(|m| record(4.0 + m as f64 * 0.1, [0.5, 0.5], [0.0, 0.0], [0.2, 0.0])),
-        );
+        let recs = runs(&[
+            (30, [0.0, 0.05], [0.2, 0.0]),
+            (10, [0.1, 0.0], [0.2, 0.0]),
+            (10, [0.0, 0.0], [0.2, 0.0]),
+        ]);
         let u = thrust_use(&recs, 0.1);
         assert_eq!(u.thrusting_fraction, 0.8);
         assert_eq!(u.across_fraction, 0.75);
@@ -289,15 +295,11 @@ mod tests {
     /// moving at atan2(0.05, 0.2) = 14 degrees in a flow heading 0, 20 moving with it.
     #[test]
     fn magnitudes_at_the_bound_and_heading_distances_by_hand() {
-        let mut recs: Vec<StepRecord> = (0..30)
-            .map(|m| record(m as f64 * 0.1, [0.5, 0.5], [0.0, 0.05], [0.2, 0.0]))
-            .collect();
-        recs.extend(
-            (0..10).map(|m| record(3.0 + m as f64 * 0.1, [0.5, 0.5], [0.1, 0.0], [0.2, 0.0])),
-        );
-        recs.extend(
-            (0..10).map(|m| record(4.0 + m as f64 * 0.1, [0.5, 0.5], [0.1, -0.1], [0.3, 0.0])),
-        );
+        let recs = runs(&[
+            (30, [0.0, 0.05], [0.2, 0.0]),
+            (10, [0.1, 0.0], [0.2, 0.0]),
+            (10, [0.1, -0.1], [0.3, 0.0]),
+        ]);
         let u = thrust_use(&recs, 0.1);
         assert_eq!(u.magnitude_at_bound_fraction, 0.4);
         assert_eq!(u.corner_fraction, 0.2);
