@@ -1,6 +1,7 @@
 //! `flowguide simulate --terminal value` caches its value table in a file keyed by everything
 //! the table depends on: a second run reads it (and flies the same), a file of another key
-//! under the run's name is rebuilt, never used, and so is a damaged one.
+//! under the run's name is rebuilt, never used, and so is a damaged one or one of the first
+//! format.
 
 mod common;
 
@@ -72,5 +73,14 @@ fn a_cached_table_is_reused_and_one_of_another_key_is_rebuilt() {
     std::fs::write(&file, &built[..built.len() / 2]).unwrap();
     let repaired = run(dir.path(), &cache, "e.json", &[]);
     assert_eq!(repaired, first);
+    assert_eq!(std::fs::read(&file).unwrap(), built);
+
+    // A file of the first format (no energies, magic FGVT1): rebuilt.
+    assert_eq!(&built[..6], b"FGVT2\n");
+    let mut old = built.clone();
+    old[..6].copy_from_slice(b"FGVT1\n");
+    std::fs::write(&file, &old).unwrap();
+    let renewed = run(dir.path(), &cache, "f.json", &[]);
+    assert_eq!(renewed, first);
     assert_eq!(std::fs::read(&file).unwrap(), built);
 }

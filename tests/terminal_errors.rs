@@ -51,12 +51,18 @@ fn bad_terminal_settings_are_refused_naming_the_field() {
 }
 
 #[test]
-fn the_mavlink_guidance_refuses_a_terminal_cost_to_go() {
+fn the_mavlink_guidance_refuses_a_cost_to_go_it_cannot_build() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("c.toml");
-    std::fs::write(&cfg, "[mpc.terminal]\nkind = \"value\"\n").unwrap();
-    let o = flowguide(&["guide", "--config", s(&cfg)]);
+    let state = dir.path().join("state");
+    // The double gyre's period 10 is not a whole number of steps of 0.3.
+    std::fs::write(&cfg, "[mpc]\ndt = 0.3\n[mpc.terminal]\nkind = \"value\"\n").unwrap();
+    let o = flowguide(&["guide", "--config", s(&cfg), "--state-dir", s(&state)]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("mpc.terminal.kind"), "{err}");
+    assert!(err.contains("mpc.dt"), "{err}");
+    assert!(
+        !state.exists(),
+        "refused before it opened its state directory"
+    );
 }

@@ -97,7 +97,7 @@ pub async fn compare(
         };
         let label = format!("{}/{} {:<9}", k + 1, PILOTS.len(), pilot.name());
         let flight = fly_mission(cfg, &flow, &truth, mission, &run_opts, pilot, &label).await?;
-        let (score, records) = score(cfg, &flow, &truth, mission, &flight.frames, pilot)?;
+        let (score, records) = score(cfg, &flow, &truth, mission, &flight.frames, pilot, None)?;
         let goal = *score.arrivals.last().expect("a mission has an item");
         runs.push(CompareRun {
             pilot,

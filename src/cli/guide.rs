@@ -12,6 +12,8 @@ use clap::Args;
 
 use super::{load_config, CliError};
 use flowguide_config::Config;
+use flowguide_core::mpc::terminal::{TerminalError, ValueGrid};
+use flowguide_core::mpc::{TerminalKind, ValueKey};
 use flowguide_guidance::store::Store;
 use flowguide_guidance::{Guidance, RunReport, Signing};
 use flowguide_mavlink::signing::Key;
@@ -104,9 +106,10 @@ fn task(
     cfg.guidance_config().validate()?;
     let flow = super::load_flow(&mut cfg.clone())?.flow;
     let guidance = store
-        .restore(flow, &cfg.guidance_config())
+        .restore(flow.clone(), &cfg.guidance_config())
         .map_err(|e| CliError::Input(e.to_string()))?
-        .for_vehicle(sys);
+        .for_vehicle(sys)
+        .with_value_tables(flow);
     let tlog = match tlog {
         Some(p) => Some(TlogWriter::create(&p).map_err(|source| CliError::Io {
             context: format!("cannot create {}", p.display()),
@@ -128,6 +131,15 @@ fn task(
 pub fn run(args: &GuideArgs) -> Result<(), CliError> {
     let cfg = load_config(args.config.as_deref())?;
     cfg.validate()?;
+    if cfg.mpc.terminal.kind == TerminalKind::Value {
+        // The tables are built during the run, one per goal: a flow they cannot be built for
+        // is refused before it starts.
+        let key = match cfg.flow.model() {
+            Some(f) => ValueKey::new(f, &cfg.mpc, cfg.scenario.goal),
+            None => return Err(TerminalError::NotPeriodic { kind: "gridded" }.into()),
+        };
+        ValueGrid::of(&key)?;
+    }
     let vehicles = parse_vehicles(&args.vehicle)?;
     let dir = args
         .state_dir

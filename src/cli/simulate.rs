@@ -225,5 +225,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         "j_total {:.6}  j_state {:.6}  j_control {:.6}  energy {:.6}  final error {:.4}  fallbacks {}  solve ms median {:.3}",
         s.j_total, s.j_state, s.j_control, s.energy, s.final_error, s.fallbacks, s.solve_ms.median
     );
+    // The value table's predictions of what was left to pay, against what was spent.
+    for c in s.to_go.iter().flatten() {
+        println!("{c}");
+    }
     Ok(())
 }

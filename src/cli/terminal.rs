@@ -12,9 +12,9 @@ use std::time::Instant;
 
 use flowguide_config::Config;
 use flowguide_core::flow::Flow;
-use flowguide_core::mpc::terminal::{build, TerminalError};
+use flowguide_core::mpc::terminal::TerminalError;
 use flowguide_core::mpc::{TerminalKind, ValueKey, ValueTable};
-use flowguide_io::value_table::{cache_path, read, write, ValueFileError};
+use flowguide_io::value_table::{load_or_build, Origin, ValueFileError};
 
 use super::CliError;
 
@@ -48,7 +48,10 @@ impl From<TerminalError> for CliError {
 
 impl From<ValueFileError> for CliError {
     fn from(e: ValueFileError) -> Self {
-        CliError::Other(e.to_string())
+        match e {
+            ValueFileError::Build(e) => e.into(),
+            e => CliError::Other(e.to_string()),
+        }
     }
 }
 
@@ -75,18 +78,6 @@ pub fn table_of_key(
     cache_dir: &Path,
     show_progress: bool,
 ) -> Result<Arc<ValueTable>, CliError> {
-    let path = cache_path(cache_dir, &key);
-    match read(&path, &key) {
-        Ok(Some(t)) => {
-            tracing::info!(file = %path.display(), "value table from the cache");
-            return Ok(Arc::new(t));
-        }
-        Ok(None) => {}
-        Err(ValueFileError::Malformed { path, reason }) => {
-            tracing::warn!(%path, %reason, "damaged value table, rebuilding");
-        }
-        Err(e) => return Err(e.into()),
-    }
     let started = Instant::now();
     let bar = if show_progress {
         indicatif::ProgressBar::new(0)
@@ -103,25 +94,13 @@ pub fn table_of_key(
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
-    let tol = key.grid.tol;
-    let table = build(key, &mut progress)?;
+    let (table, origin) = load_or_build(key, cache_dir, &mut progress)?;
     bar.finish_and_clear();
-    let s = table.stats();
-    tracing::info!(
-        periods = s.periods,
-        change = s.change,
-        rho = s.rho,
-        seconds = started.elapsed().as_secs_f64(),
-        file = %path.display(),
-        "value table built"
-    );
-    if s.change > tol {
-        tracing::warn!(
-            change = s.change,
-            tol,
-            "the value iteration stopped at mpc.terminal.max_periods before converging"
+    if origin == Origin::Built {
+        tracing::info!(
+            seconds = started.elapsed().as_secs_f64(),
+            "value table ready"
         );
     }
-    write(&path, &table)?;
     Ok(Arc::new(table))
 }

@@ -28,6 +28,11 @@
 //! the estimator's model dead-reckons from the last fix (the fix itself at a step with one;
 //! the Kalman filter's filtered position in `kalman`), in the forecast with the estimator's
 //! correction (`mpc.correction.mode`; `off`: the forecast alone).
+//!
+//! With a terminal value table towards the scenario's goal ([`simulate_with`]) each record
+//! holds what the table predicts is left to pay from the told state to the run's end
+//! (`to_go`: cost as `j_total`, energy as `energy`), and the summary compares those
+//! predictions with what the rest of the run spent ([`ToGoCheck`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +40,7 @@ use crate::dynamics::step;
 use crate::estimate::{CorrectionReport, Estimator};
 use crate::flow::{FlowField, Place, Vec2};
 use crate::metrics::{metrics, Magnitudes, Metrics, Sample};
+use crate::mpc::terminal::ToGo;
 use crate::mpc::{Clock, Controller, MpcSettings, Plan, PlanStatus};
 use crate::sensing::{SensingSettings, Sensor};
 use crate::validate::{check_min, invalid, InvalidField};
@@ -214,6 +220,10 @@ pub struct StepRecord {
     /// The planned controls `u_0..u_{N-1}`, if predictions were asked for.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub predicted_controls: Option<Vec<Vec2>>,
+    /// What the terminal value table predicts is left to pay from the state the controller
+    /// was told to the run's end ([`crate::mpc::ValueTable::to_go`]), when it plans with one.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub to_go: Option<ToGo>,
 }
 
 impl StepRecord {
@@ -236,6 +246,7 @@ impl StepRecord {
             status,
             predicted: None,
             predicted_controls: None,
+            to_go: None,
         }
     }
 
@@ -336,6 +347,66 @@ pub struct Summary {
     /// The on-line correction's final estimate and counts, when correction is on.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub correction: Option<CorrectionReport>,
+    /// The value table's predictions of what was left to pay, against what the rest of the
+    /// run spent, at [`TO_GO_CHECKS`] of the run, when the controller plans with a table.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub to_go: Option<Vec<ToGoCheck>>,
+}
+
+/// The fractions of a run's steps at which [`Summary::to_go`] compares prediction and spending.
+pub const TO_GO_CHECKS: [f64; 4] = [0.0, 0.25, 0.5, 0.75];
+
+/// At model time `t` (a step's): what the table predicted was left to pay to the run's end,
+/// and what the steps from there spent (the same metrics as the summary's `j_total` and
+/// `energy`, summed over those steps).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ToGoCheck {
+    pub t: f64,
+    pub predicted: ToGo,
+    pub spent: ToGo,
+}
+
+impl std::fmt::Display for ToGoCheck {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "from t = {:.2}: predicted j_total {:.6}, energy {:.6}; spent {:.6}, {:.6}",
+            self.t, self.predicted.cost, self.predicted.energy, self.spent.cost, self.spent.energy
+        )
+    }
+}
+
+/// [`ToGoCheck`]s at the steps [`TO_GO_CHECKS`] of `records` (those with a prediction), the
+/// spending summed by [`metrics`] over `samples` from that step to the end (`last`: the state
+/// after the last step).
+pub fn to_go_checks(
+    records: &[StepRecord],
+    samples: &[Sample],
+    last: Vec2,
+    s: &MpcSettings,
+) -> Vec<ToGoCheck> {
+    let n = records.len().min(samples.len());
+    let mut out: Vec<ToGoCheck> = Vec::new();
+    for f in TO_GO_CHECKS {
+        let k = ((f * n as f64).floor() as usize).min(n.saturating_sub(1));
+        let Some(predicted) = records.get(k).and_then(|r| r.to_go) else {
+            continue;
+        };
+        if out.last().is_some_and(|c| c.t == records[k].t) {
+            continue;
+        }
+        let goal = samples.last().map_or(last, |x| x.goal);
+        let m = metrics(&samples[k..n], last, goal, s);
+        out.push(ToGoCheck {
+            t: records[k].t,
+            predicted,
+            spent: ToGo {
+                cost: m.j_total,
+                energy: m.energy,
+            },
+        });
+    }
+    out
 }
 
 impl Summary {
@@ -360,6 +431,7 @@ impl Summary {
             qps_total: 0,
             authors: m.authors,
             correction: None,
+            to_go: None,
         }
     }
 }
@@ -443,6 +515,9 @@ pub fn simulate_with<F: FlowField + Clone, P: FlowField + Clone>(
     let mut sensor = Sensor::new(&sc.sensing);
     let mut end = RunEnd::Completed;
     let mut ctl = Controller::new(s, sc.goal);
+    // The table predicts what is left to pay only towards the goal it was built for.
+    let predictor = terminal.clone().filter(|v| v.goal() == sc.goal);
+    let t_end = sc.t0 + m_total as f64 * s.dt;
     ctl.set_terminal(terminal);
     let mut x = sc.start;
     // The controller's own prediction, with `feedback = "prediction"`.
@@ -494,10 +569,10 @@ pub fn simulate_with<F: FlowField + Clone, P: FlowField + Clone>(
         solve_ms.push(plan.solve_time_s * 1e3);
         iters.push(plan.iterations as f64);
         let correction = model.as_ref().map(|m| m.correction.offset(flow, told, t));
-        records.push(
-            StepRecord::planned(t, x, u, v, &plan, keep_predictions)
-                .with_flows(forecast, correction),
-        );
+        let mut record = StepRecord::planned(t, x, u, v, &plan, keep_predictions)
+            .with_flows(forecast, correction);
+        record.to_go = predictor.as_ref().map(|v| v.to_go(told, t, t_end));
+        records.push(record);
         x = step(plant, x, u, t, s.dt, sc.plant_substeps);
         estimator.advance(flow, u, t, s.dt, sc.plant_substeps);
         predicted = match (sc.feedback, plan.x.get(1)) {
@@ -526,6 +601,7 @@ pub fn simulate_with<F: FlowField + Clone, P: FlowField + Clone>(
         qp_shortcuts_total: shortcuts,
         qps_total: qps,
         correction: estimator.active_report(),
+        to_go: predictor.map(|_| to_go_checks(&records, &samples, x, s)),
         ..Summary::of_metrics(&met, records.len(), x)
     };
     Run {

@@ -33,13 +33,6 @@ impl GuidanceConfig {
     /// Checks every part; the error names the first bad field.
     pub fn validate(&self) -> Result<(), InvalidField> {
         self.mpc.validate()?;
-        if self.mpc.terminal.kind != flowguide_core::mpc::TerminalKind::None {
-            // Its goal changes with the mission; a value table is built for one goal.
-            return Err(invalid(
-                "mpc.terminal.kind",
-                "the MAVLink guidance plans without a terminal cost-to-go; must be \"none\"",
-            ));
-        }
         self.frames.validate()?;
         self.guidance.validate()
     }

@@ -3,9 +3,11 @@
 //! The machine ([`crate::Guidance`]) does no I/O: every handler returns its effects, in order,
 //! and a runner performs them in that order ([`crate::run`] over UDP, [`crate::Inline`] on the
 //! caller's thread): it sends the messages, persists the state through the store (a failed
-//! save is handed back, [`crate::Guidance::on_save_failed`]) and runs the solves off the I/O
-//! loop, handing each result back ([`crate::Guidance::on_solved`]).
+//! save is handed back, [`crate::Guidance::on_save_failed`]) and runs the solves and the value
+//! tables' builds off the I/O loop, handing each result back ([`crate::Guidance::on_solved`],
+//! [`crate::Guidance::on_table`]).
 
+use flowguide_core::mpc::ValueKey;
 use flowguide_mavlink::dialect::MavMessage;
 
 use crate::config::GuidanceConfig;
@@ -23,6 +25,9 @@ pub enum Effect<F> {
     Persist(StateChange),
     /// Run this MPC solve and hand its result back (boxed: it holds the controller).
     Solve(Box<SolveJob<F>>),
+    /// Read or build the value table of this key off the I/O loop and hand it back
+    /// ([`crate::Guidance::on_table`]; [`crate::tables`]).
+    Table(Box<ValueKey>),
 }
 
 /// State that changed and is to be persisted: the whole of it, as it now stands.

@@ -40,6 +40,7 @@ use crate::rates::Rates;
 use crate::saved::SavedMission;
 use crate::schedule::{Schedule, Setpoint, SolveJob, Solved};
 use crate::stats::GuidanceStats;
+use crate::tables::Tables;
 use crate::targets::Targets;
 
 /// The guidance state. The job modules reach its parts through the crate.
@@ -69,6 +70,8 @@ pub struct Guidance<F: FlowField> {
     pub(crate) correction: Correction,
     /// The vehicle's clock between reports, for steps planned without their report.
     pub(crate) pace: Pace,
+    /// The terminal cost-to-go's tables, one per goal.
+    pub(crate) tables: Tables,
 }
 
 impl<F: FlowField + Clone> Guidance<F> {
@@ -92,6 +95,37 @@ impl<F: FlowField + Clone> Guidance<F> {
             rates: Rates::new(VEHICLE_SYS, cfg.guidance.report_rate_hz),
             boot: Boot::default(),
             pace: Pace::default(),
+            tables: Tables::default(),
+        }
+    }
+
+    /// This guidance with value tables built in the forecast `model` (the flow it plans in),
+    /// for `[mpc.terminal] kind = "value"` ([`crate::tables`]).
+    pub fn with_value_tables(mut self, model: flowguide_core::flow::Flow) -> Self {
+        self.tables = Tables::new(model);
+        self
+    }
+
+    /// A value table the runner read or built for an [`Effect::Table`] (`Err`: why it could
+    /// not: the MPC plans on without a terminal cost towards that goal, and the ground station
+    /// is told).
+    pub fn on_table(
+        &mut self,
+        table: Result<std::sync::Arc<flowguide_core::mpc::ValueTable>, String>,
+    ) -> Vec<Effect<F>> {
+        match table {
+            Ok(t) => {
+                tracing::info!(goal = ?t.goal(), "value table in hand");
+                self.tables.insert(t);
+                Vec::new()
+            }
+            Err(e) => {
+                tracing::error!(error = %e, "no value table: planning without a terminal cost");
+                vec![Effect::Send(statustext(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    "no value table: planning without",
+                ))]
+            }
         }
     }
 
@@ -261,7 +295,11 @@ impl<F: FlowField + Clone> Guidance<F> {
         let job = job.map(|j| {
             let (x0, t) = j.origin();
             let c = self.correction.correction(x0, t);
-            j.corrected(c)
+            let (table, ask) = self.tables.lookup(&self.cfg.mpc, j.goal());
+            if let Some(key) = ask {
+                out.push(Effect::Table(Box::new(key)));
+            }
+            j.corrected(c).with_table(table)
         });
         if let Some(sp) = self.schedule.setpoint() {
             self.stats.setpoints_sent += 1;

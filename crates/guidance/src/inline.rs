@@ -1,7 +1,7 @@
 //! The synchronous runner: the machine's effects performed at once on the caller's thread, in
 //! order (tests, simple loops). Messages are returned to the caller, state is persisted
-//! through the store (if any), and a solve runs at once, its answer's effects following the
-//! others.
+//! through the store (if any), and a solve (or a value table's build) runs at once, its
+//! answer's effects following the others.
 
 use std::collections::VecDeque;
 use std::ops::Deref;
@@ -13,6 +13,7 @@ use flowguide_mavlink::dialect::MavMessage;
 
 use crate::effect::Effect;
 use crate::guidance::Guidance;
+use crate::run::value_table;
 use crate::store::Store;
 
 /// A guidance whose effects are performed as they come.
@@ -58,6 +59,10 @@ impl<F: FlowField + Clone> Inline<F> {
                 Effect::Solve(job) => {
                     let solved = job.run(&*self.clock);
                     queue.extend(self.guidance.on_solved(solved));
+                }
+                Effect::Table(key) => {
+                    let table = value_table(*key, self.store.as_ref());
+                    queue.extend(self.guidance.on_table(table));
                 }
             }
         }

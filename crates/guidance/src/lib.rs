@@ -22,6 +22,7 @@
 //! | [`mission`] | its own mission (component 191): `flowguide-mission`'s items and protocol server, the commands it flies, their progress, set current |
 //! | [`schedule`] | the MPC step schedule: due steps, deadlines, solve jobs, the setpoint |
 //! | [`correct`] | the on-line correction of the forecast from each position report |
+//! | [`tables`] | the terminal cost-to-go's value tables, one per goal, asked of the runner |
 //! | [`pace`] | its own schedule when position reports come slowly: the vehicle's clock between reports, predicted states |
 //! | [`health`] | the vehicle as heard: heartbeat loss, armed / mode, reboots (clock going back) |
 //! | [`phase`] | idle (and why) or streaming |
@@ -55,6 +56,7 @@ pub mod saved;
 pub mod schedule;
 pub mod stats;
 pub mod store;
+pub mod tables;
 pub mod targets;
 
 pub use config::{GuidanceConfig, GuidanceSettings, SigningSettings};

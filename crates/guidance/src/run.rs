@@ -4,8 +4,9 @@
 //!
 //! It performs the machine's effects ([`crate::effect`]) in order: messages are sent on the
 //! link, state is persisted through the store (a failed save is handed back to the machine,
-//! whose STATUSTEXT goes out in its place), and solves run on blocking threads, their answers
-//! handed back to the machine as they come.
+//! whose STATUSTEXT goes out in its place), and solves and value tables (read from the store's
+//! `terminal/` directory or built there) run on blocking threads, their answers handed back to
+//! the machine as they come.
 //!
 //! With signing ([`Signing`]) every received frame is checked ([`SigningState::check`]):
 //! a wrong signature or a replayed timestamp drops it (counted), an unsigned frame goes on
@@ -22,11 +23,15 @@
 //! the freshest state instead of working through a backlog.
 
 use std::future::Future;
+use std::path::Path;
+use std::sync::Arc;
 use std::time::Duration;
 
 use flowguide_core::flow::FlowField;
-use flowguide_core::mpc::Clock;
+use flowguide_core::mpc::terminal::build;
+use flowguide_core::mpc::{Clock, ValueKey, ValueTable};
 use flowguide_io::clock::{unix_us, WallClock};
+use flowguide_io::value_table::load_or_build;
 use flowguide_mavlink::codec::{decode_raw, parse, Auth, DecodeStats, Frame, RawFrame};
 use flowguide_mavlink::command;
 use flowguide_mavlink::dialect::MavMessage;
@@ -164,6 +169,9 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
     };
     // Solves run on a blocking thread; their answers come back here.
     let (solved_tx, mut solved_rx) = tokio::sync::mpsc::unbounded_channel();
+    // So do value tables ([`crate::tables`]).
+    let (table_tx, mut table_rx) = tokio::sync::mpsc::unbounded_channel();
+    let tables_dir = store.as_ref().map(|s| s.value_tables_dir());
     let clock = std::sync::Arc::new(clock);
     tokio::pin!(shutdown);
     tracing::info!(vehicle = %link.endpoint, "guidance running");
@@ -190,6 +198,7 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
                 timer.as_mut().reset(tokio::time::Instant::now() + period);
             }
             Some(done) = solved_rx.recv() => effects = g.on_solved(done),
+            Some(table) = table_rx.recv() => effects = g.on_table(table),
             r = link.recv(&mut buf) => {
                 let n = r.map_err(link_err)?;
                 let mut frames = decode_raw(&buf[..n], &mut stats);
@@ -237,6 +246,12 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
                         let _ = tx.send(job.run(&*clock));
                     });
                 }
+                Effect::Table(key) => {
+                    let (tx, dir) = (table_tx.clone(), tables_dir.clone());
+                    tokio::task::spawn_blocking(move || {
+                        let _ = tx.send(value_table_in(*key, dir.as_deref()));
+                    });
+                }
             }
         }
         let framed = outs.iter().map(|m| id.frame(m)).collect::<Vec<_>>();
@@ -271,6 +286,23 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
     };
     tracing::info!(?report, "guidance stopped");
     Ok(report)
+}
+
+/// The value table of `key` ([`Effect::Table`]): read from the store's tables directory, or
+/// built and written there (without a store: built, not kept). `Err`: why not, as a line.
+pub fn value_table(key: ValueKey, store: Option<&Store>) -> Result<Arc<ValueTable>, String> {
+    value_table_in(key, store.map(|s| s.value_tables_dir()).as_deref())
+}
+
+fn value_table_in(key: ValueKey, dir: Option<&Path>) -> Result<Arc<ValueTable>, String> {
+    let mut quiet = |_: usize, _: usize| {};
+    let table = match dir {
+        Some(d) => load_or_build(key, d, &mut quiet)
+            .map(|(t, _)| t)
+            .map_err(|e| e.to_string()),
+        None => build(key, &mut quiet).map_err(|e| e.to_string()),
+    }?;
+    Ok(Arc::new(table))
 }
 
 /// COMMAND_ACK UNSUPPORTED for an undecodable command addressed to this guidance (broadcast

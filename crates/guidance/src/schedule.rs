@@ -18,7 +18,10 @@
 use flowguide_core::estimate::{Corrected, Correction};
 use flowguide_core::flow::{FlowField, Vec2};
 use flowguide_core::frames::ModelFrame;
-use flowguide_core::mpc::{Clock, Controller, Plan, PlanStatus};
+use std::sync::Arc;
+
+use flowguide_core::mpc::terminal::ToGo;
+use flowguide_core::mpc::{Clock, Controller, Plan, PlanStatus, ValueTable};
 use flowguide_mavlink::dialect::*;
 use flowguide_mavlink::out::named_value;
 use flowguide_mavlink::setpoint::VELOCITY_ONLY;
@@ -40,6 +43,8 @@ pub struct SolveJob<F> {
     goal: Vec2,
     /// The forecast's correction to plan with, if correction is on.
     correction: Option<Correction>,
+    /// The terminal value table towards `goal`, if in hand ([`crate::tables`]).
+    table: Option<Arc<ValueTable>>,
 }
 
 /// A finished [`SolveJob`].
@@ -49,6 +54,8 @@ pub struct Solved {
     planned_at_ms: u32,
     goal: Vec2,
     bias: Option<Vec2>,
+    /// The table's prediction from the job's state beyond holding station at the goal.
+    to_go: Option<ToGo>,
 }
 
 impl<F: FlowField> SolveJob<F> {
@@ -63,8 +70,25 @@ impl<F: FlowField> SolveJob<F> {
         self
     }
 
+    /// Plans with the terminal value `table` (`None`: without a terminal cost).
+    pub fn with_table(mut self, table: Option<Arc<ValueTable>>) -> Self {
+        self.table = table;
+        self
+    }
+
+    /// The goal it plans towards.
+    pub fn goal(&self) -> Vec2 {
+        self.goal
+    }
+
     /// Solves (the only expensive call of the guidance).
     pub fn run(mut self, clock: &dyn Clock) -> Solved {
+        let to_go = self
+            .table
+            .as_ref()
+            .filter(|v| v.goal() == self.goal)
+            .map(|v| v.over_holding(self.x0, self.t));
+        self.ctl.set_terminal(self.table.take());
         let bias = self
             .correction
             .as_ref()
@@ -85,6 +109,7 @@ impl<F: FlowField> SolveJob<F> {
             planned_at_ms: self.planned_at_ms,
             goal: self.goal,
             bias,
+            to_go,
         }
     }
 }
@@ -240,12 +265,14 @@ impl Schedule {
             planned_at_ms: time_boot_ms,
             goal,
             correction: None,
+            table: None,
         })
     }
 
     /// Takes the controller back from a finished job, counts the solve, and, if `streaming`,
     /// makes its first control the setpoint: the plan's report (NAMED_VALUE_FLOAT MPC_MS,
-    /// MPC_J, GOAL_DIST, MPC_MISS, and CORR_N / CORR_E when correcting) then the setpoint to vehicle `sys`. `tau_s` is the latest
+    /// MPC_J, GOAL_DIST, MPC_MISS, CORR_N / CORR_E when correcting, TOGO_J / TOGO_E with a
+    /// value table, [`crate::tables`]) then the setpoint to vehicle `sys`. `tau_s` is the latest
     /// vehicle time heard.
     pub fn on_solved(
         &mut self,
@@ -298,6 +325,10 @@ impl Schedule {
             let v = cfg.frames.model_velocity_to_ned(b);
             out.push(named_value(ms_boot, "CORR_N", v.north));
             out.push(named_value(ms_boot, "CORR_E", v.east));
+        }
+        if let Some(p) = s.to_go {
+            out.push(named_value(ms_boot, "TOGO_J", p.cost));
+            out.push(named_value(ms_boot, "TOGO_E", p.energy));
         }
         out.push(sp.message(&cfg.frames, sys));
         out

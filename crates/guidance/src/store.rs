@@ -78,6 +78,12 @@ impl Store {
         }
     }
 
+    /// The directory of the value tables' files ([`crate::tables`]): `terminal/` in the state
+    /// directory.
+    pub fn value_tables_dir(&self) -> PathBuf {
+        self.dir.join("terminal")
+    }
+
     /// A guidance for `cfg` carrying on with the state persisted here: the parameters applied
     /// over `cfg`, and the mission (its items checked again: one refused now is an error
     /// naming the file).

@@ -4,16 +4,18 @@
 //! # Format
 //!
 //! ```text
-//! "FGVT1\n"                      magic, 6 bytes
+//! "FGVT2\n"                      magic, 6 bytes
 //! L                              u64 little-endian: the header's length in bytes
 //! header                         L bytes of JSON: {"key": ValueKey, "grid": ValueGrid,
-//!                                "periods": .., "change": .., "rho": ..}
+//!                                "periods": .., "change": .., "rho": .., "energy_rate": ..}
 //! values                         grid.len() f64 little-endian (phase, y row, x fastest)
+//! energies                       grid.len() f64 little-endian, the policy's energy, as values
 //! ```
 //!
 //! A file is used only when its header's key equals the wanted key (compared as parsed
 //! values, not by hash): [`read`] returns `Ok(None)` for a file of another key, which the
-//! caller rebuilds. The file name ([`file_name`]) carries a 64-bit FNV-1a hash of the key's
+//! caller rebuilds. A file of the first format (`FGVT1`, without the energies) is malformed:
+//! rebuilt. The file name ([`file_name`]) carries a 64-bit FNV-1a hash of the key's
 //! JSON, so different keys live side by side.
 
 use std::path::{Path, PathBuf};
@@ -23,7 +25,7 @@ use flowguide_core::mpc::{ValueKey, ValueTable};
 use serde::{Deserialize, Serialize};
 
 /// The file's first bytes.
-pub const MAGIC: &[u8; 6] = b"FGVT1\n";
+pub const MAGIC: &[u8; 6] = b"FGVT2\n";
 
 /// Why a value-table file cannot be read or written.
 #[derive(Debug, thiserror::Error)]
@@ -43,6 +45,60 @@ pub enum ValueFileError {
     /// The bytes are not a value table (truncated, another format, damaged).
     #[error("{path} is not a value table: {reason}")]
     Malformed { path: String, reason: String },
+    /// No file of the key, and the table cannot be built.
+    #[error(transparent)]
+    Build(#[from] TerminalError),
+}
+
+/// Where [`load_or_build`]'s table came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Origin {
+    /// A file of the key in the cache directory.
+    Cache,
+    /// Built now (and written to the cache directory).
+    Built,
+}
+
+/// The table of `key`: from `dir` if a file of that key is there, else built
+/// (`progress(done, total)` as [`flowguide_core::mpc::terminal::build`]'s) and written there.
+/// A damaged file is rebuilt and overwritten (logged).
+pub fn load_or_build(
+    key: ValueKey,
+    dir: &Path,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<(ValueTable, Origin), ValueFileError> {
+    let path = cache_path(dir, &key);
+    match read(&path, &key) {
+        Ok(Some(t)) => {
+            tracing::info!(file = %path.display(), "value table from the cache");
+            return Ok((t, Origin::Cache));
+        }
+        Ok(None) => {}
+        Err(ValueFileError::Malformed { path, reason }) => {
+            tracing::warn!(%path, %reason, "damaged value table, rebuilding");
+        }
+        Err(e) => return Err(e),
+    }
+    let tol = key.grid.tol;
+    let table = flowguide_core::mpc::terminal::build(key, progress)?;
+    let s = table.stats();
+    tracing::info!(
+        periods = s.periods,
+        change = s.change,
+        rho = s.rho,
+        energy_rate = s.energy_rate,
+        file = %path.display(),
+        "value table built"
+    );
+    if s.change > tol {
+        tracing::warn!(
+            change = s.change,
+            tol,
+            "the value iteration stopped at mpc.terminal.max_periods before converging"
+        );
+    }
+    write(&path, &table)?;
+    Ok((table, Origin::Built))
 }
 
 #[derive(Serialize, Deserialize)]
@@ -53,6 +109,7 @@ struct Header {
     periods: usize,
     change: f64,
     rho: f64,
+    energy_rate: f64,
 }
 
 /// The file's bytes.
@@ -68,13 +125,14 @@ pub fn encode(table: &ValueTable) -> Vec<u8> {
             f64::MAX
         },
         rho: s.rho,
+        energy_rate: s.energy_rate,
     })
     .expect("a value table's header serialises");
-    let mut out = Vec::with_capacity(14 + header.len() + 8 * table.values().len());
+    let mut out = Vec::with_capacity(14 + header.len() + 16 * table.values().len());
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&(header.len() as u64).to_le_bytes());
     out.extend_from_slice(&header);
-    for v in table.values() {
+    for v in table.values().iter().chain(table.energies()) {
         out.extend_from_slice(&v.to_le_bytes());
     }
     out
@@ -91,7 +149,7 @@ pub fn decode(
         reason,
     };
     if bytes.len() < 14 || &bytes[..6] != MAGIC {
-        return Err(bad("no FGVT1 header".into()));
+        return Err(bad("no FGVT2 header".into()));
     }
     let len = u64::from_le_bytes(bytes[6..14].try_into().expect("8 bytes")) as usize;
     let body = bytes
@@ -102,23 +160,25 @@ pub fn decode(
         return Ok(None);
     }
     let data = &bytes[14 + len..];
-    if data.len() != 8 * header.grid.len() {
+    let n = header.grid.len();
+    if data.len() != 16 * n {
         return Err(bad(format!(
-            "{} bytes of values for a grid of {}",
+            "{} bytes of values and energies for a grid of {n}",
             data.len(),
-            header.grid.len()
         )));
     }
-    let values = data
+    let mut numbers = data
         .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-        .collect();
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")));
+    let values = numbers.by_ref().take(n).collect();
+    let energy = numbers.collect();
     let stats = ValueStats {
         periods: header.periods,
         change: header.change,
         rho: header.rho,
+        energy_rate: header.energy_rate,
     };
-    ValueTable::from_parts(header.key, header.grid, values, stats)
+    ValueTable::from_parts(header.key, header.grid, values, energy, stats)
         .map(Some)
         .map_err(|e: TerminalError| bad(e.to_string()))
 }

@@ -122,6 +122,10 @@ fn real_main(args: Args) -> Result<(), (i32, anyhow::Error)> {
     if let Some(q) = s.j_total_ratio {
         println!("j_total ratio (mission / simulate): {q:.4}");
     }
+    // The value table's predictions of what was left to pay, against what was spent.
+    for c in m.to_go.iter().flatten() {
+        println!("{c}");
+    }
     println!(
         "guidance: {} solves, {} missed deadlines, max solve {:.3} ms; vehicle: max setpoint lag {:.3} s, {} late, {} timeouts, {} frames dropped",
         s.guidance.solves,

@@ -34,9 +34,10 @@ use std::path::{Path, PathBuf};
 
 use flowguide_config::{Config, LoadedFlow};
 use flowguide_core::flow::{Flow, Perturbed, Vec2};
-use flowguide_core::mpc::NoClock;
+use flowguide_core::mpc::{NoClock, TerminalKind, ValueKey};
 use flowguide_core::sim::Summary;
 use flowguide_guidance::ids::MODE_GUIDED;
+use flowguide_guidance::run::value_table;
 use flowguide_guidance::store::Store;
 use flowguide_guidance::{GuidanceStats, Signing, SigningSettings};
 use flowguide_mavlink::codec::Frame;
@@ -160,6 +161,40 @@ pub struct Flight {
     pub statustext: Vec<String>,
 }
 
+/// Builds the value tables of the mission's goals into the guidance's state directory before
+/// the flight, where the guidance reads them when it first plans towards each goal: built
+/// during the flight, the MPC would plan its first steps without them (measured on the README
+/// mission at T_H 2: the table came 10 model units late, and the mission cost 1.26x the
+/// offline run's).
+async fn prepare_value_tables(
+    cfg: &Config,
+    flow: &Flow,
+    mission: &MissionFile,
+    state_dir: &Path,
+) -> Result<(), RunError> {
+    let mut goals: Vec<Vec2> = Vec::new();
+    for i in 0..mission.item.len() {
+        let g = mission.target(i, cfg);
+        if !goals.contains(&g) {
+            goals.push(g);
+        }
+    }
+    let store = Store::open(state_dir).map_err(|e| RunError::Other(e.to_string()))?;
+    for g in goals {
+        let key = ValueKey::new(flow, &cfg.mpc, g);
+        let store = store.clone();
+        tracing::info!(goal = ?g, "value table for the goal");
+        tokio::task::spawn_blocking(move || value_table(key, Some(&store)))
+            .await
+            .map_err(|e| RunError::Other(e.to_string()))?
+            .map_err(RunError::Other)?;
+    }
+    Ok(())
+}
+
+/// The guidance's state directory in the output directory (reset before each flight).
+const STATE_DIR: &str = "state";
+
 /// Refuses what the runner's own ground station cannot fly.
 pub fn check_runnable(cfg: &Config) -> Result<(), RunError> {
     let vehicle_key = cfg
@@ -207,8 +242,30 @@ pub async fn run(
     let targets: Vec<Vec2> = (0..mission.item.len())
         .map(|i| mission.target(i, cfg))
         .collect();
-    let (score, records) = score(cfg, &flow, &truth, mission, &flight.frames, Pilot::Guidance)?;
     let same_goal = targets.iter().all(|t| t == &targets[0]);
+    // The value table towards the last item, as the guidance used it (from its state
+    // directory, where it built it during the flight).
+    let table = match cfg.mpc.terminal.kind {
+        TerminalKind::Value => {
+            let store = Store::open(&opts.out_dir.join(STATE_DIR))
+                .map_err(|e| RunError::Other(e.to_string()))?;
+            let goal = *targets.last().expect("a mission has an item");
+            Some(
+                value_table(ValueKey::new(&flow, &cfg.mpc, goal), Some(&store))
+                    .map_err(RunError::Other)?,
+            )
+        }
+        TerminalKind::None => None,
+    };
+    let (score, records) = score(
+        cfg,
+        &flow,
+        &truth,
+        mission,
+        &flight.frames,
+        Pilot::Guidance,
+        table.as_deref(),
+    )?;
     let reference = same_goal.then(|| {
         let mut rc = cfg.clone();
         rc.scenario.start = score.start;
@@ -216,7 +273,10 @@ pub async fn run(
         rc.scenario.goal = targets[0];
         rc.scenario.duration = mission.duration;
         // Offline, in the same forecast and truth as the vehicle's ([plant_flow]).
-        rc.run_closed_loop(&NoClock, false, &mut |_, _| {})
+        rc.load_flow()
+            .and_then(|f| {
+                rc.run_closed_loop_with(f, table.clone(), &NoClock, false, &mut |_, _| {})
+            })
             .map(|cl| cl.run.summary)
             .map_err(|e| RunError::Other(e.to_string()))
     });
@@ -260,9 +320,12 @@ pub async fn fly_mission(
 ) -> Result<Flight, RunError> {
     let out = &opts.out_dir;
     std::fs::create_dir_all(out).map_err(io(format!("cannot create {}", out.display())))?;
-    let state_dir = out.join("state");
+    let state_dir = out.join(STATE_DIR);
     if state_dir.exists() {
         std::fs::remove_dir_all(&state_dir).map_err(io("cannot reset the state directory"))?;
+    }
+    if pilot == Pilot::Guidance && cfg.mpc.terminal.kind == TerminalKind::Value {
+        prepare_value_tables(cfg, flow, mission, &state_dir).await?;
     }
     let runner = UdpLink::bind(local("udpin:127.0.0.1:0"))
         .await
@@ -342,7 +405,8 @@ pub async fn fly_mission(
         };
         let g = store
             .restore(flow.clone(), &gcfg.guidance_config())
-            .map_err(|e| RunError::Other(e.to_string()))?;
+            .map_err(|e| RunError::Other(e.to_string()))?
+            .with_value_tables(flow.clone());
         let gstop = stopped(stop_rx.clone());
         Some(std::thread::spawn(move || {
             own_runtime().block_on(async move {

@@ -14,7 +14,8 @@ use flowguide_config::Config;
 use flowguide_core::flow::{Flow, FlowField, Perturbed, Vec2};
 use flowguide_core::frames::Ned;
 use flowguide_core::metrics::{metrics, Sample};
-use flowguide_core::sim::{StepRecord, StepStatus, Summary};
+use flowguide_core::mpc::ValueTable;
+use flowguide_core::sim::{to_go_checks, StepRecord, StepStatus, Summary};
 use flowguide_guidance::ids::GUIDANCE_COMP;
 use flowguide_mavlink::codec::Frame;
 use flowguide_mavlink::dialect::*;
@@ -96,7 +97,9 @@ fn arrivals(
 /// vehicle acknowledged arming and `u_m` the velocity over the ground minus the current. Arrivals
 /// are the first reports within each item's radius ([`MissionFile::radius_m`]), counted from
 /// `tau_0`. `truth` is the current the vehicle drifted in ([`super::load_plant`], loaded once
-/// for the run).
+/// for the run). With the terminal value `table` (`[mpc.terminal] kind = "value"`) each tick
+/// towards its goal holds the table's prediction to the mission's end, and the summary compares
+/// them with what was spent ([`Summary::to_go`]).
 pub fn score(
     cfg: &Config,
     flow: &Flow,
@@ -104,6 +107,7 @@ pub fn score(
     mission: &MissionFile,
     frames: &[(u64, Frame)],
     pilot: Pilot,
+    table: Option<&ValueTable>,
 ) -> Result<(Score, Vec<StepRecord>), RunError> {
     let fr = &cfg.frames;
     let duration = mission.duration;
@@ -295,7 +299,18 @@ pub fn score(
     let final_state = at(&pos, end_ms).ok_or_else(short)?;
     let met = metrics(&samples, final_state, goal_in_force(end_ms), &cfg.mpc);
     let start = at(&pos, tau0_ms).ok_or_else(short)?;
-    let summary = Summary::of_metrics(&met, m_total, final_state);
+    let mut summary = Summary::of_metrics(&met, m_total, final_state);
+    if let Some(v) = table {
+        // The table's prediction from each tick's state (on the legs towards its goal) to the
+        // mission's end, against what the rest of the flight spent.
+        let t_end = fr.model_time(end_ms as f64 * 1e-3);
+        for (r, s) in records.iter_mut().zip(&samples) {
+            if s.goal == v.goal() {
+                r.to_go = Some(v.to_go([r.x, r.y], r.t, t_end));
+            }
+        }
+        summary.to_go = Some(to_go_checks(&records, &samples, final_state, &cfg.mpc));
+    }
     let radii: Vec<f64> = (0..targets.len())
         .map(|i| mission.radius_m(i, cfg))
         .collect();

@@ -44,7 +44,27 @@
 //! iteration moves a point outside onto the edge. The grid is the flow's domain plus
 //! `margin_cells` cells on each side.
 //!
-//! Units: `h` in the cost's units (`Q` length^2 time); `rho` in cost per model time. Frame:
+//! # What it predicts
+//!
+//! With the minimising control of the last sweep `u_p(x)` (the table's policy), the same
+//! relative iteration gives that policy's energy `e_p(x)` and its average rate `sigma`:
+//!
+//! ```text
+//! e_p(x) + sigma dt = dt |u_p(x)|^2 + e_{p+1 mod n}(Phi(x, u_p(x), p dt))
+//! ```
+//!
+//! so that what is left to pay from `x` at `t` to a mission's end `t_end`, the vehicle ending
+//! near the goal, is predicted as ([`ValueTable::to_go`])
+//!
+//! ```text
+//! cost   = h(x, p(t)) - h(g, p(t_end)) + rho (t_end - t)
+//! energy = e(x, p(t)) - e(g, p(t_end)) + sigma (t_end - t)
+//! ```
+//!
+//! in the units of the closed loop's `j_total` and `energy` ([`crate::metrics`]).
+//!
+//! Units: `h` in the cost's units (`Q` length^2 time); `rho` in cost per model time; `e` in
+//! thrust^2 time, `sigma` per model time. Frame:
 //! model coordinates ([`crate::flow`]). Deterministic: the grid loop runs in parallel (rayon),
 //! each node written by one task from the previous phase's table, so the same inputs give
 //! bitwise the same table.
@@ -292,6 +312,21 @@ pub struct ValueTable {
     rho: f64,
     periods: usize,
     change: f64,
+    /// The energy `e_p` of the table's policy at node `(i, j)`, laid out as `values`.
+    energy: Vec<f64>,
+    /// The policy's average energy per model time `sigma`.
+    energy_rate: f64,
+    /// `h` and `e` at phase `p` on the policy's periodic orbit about the goal, where a
+    /// mission ends ([`ValueTable::to_go`]): `ends[p] = (h_p(o_p), e_p(o_p))`.
+    ends: Vec<(f64, f64)>,
+}
+
+/// What a table predicts from a state to a mission's end: cost (as `j_total`) and energy (as
+/// `energy`, `sum |u|^2 dt`) of the steps still to fly.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ToGo {
+    pub cost: f64,
+    pub energy: f64,
 }
 
 /// How the iteration ended, beside the table.
@@ -303,6 +338,8 @@ pub struct ValueStats {
     pub change: f64,
     /// The average cost per model time `rho`.
     pub rho: f64,
+    /// The policy's average energy per model time `sigma`.
+    pub energy_rate: f64,
 }
 
 impl ValueTable {
@@ -311,6 +348,7 @@ impl ValueTable {
         key: ValueKey,
         grid: ValueGrid,
         values: Vec<f64>,
+        energy: Vec<f64>,
         stats: ValueStats,
     ) -> Result<Self, TerminalError> {
         let want = ValueGrid::of(&key)?;
@@ -319,16 +357,21 @@ impl ValueTable {
                 "grid {grid:?} is not the key's {want:?}"
             )));
         }
-        if values.len() != grid.len() {
+        if values.len() != grid.len() || energy.len() != grid.len() {
             return Err(TerminalError::Malformed(format!(
-                "{} values for a grid of {}",
+                "{} values and {} energies for a grid of {}",
                 values.len(),
+                energy.len(),
                 grid.len()
             )));
         }
-        if !values.iter().all(|v| v.is_finite()) || !stats.rho.is_finite() {
+        if !values.iter().chain(&energy).all(|v| v.is_finite())
+            || !stats.rho.is_finite()
+            || !stats.energy_rate.is_finite()
+        {
             return Err(TerminalError::NonFinite);
         }
+        let ends = orbit_ends(&key, &grid, &values, &energy);
         Ok(Self {
             key,
             grid,
@@ -336,6 +379,9 @@ impl ValueTable {
             rho: stats.rho,
             periods: stats.periods,
             change: stats.change,
+            energy,
+            energy_rate: stats.energy_rate,
+            ends,
         })
     }
 
@@ -354,12 +400,43 @@ impl ValueTable {
         &self.values
     }
 
+    /// The policy's energy `e_p` at the nodes, laid out as [`ValueTable::values`].
+    pub fn energies(&self) -> &[f64] {
+        &self.energy
+    }
+
     /// How the iteration ended.
     pub fn stats(&self) -> ValueStats {
         ValueStats {
             periods: self.periods,
             change: self.change,
             rho: self.rho,
+            energy_rate: self.energy_rate,
+        }
+    }
+
+    /// What is left to pay from `x` at model time `t` to the mission's end `t_end`, if the
+    /// vehicle then holds station at the goal (see the [module](self)):
+    /// `cost = h(x, p(t)) - h(g, p(t_end)) + rho (t_end - t)`, and the same of the policy's
+    /// energy `e` with its rate `sigma`.
+    pub fn to_go(&self, x: Vec2, t: f64, t_end: f64) -> ToGo {
+        let left = t_end - t;
+        let (p0, p1, w) = self.phase(t_end);
+        let end = |f: fn(&(f64, f64)) -> f64| (1.0 - w) * f(&self.ends[p0]) + w * f(&self.ends[p1]);
+        ToGo {
+            cost: self.value(x, t) - end(|e| e.0) + self.rho * left,
+            energy: self.read(&self.energy, x, t) - end(|e| e.1) + self.energy_rate * left,
+        }
+    }
+
+    /// What from `x` at `t` costs more than holding station at the goal from `t` on:
+    /// `h(x, p(t)) - h(g, p(t))` and the same of the energy (a mission's end that is far
+    /// off cancels out).
+    pub fn over_holding(&self, x: Vec2, t: f64) -> ToGo {
+        let g = self.key.goal;
+        ToGo {
+            cost: self.value(x, t) - self.value(g, t),
+            energy: self.read(&self.energy, x, t) - self.read(&self.energy, g, t),
         }
     }
 
@@ -398,12 +475,19 @@ impl ValueTable {
 
     /// `h(x, p(t))` alone.
     pub fn value(&self, x: Vec2, t: f64) -> f64 {
+        self.read(&self.values, x, t)
+    }
+
+    /// The interpolant of the node values `v` (`values` or `energy`) at `(x, p(t))`.
+    fn read(&self, v: &[f64], x: Vec2, t: f64) -> f64 {
         let (p0, p1, w) = self.phase(t);
-        let a = patch(&self.grid, self.phase_values(p0), x).0;
+        let m = self.grid.per_phase();
+        let at = |p: usize| patch(&self.grid, &v[p * m..(p + 1) * m], x).0;
+        let a = at(p0);
         if w == 0.0 {
             return a;
         }
-        (1.0 - w) * a + w * patch(&self.grid, self.phase_values(p1), x).0
+        (1.0 - w) * a + w * at(p1)
     }
 
     /// The right-hand side of the Bellman equation at `(x, phase p)` for the control `u`:
@@ -613,6 +697,9 @@ pub fn build(
     let total = key.grid.max_periods * n;
     let mut previous = vec![0.0; m];
     let mut next = vec![0.0; m];
+    // The minimising control at every node, of the last sweep: the policy whose energy is
+    // evaluated after the iteration.
+    let mut controls = vec![[0.0; 2]; g.len()];
     let (mut periods, mut change, mut shift) = (0, f64::INFINITY, 0.0);
     for period in 0..key.grid.max_periods {
         for p in (0..n).rev() {
@@ -621,12 +708,16 @@ pub fn build(
             let q = (p + 1) % n;
             next.copy_from_slice(&values[q * m..(q + 1) * m]);
             let out = &mut values[p * m..(p + 1) * m];
+            let used = &mut controls[p * m..(p + 1) * m];
             let next = &next[..];
-            out.par_chunks_mut(g.nx).enumerate().for_each(|(j, row)| {
-                for (i, v) in row.iter_mut().enumerate() {
-                    *v = minimise(&key, &g, next, g.node(i, j), t).0;
-                }
-            });
+            out.par_chunks_mut(g.nx)
+                .zip(used.par_chunks_mut(g.nx))
+                .enumerate()
+                .for_each(|(j, (row, row_u))| {
+                    for (i, (v, u)) in row.iter_mut().zip(row_u).enumerate() {
+                        (*v, *u) = minimise(&key, &g, next, g.node(i, j), t);
+                    }
+                });
             progress(period * n + (n - p), total);
         }
         if !values.iter().all(|v| v.is_finite()) {
@@ -655,6 +746,8 @@ pub fn build(
             .iter_mut()
             .for_each(|v| *v += add);
     }
+    let (energy, energy_rate) = policy_energy(&key, &g, &controls, reference);
+    let ends = orbit_ends(&key, &g, &values, &energy);
     Ok(ValueTable {
         key,
         grid: g,
@@ -662,7 +755,97 @@ pub fn build(
         rho,
         periods,
         change,
+        energy,
+        energy_rate,
+        ends,
     })
+}
+
+/// Periods the policy is flown from the goal before its orbit is read ([`orbit_ends`]).
+const ORBIT_PERIODS: usize = 20;
+
+/// `(h_p, e_p)` along the table's policy's periodic orbit about the goal: the policy (the
+/// Bellman minimum of [`minimise`] at the state itself) flown from the goal at phase 0 for
+/// [`ORBIT_PERIODS`] periods, read over the last one. A mission that ends there leaves
+/// `h(o_{p(t_end)})` unpaid, not `h(g)`: the two differ where the current keeps the vehicle
+/// off the goal (measured: with `h(g)` at R/Q 100 the energy predicted for the last quarter of
+/// the seed's mission was negative).
+fn orbit_ends(key: &ValueKey, g: &ValueGrid, values: &[f64], energy: &[f64]) -> Vec<(f64, f64)> {
+    let n = g.phases;
+    let m = g.per_phase();
+    let mut x = key.goal;
+    let mut ends = vec![(0.0, 0.0); n];
+    for period in 0..ORBIT_PERIODS {
+        for p in 0..n {
+            if period + 1 == ORBIT_PERIODS {
+                ends[p] = (
+                    value_linear(g, &values[p * m..(p + 1) * m], x),
+                    value_linear(g, &energy[p * m..(p + 1) * m], x),
+                );
+            }
+            let t = p as f64 * key.dt;
+            let next = &values[((p + 1) % n) * m..((p + 1) % n + 1) * m];
+            let u = minimise(key, g, next, x, t).1;
+            x = step(&key.flow, x, u, t, key.dt, key.model_substeps);
+        }
+    }
+    ends
+}
+
+/// The energy of the policy `controls` (one control a node and phase), by the same relative
+/// iteration as the value with the minimum replaced by that control:
+/// `e_p(x) + sigma dt = dt |u_p(x)|^2 + e_{p+1}(Phi(x, u_p(x), p dt))` (bilinear), `e_0` pinned
+/// to 0 at the `reference` node, until it changes by at most `tol` or `max_periods`; returns
+/// `e` (phases made continuous as the value's) and `sigma`.
+fn policy_energy(
+    key: &ValueKey,
+    g: &ValueGrid,
+    controls: &[Vec2],
+    reference: usize,
+) -> (Vec<f64>, f64) {
+    let n = g.phases;
+    let m = g.per_phase();
+    let mut energy = vec![0.0; g.len()];
+    let mut previous = vec![0.0; m];
+    let mut next = vec![0.0; m];
+    let mut shift = 0.0;
+    for _ in 0..key.grid.max_periods {
+        for p in (0..n).rev() {
+            let t = p as f64 * key.dt;
+            let q = (p + 1) % n;
+            next.copy_from_slice(&energy[q * m..(q + 1) * m]);
+            let out = &mut energy[p * m..(p + 1) * m];
+            let used = &controls[p * m..(p + 1) * m];
+            let next = &next[..];
+            out.par_chunks_mut(g.nx)
+                .zip(used.par_chunks(g.nx))
+                .enumerate()
+                .for_each(|(j, (row, row_u))| {
+                    for (i, (e, u)) in row.iter_mut().zip(row_u).enumerate() {
+                        let y = step(&key.flow, g.node(i, j), *u, t, key.dt, key.model_substeps);
+                        *e = key.dt * (u[0] * u[0] + u[1] * u[1]) + value_linear(g, next, y);
+                    }
+                });
+        }
+        shift = energy[reference];
+        energy.iter_mut().for_each(|e| *e -= shift);
+        let change = energy[..m]
+            .iter()
+            .zip(&previous)
+            .fold(0.0f64, |c, (a, b)| c.max((a - b).abs()));
+        previous.copy_from_slice(&energy[..m]);
+        if change <= key.grid.tol {
+            break;
+        }
+    }
+    let sigma = shift / (n as f64 * key.dt);
+    for p in 0..n {
+        let add = sigma * p as f64 * key.dt;
+        energy[p * m..(p + 1) * m]
+            .iter_mut()
+            .for_each(|e| *e += add);
+    }
+    (energy, sigma)
 }
 
 /// A shared table (the controller holds one; many runs may share it).
