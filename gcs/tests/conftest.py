@@ -119,6 +119,10 @@ CLIENT_SPEEDUP = 2
 # over its horizon, so the 8 m of each test's goto take about 100 s of vehicle time (measured in
 # the MAVSDK test: 50 s of wall time at CLIENT_SPEEDUP, where the other waits allow 60).
 GOTO_TIMEOUT_S = 120.0
+# The same goto's budget in vehicle time, for a test that reads the vehicle's clock: twice the
+# ~105 s measured (MAVProxy test), so a goto never taken (the boat keeps its old station) fails
+# here, not at a wall-clock limit that a slow host also trips.
+GOTO_VEHICLE_S = 200.0
 CLIENT_CONFIG = "[flow]\namplitude = 0.001\n" + TEST_CONFIG.replace("[mpc]\n", "[mpc]\numax = 0.8\n")
 EARTH_RADIUS_M = 6371000.0
 ORIGIN_LAT, ORIGIN_LON = -35.363261, 149.165230

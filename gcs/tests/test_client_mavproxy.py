@@ -13,7 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from conftest import GOTO_TIMEOUT_S, START_EAST_M, START_NORTH_M, distance_m, lat_lon
+from conftest import (CLIENT_SPEEDUP, GOTO_VEHICLE_S, START_EAST_M, START_NORTH_M, distance_m,
+                      lat_lon)
 
 # Installed into the test venv by scripts/test (gcs/requirements-mavproxy.txt).
 MAVPROXY = Path(sys.executable).parent / "mavproxy.py"
@@ -22,6 +23,12 @@ MAVPROXY = Path(sys.executable).parent / "mavproxy.py"
 TIMEOUT_S = 60.0
 RESEND_S = 5.0
 ARRIVED_M = 3.0  # WP_RADIUS (2 m) plus a position report's travel
+# Vehicle time (GLOBAL_POSITION_INT.time_boot_ms) to be within ARRIVED_M of a point the boat has
+# already reached (the end of an AUTO mission): a few position reports.
+THERE_VEHICLE_S = 10.0
+# Waits on the vehicle's clock get this much wall time per vehicle second as a hang guard: twice
+# what CLIENT_SPEEDUP gives, for a host so busy that vehicle time slips.
+HANG_PER_VEHICLE_S = 2.0 / CLIENT_SPEEDUP
 MISSION_COMPLETE = 5  # MISSION_STATE_COMPLETE
 LINE = r"(?:^|> )"  # a printed line's start: MAVProxy's prompt ("GUIDED> ") may come before it
 
@@ -100,14 +107,26 @@ def write_waypoints(path, home, points):
 
 
 def position(mp):
-    m = mp.until("status GLOBAL_POSITION_INT", r"GLOBAL_POSITION_INT \{.*lat : (-?\d+), lon : (-?\d+)")
-    return int(m.group(1)) / 1e7, int(m.group(2)) / 1e7
+    """The vehicle's clock (s, time_boot_ms) and position (degrees) from its last
+    GLOBAL_POSITION_INT."""
+    m = mp.until("status GLOBAL_POSITION_INT",
+                 r"GLOBAL_POSITION_INT \{time_boot_ms : (\d+), lat : (-?\d+), lon : (-?\d+)")
+    return int(m.group(1)) / 1e3, (int(m.group(2)) / 1e7, int(m.group(3)) / 1e7)
 
 
-def wait_near(mp, point, timeout_s=TIMEOUT_S):
-    deadline = time.time() + timeout_s
-    while distance_m(*position(mp), *point) >= ARRIVED_M:
-        assert time.time() < deadline, f"never within {ARRIVED_M} m of {point}"
+def wait_near(mp, point, vehicle_s):
+    """Polls the vehicle's position until it is within ARRIVED_M of `point`; fails when
+    `vehicle_s` of vehicle time have passed without (the boat is not going there), or, as a hang
+    guard, after HANG_PER_VEHICLE_S wall seconds per vehicle second (at least TIMEOUT_S)."""
+    t0, _ = position(mp)
+    hang = time.time() + max(vehicle_s * HANG_PER_VEHICLE_S, TIMEOUT_S)
+    while True:
+        t, at = position(mp)
+        d = distance_m(*at, *point)
+        if d < ARRIVED_M:
+            return
+        assert t - t0 <= vehicle_s, f"{d:.1f} m from {point} after {t - t0:.0f} s of vehicle time"
+        assert time.time() < hang, f"vehicle time stalled at {t:.1f} s, {d:.1f} m from {point}"
         time.sleep(0.5)
 
 
@@ -136,12 +155,12 @@ def test_mavproxy_loads_a_waypoint_file_flies_it_in_auto_goes_guided_and_sets_a_
     mp.until("arm throttle", LINE + "ARMED$")
     mp.until("mode AUTO", r"Mode AUTO")
     mp.until("status MISSION_CURRENT", rf"MISSION_CURRENT \{{seq : 2, total : 2, mission_state : {MISSION_COMPLETE}")
-    wait_near(mp, wps[1])
+    wait_near(mp, wps[1], THERE_VEHICLE_S)
 
     mp.until("mode GUIDED", r"Mode GUIDED")
     goal = lat_lon(START_EAST_M, START_NORTH_M + 8.0)
     mp.until(f"guided {goal[0]:.8f} {goal[1]:.8f} 0", r"Got COMMAND_ACK: DO_REPOSITION: ACCEPTED")
-    wait_near(mp, goal, GOTO_TIMEOUT_S)
+    wait_near(mp, goal, GOTO_VEHICLE_S)
 
     mp.until("vehicle 1:191", r"Set vehicle 1:191")
     mp.until(None, r"Received \d+ parameters")
@@ -188,11 +207,11 @@ def test_mavproxy_signing_setup_then_flies_a_mission_signed_end_to_end(signing_s
         mp.until("mode AUTO", r"Mode AUTO")
         mp.until("status MISSION_CURRENT",
                  rf"MISSION_CURRENT \{{seq : 1, total : 1, mission_state : {MISSION_COMPLETE}")
-        wait_near(mp, wps[0])
+        wait_near(mp, wps[0], THERE_VEHICLE_S)
         mp.until("mode GUIDED", r"Mode GUIDED")
         goal = lat_lon(START_EAST_M, START_NORTH_M)
         mp.until(f"guided {goal[0]:.8f} {goal[1]:.8f} 0", r"Got COMMAND_ACK: DO_REPOSITION: ACCEPTED")
-        wait_near(mp, goal, GOTO_TIMEOUT_S)
+        wait_near(mp, goal, GOTO_VEHICLE_S)
         mp.until("disarm", LINE + "DISARMED$")
     finally:
         mp.close()

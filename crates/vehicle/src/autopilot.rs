@@ -5,8 +5,9 @@
 //!
 //! Identity: system [`SYS`] (or the one given), component [`COMP`], an ArduPilot Rover boat
 //! ([`crate::telemetry`]). Replies go back on the link the request came in on, to its sender;
-//! events (mode and arming changes, MISSION_ITEM_REACHED, STATUSTEXT, parameter changes) go to
-//! every link; telemetry goes to each link at that link's rates ([`crate::streams`]).
+//! events (mode and arming changes, MISSION_ITEM_REACHED, STATUSTEXT, parameter changes, a new
+//! position target) go to every link; telemetry goes to each link at that link's rates
+//! ([`crate::streams`]).
 //!
 //! | message in | answer |
 //! |---|---|
@@ -179,6 +180,7 @@ impl<F: FlowField> Autopilot<F> {
                     .iter()
                     .flat_map(|&id| telemetry::messages(id, &self.v, &self.flow, &x))
                     .collect(),
+                Event::Target(d) => vec![telemetry::position_target(&self.v, d)],
             };
             out.extend(msgs.into_iter().map(Out::all));
         }
@@ -342,6 +344,9 @@ impl<F: FlowField> Autopilot<F> {
             }
             msg => out.extend(self.on_mission(link, from, msg, wall_s)),
         }
+        // What the frame set off (a new position target) is told now, before the next frame.
+        let events = self.v.take_events();
+        self.announce(events, &mut out);
         out
     }
 

@@ -1,5 +1,6 @@
 //! What happens while the vehicle flies, for the autopilot to tell every link about.
 
+use flowguide_core::frames::Ned;
 use flowguide_mavlink::dialect::MavSeverity;
 
 /// Something every ground station (and the companion) should hear of.
@@ -15,6 +16,10 @@ pub enum Event {
     SetpointTimeout,
     /// Home moved (HOME_POSITION and GPS_GLOBAL_ORIGIN to every link).
     Home,
+    /// A new position target in a guided mode, this point (LOCAL_NED m): its
+    /// POSITION_TARGET_GLOBAL_INT to every link at once, so that a companion streaming
+    /// setpoints hears of it even when its next setpoint replaces it before the report is due.
+    Target(Ned),
 }
 
 impl Event {

@@ -9,7 +9,9 @@
 //! * **Position** (SET_POSITION_TARGET_* with a position mask, DO_REPOSITION, MISSION_ITEM with
 //!   current = 2): the autopilot drives there itself ([`crate::nav`]), says MISSION_ITEM_REACHED
 //!   0 on arrival (within WP_RADIUS, or past the finish line) and then keeps station where it
-//!   arrived. Position targets never time out.
+//!   arrived. Position targets never time out. A new one is reported to every link at once
+//!   ([`Event::Target`]): a companion streaming velocities hears of it even when its next
+//!   setpoint, already on its way, replaces it before the streamed report is due.
 //! * **None** (on entering GUIDED): no thrust; ArduPilot's boat would hold its position.
 //!
 //! The latest target replaces the one before, whichever kind.

@@ -214,6 +214,7 @@ impl VehicleState {
             return false;
         }
         self.guided.set_position(self.boat.ned(), dest);
+        self.events.push(Event::Target(dest));
         true
     }
 

@@ -18,7 +18,7 @@
 //! | 62 | NAV_CONTROLLER_OUTPUT | bearings, distance to the point, cross-track error (autopilot modes with a point) |
 //! | 74 | VFR_HUD | ground speed (also as airspeed), heading, throttle (thrust / limit, %), alt AMSL |
 //! | 85 | POSITION_TARGET_LOCAL_NED | the thrust in force, NED m/s (velocity mask) |
-//! | 87 | POSITION_TARGET_GLOBAL_INT | the point steered to (frame GLOBAL, position mask 0xFFF8), when there is one |
+//! | 87 | POSITION_TARGET_GLOBAL_INT | the point steered to (frame GLOBAL, position mask 0xFFF8), when there is one; also to every link at once when a guided mode takes a new position target ([`position_target`]) |
 //! | 147 | BATTERY_STATUS | the battery ([`battery`]) |
 //! | 148 | AUTOPILOT_VERSION | [`CAPABILITIES`], version 4.5.0 (dev) |
 //! | 193 | EKF_STATUS_REPORT | flags 0x33F (attitude, velocity, absolute and relative position, predicted), small variances |
@@ -288,16 +288,7 @@ pub fn messages<F: FlowField + ?Sized>(
             let Some(d) = v.destination() else {
                 return Vec::new();
             };
-            let (lat, lon) = f.ned_to_global(d);
-            MavMessage::POSITION_TARGET_GLOBAL_INT(POSITION_TARGET_GLOBAL_INT_DATA {
-                time_boot_ms: ms,
-                coordinate_frame: MavFrame::MAV_FRAME_GLOBAL,
-                type_mask: PositionTargetTypemask::from_bits_retain(0xFFF8),
-                lat_int: deg_e7(lat),
-                lon_int: deg_e7(lon),
-                alt: v.alt_amsl_m as f32,
-                ..Default::default()
-            })
+            position_target(v, d)
         }
         147 => {
             let (current_a, energy_j, remaining) = battery(v);
@@ -369,6 +360,21 @@ pub fn messages<F: FlowField + ?Sized>(
         _ => return Vec::new(),
     };
     vec![msg]
+}
+
+/// POSITION_TARGET_GLOBAL_INT of the point `d` (LOCAL_NED m) steered to: frame GLOBAL,
+/// position mask 0xFFF8.
+pub fn position_target(v: &VehicleState, d: Ned) -> MavMessage {
+    let (lat, lon) = v.boat.frames.ned_to_global(d);
+    MavMessage::POSITION_TARGET_GLOBAL_INT(POSITION_TARGET_GLOBAL_INT_DATA {
+        time_boot_ms: (v.boat.tau_us / 1000) as u32,
+        coordinate_frame: MavFrame::MAV_FRAME_GLOBAL,
+        type_mask: PositionTargetTypemask::from_bits_retain(0xFFF8),
+        lat_int: deg_e7(lat),
+        lon_int: deg_e7(lon),
+        alt: v.alt_amsl_m as f32,
+        ..Default::default()
+    })
 }
 
 /// The HEARTBEAT.

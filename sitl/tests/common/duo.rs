@@ -103,6 +103,23 @@ impl Duo {
         back
     }
 
+    /// `msg` from the ground station on link 0 while `crossing` (from the guidance) is on its
+    /// way: the autopilot takes both before the guidance hears anything `msg` caused. What
+    /// link 0 got back for `msg`.
+    pub fn gcs_crossing(&mut self, msg: MavMessage, crossing: MavMessage) -> Vec<MavMessage> {
+        let outs = self.b.send_from(0, GCS, msg);
+        let back: Vec<MavMessage> = outs
+            .iter()
+            .filter(|o| o.dest.includes(0))
+            .map(|o| o.msg.clone())
+            .collect();
+        let mut hops = self.route(outs);
+        let more = self.b.send_from(1, COMPANION, crossing);
+        hops.extend(self.route(more));
+        self.flow(hops);
+        back
+    }
+
     /// COMMAND_LONG from the ground station to the autopilot: the ACK's result.
     pub fn command(&mut self, cmd: MavCmd, p: [f32; 7]) -> MavResult {
         self.send_command(Command { cmd, params: p })
