@@ -688,18 +688,76 @@ pub fn build(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<ValueTable, TerminalError> {
     let g = ValueGrid::of(&key)?;
-    let n = g.phases;
-    let m = g.per_phase();
-    let mut values = vec![0.0; g.len()];
     // The reference node: the one nearest the goal.
     let (ri, rj, fx, fy, _) = locate(&g, key.goal);
     let reference = (rj + usize::from(fy > 0.5)) * g.nx + ri + usize::from(fx > 0.5);
+    // The value, and beside it the minimising control at every node of the last sweep: the
+    // policy whose energy is evaluated after.
+    let value = relative_iteration(&key, &g, reference, progress, |next, x, t, _| {
+        minimise(&key, &g, next, x, t)
+    })?;
+    tracing::debug!(
+        periods = value.periods,
+        change = value.change,
+        "value iteration"
+    );
+    let controls = value.side;
+    // The policy's energy: the same iteration with the minimum replaced by that control.
+    let energy = relative_iteration(&key, &g, reference, &mut |_, _| {}, |next, x, t, at| {
+        let u = controls[at];
+        let y = step(&key.flow, x, u, t, key.dt, key.model_substeps);
+        (
+            key.dt * (u[0] * u[0] + u[1] * u[1]) + value_linear(&g, next, y),
+            (),
+        )
+    })?;
+    let ends = orbit_ends(&key, &g, &value.values, &energy.values);
+    Ok(ValueTable {
+        key,
+        grid: g,
+        values: value.values,
+        rho: value.rate,
+        periods: value.periods,
+        change: value.change,
+        energy: energy.values,
+        energy_rate: energy.rate,
+        ends,
+    })
+}
+
+/// What [`relative_iteration`] ends with.
+struct Relative<T> {
+    /// `f_p` at the nodes, laid out as [`ValueTable::values`], phases made continuous.
+    values: Vec<f64>,
+    /// What the node function gave beside each value, of the last sweep.
+    side: Vec<T>,
+    /// The average per model time (the last period's shift over the period).
+    rate: f64,
+    periods: usize,
+    /// The last period's largest change of `f_0`.
+    change: f64,
+}
+
+/// The relative iteration of `f_p(x) + rate dt = node(f_{p+1}, x, p dt)` (`node` also gives
+/// something to keep beside the value; its last argument is the node's index in the table),
+/// swept backwards over whole periods from `f = 0`: after each period the table is shifted so
+/// that `f_0` at the `reference` node is 0 (the shift is `rate P`), until `f_0` changes by at
+/// most `tol` between two periods or `max_periods`; then `f_p += rate p dt` makes the phases
+/// continuous through the wrap-around. `progress(done, total)` after every phase swept.
+fn relative_iteration<T: Copy + Default + Send + Sync>(
+    key: &ValueKey,
+    g: &ValueGrid,
+    reference: usize,
+    progress: &mut dyn FnMut(usize, usize),
+    node: impl Fn(&[f64], Vec2, f64, usize) -> (f64, T) + Sync,
+) -> Result<Relative<T>, TerminalError> {
+    let n = g.phases;
+    let m = g.per_phase();
+    let mut values = vec![0.0; g.len()];
+    let mut side = vec![T::default(); g.len()];
     let total = key.grid.max_periods * n;
     let mut previous = vec![0.0; m];
     let mut next = vec![0.0; m];
-    // The minimising control at every node, of the last sweep: the policy whose energy is
-    // evaluated after the iteration.
-    let mut controls = vec![[0.0; 2]; g.len()];
     let (mut periods, mut change, mut shift) = (0, f64::INFINITY, 0.0);
     for period in 0..key.grid.max_periods {
         for p in (0..n).rev() {
@@ -708,14 +766,14 @@ pub fn build(
             let q = (p + 1) % n;
             next.copy_from_slice(&values[q * m..(q + 1) * m]);
             let out = &mut values[p * m..(p + 1) * m];
-            let used = &mut controls[p * m..(p + 1) * m];
+            let kept = &mut side[p * m..(p + 1) * m];
             let next = &next[..];
             out.par_chunks_mut(g.nx)
-                .zip(used.par_chunks_mut(g.nx))
+                .zip(kept.par_chunks_mut(g.nx))
                 .enumerate()
-                .for_each(|(j, (row, row_u))| {
-                    for (i, (v, u)) in row.iter_mut().zip(row_u).enumerate() {
-                        (*v, *u) = minimise(&key, &g, next, g.node(i, j), t);
+                .for_each(|(j, (row, row_side))| {
+                    for (i, (v, s)) in row.iter_mut().zip(row_side).enumerate() {
+                        (*v, *s) = node(next, g.node(i, j), t, p * m + j * g.nx + i);
                     }
                 });
             progress(period * n + (n - p), total);
@@ -731,33 +789,25 @@ pub fn build(
             .fold(0.0f64, |c, (a, b)| c.max((a - b).abs()));
         previous.copy_from_slice(&values[..m]);
         periods = period + 1;
-        tracing::debug!(periods, change, shift, "value iteration");
         if change <= key.grid.tol {
             break;
         }
     }
     progress(total, total);
-    // rho P is the last period's shift; h_p = V_p + rho p dt makes the phases continuous.
-    let period = n as f64 * key.dt;
-    let rho = shift / period;
+    // rate P is the last period's shift; f_p = V_p + rate p dt makes the phases continuous.
+    let rate = shift / (n as f64 * key.dt);
     for p in 0..n {
-        let add = rho * p as f64 * key.dt;
+        let add = rate * p as f64 * key.dt;
         values[p * m..(p + 1) * m]
             .iter_mut()
             .for_each(|v| *v += add);
     }
-    let (energy, energy_rate) = policy_energy(&key, &g, &controls, reference);
-    let ends = orbit_ends(&key, &g, &values, &energy);
-    Ok(ValueTable {
-        key,
-        grid: g,
+    Ok(Relative {
         values,
-        rho,
+        side,
+        rate,
         periods,
         change,
-        energy,
-        energy_rate,
-        ends,
     })
 }
 
@@ -790,62 +840,6 @@ fn orbit_ends(key: &ValueKey, g: &ValueGrid, values: &[f64], energy: &[f64]) -> 
         }
     }
     ends
-}
-
-/// The energy of the policy `controls` (one control a node and phase), by the same relative
-/// iteration as the value with the minimum replaced by that control:
-/// `e_p(x) + sigma dt = dt |u_p(x)|^2 + e_{p+1}(Phi(x, u_p(x), p dt))` (bilinear), `e_0` pinned
-/// to 0 at the `reference` node, until it changes by at most `tol` or `max_periods`; returns
-/// `e` (phases made continuous as the value's) and `sigma`.
-fn policy_energy(
-    key: &ValueKey,
-    g: &ValueGrid,
-    controls: &[Vec2],
-    reference: usize,
-) -> (Vec<f64>, f64) {
-    let n = g.phases;
-    let m = g.per_phase();
-    let mut energy = vec![0.0; g.len()];
-    let mut previous = vec![0.0; m];
-    let mut next = vec![0.0; m];
-    let mut shift = 0.0;
-    for _ in 0..key.grid.max_periods {
-        for p in (0..n).rev() {
-            let t = p as f64 * key.dt;
-            let q = (p + 1) % n;
-            next.copy_from_slice(&energy[q * m..(q + 1) * m]);
-            let out = &mut energy[p * m..(p + 1) * m];
-            let used = &controls[p * m..(p + 1) * m];
-            let next = &next[..];
-            out.par_chunks_mut(g.nx)
-                .zip(used.par_chunks(g.nx))
-                .enumerate()
-                .for_each(|(j, (row, row_u))| {
-                    for (i, (e, u)) in row.iter_mut().zip(row_u).enumerate() {
-                        let y = step(&key.flow, g.node(i, j), *u, t, key.dt, key.model_substeps);
-                        *e = key.dt * (u[0] * u[0] + u[1] * u[1]) + value_linear(g, next, y);
-                    }
-                });
-        }
-        shift = energy[reference];
-        energy.iter_mut().for_each(|e| *e -= shift);
-        let change = energy[..m]
-            .iter()
-            .zip(&previous)
-            .fold(0.0f64, |c, (a, b)| c.max((a - b).abs()));
-        previous.copy_from_slice(&energy[..m]);
-        if change <= key.grid.tol {
-            break;
-        }
-    }
-    let sigma = shift / (n as f64 * key.dt);
-    for p in 0..n {
-        let add = sigma * p as f64 * key.dt;
-        energy[p * m..(p + 1) * m]
-            .iter_mut()
-            .for_each(|e| *e += add);
-    }
-    (energy, sigma)
 }
 
 /// A shared table (the controller holds one; many runs may share it).
