@@ -111,7 +111,10 @@ impl<F: FlowField + Clone> Guidance<F> {
     /// is told).
     pub fn on_table(
         &mut self,
-        table: Result<std::sync::Arc<flowguide_core::mpc::ValueTable>, String>,
+        table: Result<
+            std::sync::Arc<flowguide_core::mpc::ValueTable>,
+            flowguide_io::value_table::ValueFileError,
+        >,
     ) -> Vec<Effect<F>> {
         match table {
             Ok(t) => {

@@ -31,7 +31,7 @@ use flowguide_core::flow::FlowField;
 use flowguide_core::mpc::terminal::build;
 use flowguide_core::mpc::{Clock, ValueKey, ValueTable};
 use flowguide_io::clock::{unix_us, WallClock};
-use flowguide_io::value_table::load_or_build;
+use flowguide_io::value_table::{load_or_build, ValueFileError};
 use flowguide_mavlink::codec::{decode_raw, parse, Auth, DecodeStats, Frame, RawFrame};
 use flowguide_mavlink::command;
 use flowguide_mavlink::dialect::MavMessage;
@@ -289,19 +289,20 @@ pub async fn run<F: FlowField + Clone + Send + 'static>(
 }
 
 /// The value table of `key` ([`Effect::Table`]): read from the store's tables directory, or
-/// built and written there (without a store: built, not kept). `Err`: why not, as a line.
-pub fn value_table(key: ValueKey, store: Option<&Store>) -> Result<Arc<ValueTable>, String> {
+/// built and written there (without a store: built, not kept).
+pub fn value_table(
+    key: ValueKey,
+    store: Option<&Store>,
+) -> Result<Arc<ValueTable>, ValueFileError> {
     value_table_in(key, store.map(|s| s.value_tables_dir()).as_deref())
 }
 
-fn value_table_in(key: ValueKey, dir: Option<&Path>) -> Result<Arc<ValueTable>, String> {
+fn value_table_in(key: ValueKey, dir: Option<&Path>) -> Result<Arc<ValueTable>, ValueFileError> {
     let mut quiet = |_: usize, _: usize| {};
     let table = match dir {
-        Some(d) => load_or_build(key, d, &mut quiet)
-            .map(|(t, _)| t)
-            .map_err(|e| e.to_string()),
-        None => build(key, &mut quiet).map_err(|e| e.to_string()),
-    }?;
+        Some(d) => load_or_build(key, d, &mut quiet)?.0,
+        None => build(key, &mut quiet)?,
+    };
     Ok(Arc::new(table))
 }
 

@@ -187,7 +187,7 @@ async fn prepare_value_tables(
         tokio::task::spawn_blocking(move || value_table(key, Some(&store)))
             .await
             .map_err(|e| RunError::Other(e.to_string()))?
-            .map_err(RunError::Other)?;
+            .map_err(|e| RunError::Other(e.to_string()))?;
     }
     Ok(())
 }
@@ -252,7 +252,7 @@ pub async fn run(
             let goal = *targets.last().expect("a mission has an item");
             Some(
                 value_table(ValueKey::new(&flow, &cfg.mpc, goal), Some(&store))
-                    .map_err(RunError::Other)?,
+                    .map_err(|e| RunError::Other(e.to_string()))?,
             )
         }
         TerminalKind::None => None,
