@@ -3,83 +3,13 @@
 //! state stationarity, then the sign conditions of the thrust bounds, and no feasible
 //! perturbation of the controls lowers the cost.
 
+mod common;
+
+use common::kkt::check_kkt;
 use flowguide_config::Config;
-use flowguide_core::dynamics::{linearize, step};
+use flowguide_core::dynamics::step;
 use flowguide_core::flow::{Flow, Vec2};
-use flowguide_core::mpc::{plan_cost, Controller, MpcSettings, NoClock, Plan, PlanStatus};
-
-/// Stationarity tolerance of the independent check (the solver's own is 1e-6).
-const STATIONARITY_TOL: f64 = 1e-5;
-/// Dynamics defect allowed at a converged plan.
-const DEFECT_TOL: f64 = 1e-6;
-/// A control this close to its bound counts as on it.
-const ACTIVE_TOL: f64 = 1e-6;
-
-/// Checks the conditions; returns how many control components sat on a bound and how many not.
-fn check_kkt(flow: &Flow, s: &MpcSettings, goal: Vec2, plan: &Plan) -> (usize, usize) {
-    let n = plan.u.len();
-    let (x, u) = (&plan.x, &plan.u);
-    let lins: Vec<_> = (0..n)
-        .map(|k| {
-            linearize(
-                flow,
-                x[k],
-                u[k],
-                plan.t0 + k as f64 * s.dt,
-                s.dt,
-                s.model_substeps,
-            )
-        })
-        .collect();
-    for k in 0..n {
-        let d = [lins[k].next[0] - x[k + 1][0], lins[k].next[1] - x[k + 1][1]];
-        assert!(
-            d[0].abs().max(d[1].abs()) < DEFECT_TOL,
-            "defect at {k}: {d:?}"
-        );
-    }
-    // lambda_{N-1} = d f / d x_N; lambda_{k-1} = d f / d x_k + A_k' lambda_k.
-    let mut lambda = vec![[0.0; 2]; n];
-    lambda[n - 1] = [
-        2.0 * s.q_terminal * (x[n][0] - goal[0]),
-        2.0 * s.q_terminal * (x[n][1] - goal[1]),
-    ];
-    for k in (1..n).rev() {
-        let a = lins[k].a;
-        for i in 0..2 {
-            lambda[k - 1][i] = 2.0 * s.dt * s.q * (x[k][i] - goal[i])
-                + a[0][i] * lambda[k][0]
-                + a[1][i] * lambda[k][1];
-        }
-    }
-    let (mut active, mut free) = (0, 0);
-    for k in 0..n {
-        let b = lins[k].b;
-        for i in 0..2 {
-            let g = 2.0 * s.dt * s.r() * u[k][i] + b[0][i] * lambda[k][0] + b[1][i] * lambda[k][1];
-            if s.umax - u[k][i] < ACTIVE_TOL {
-                active += 1;
-                assert!(
-                    g <= STATIONARITY_TOL,
-                    "upper bound at {k},{i}: gradient {g} must be <= 0"
-                );
-            } else if s.umax + u[k][i] < ACTIVE_TOL {
-                active += 1;
-                assert!(
-                    g >= -STATIONARITY_TOL,
-                    "lower bound at {k},{i}: gradient {g} must be >= 0"
-                );
-            } else {
-                free += 1;
-                assert!(
-                    g.abs() <= STATIONARITY_TOL,
-                    "free control {k},{i}: gradient {g}"
-                );
-            }
-        }
-    }
-    (active, free)
-}
+use flowguide_core::mpc::{plan_cost, Controller, MpcSettings, NoClock, PlanStatus};
 
 fn rollout_cost(flow: &Flow, s: &MpcSettings, goal: Vec2, t0: f64, x0: Vec2, u: &[Vec2]) -> f64 {
     let mut x = vec![x0];
@@ -120,7 +50,7 @@ fn converged_solves_satisfy_kkt_and_are_local_minima() {
         let plan = ctl.plan(&flow, x0, t0, &NoClock);
         assert_eq!(plan.status, PlanStatus::Converged, "at {x0:?}, t={t0}");
         assert!(plan.kkt_residual <= s.kkt_tol);
-        let (a, f) = check_kkt(&flow, &s, goal, &plan);
+        let (a, f) = check_kkt(&flow, &s, goal, &plan, [0.0; 2]);
         active += a;
         free += f;
 

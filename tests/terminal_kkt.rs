@@ -4,23 +4,20 @@
 //! sign conditions), is a local minimum of it (no feasible perturbation of the controls lowers
 //! it), and is the same whether its QPs go to the active-set shortcut or to Clarabel.
 
+mod common;
+
 use std::sync::Arc;
 
-use flowguide_core::dynamics::{linearize, step};
+use common::kkt::check_kkt;
+
+use flowguide_core::dynamics::step;
 use flowguide_core::flow::{Flow, Vec2};
 use flowguide_core::mpc::terminal::build;
 use flowguide_core::mpc::{
-    plan_cost, Controller, MpcSettings, NoClock, Plan, PlanStatus, TerminalKind, ValueKey,
-    ValueTable,
+    plan_cost, Controller, MpcSettings, NoClock, PlanStatus, TerminalKind, ValueKey, ValueTable,
 };
 use flowguide_core::random::SplitMix64;
 
-/// Stationarity tolerance of the independent check (the solver's own is 1e-6).
-const STATIONARITY_TOL: f64 = 1e-5;
-/// Dynamics defect allowed at a converged plan.
-const DEFECT_TOL: f64 = 1e-6;
-/// A control this close to its bound counts as on it.
-const ACTIVE_TOL: f64 = 1e-6;
 /// Size of the control perturbations of the local-minimum check (model length / time).
 const PERTURBATION: f64 = 1e-3;
 /// Cost rounding allowed in the local-minimum check.
@@ -55,55 +52,6 @@ fn objective(table: &ValueTable, s: &MpcSettings, t0: f64, x0: Vec2, u: &[Vec2])
     plan_cost(s, GOAL, &x, u) + table.value(x[n], t0 + n as f64 * s.dt)
 }
 
-/// Checks the conditions; returns the number of controls on a bound and off.
-fn check_kkt(table: &ValueTable, s: &MpcSettings, plan: &Plan) -> (usize, usize) {
-    let flow = Flow::default();
-    let n = plan.u.len();
-    let (x, u) = (&plan.x, &plan.u);
-    let lins: Vec<_> = (0..n)
-        .map(|k| {
-            let t = plan.t0 + k as f64 * s.dt;
-            linearize(&flow, x[k], u[k], t, s.dt, s.model_substeps)
-        })
-        .collect();
-    for k in 0..n {
-        let d = [lins[k].next[0] - x[k + 1][0], lins[k].next[1] - x[k + 1][1]];
-        assert!(d[0].abs().max(d[1].abs()) < DEFECT_TOL, "defect at {k}");
-    }
-    let (_, grad, _) = table.eval(x[n], plan.t0 + n as f64 * s.dt);
-    let mut lambda = vec![[0.0; 2]; n];
-    lambda[n - 1] = [
-        2.0 * s.q_terminal * (x[n][0] - GOAL[0]) + grad[0],
-        2.0 * s.q_terminal * (x[n][1] - GOAL[1]) + grad[1],
-    ];
-    for k in (1..n).rev() {
-        let a = lins[k].a;
-        for i in 0..2 {
-            lambda[k - 1][i] = 2.0 * s.dt * s.q * (x[k][i] - GOAL[i])
-                + a[0][i] * lambda[k][0]
-                + a[1][i] * lambda[k][1];
-        }
-    }
-    let (mut active, mut free) = (0, 0);
-    for k in 0..n {
-        let b = lins[k].b;
-        for i in 0..2 {
-            let g = 2.0 * s.dt * s.r() * u[k][i] + b[0][i] * lambda[k][0] + b[1][i] * lambda[k][1];
-            if s.umax - u[k][i] < ACTIVE_TOL {
-                active += 1;
-                assert!(g <= STATIONARITY_TOL, "upper bound {k},{i}: {g}");
-            } else if s.umax + u[k][i] < ACTIVE_TOL {
-                active += 1;
-                assert!(g >= -STATIONARITY_TOL, "lower bound {k},{i}: {g}");
-            } else {
-                free += 1;
-                assert!(g.abs() <= STATIONARITY_TOL, "free {k},{i}: {g}");
-            }
-        }
-    }
-    (active, free)
-}
-
 /// States met on the seed's way, at two prices of thrust: where the thrust saturates and
 /// where it does not.
 fn cases() -> Vec<(Vec2, f64, f64)> {
@@ -131,7 +79,15 @@ fn solves_with_the_terminal_value_satisfy_kkt_and_are_local_minima() {
         ctl.set_terminal(Some(table.clone()));
         let plan = ctl.plan(&flow, x0, t0, &NoClock);
         assert_eq!(plan.status, PlanStatus::Converged, "at {x0:?}, t {t0}");
-        let (a, f) = check_kkt(&table, &s, &plan);
+        let (a, f) = check_kkt(
+            &Flow::default(),
+            &s,
+            GOAL,
+            &plan,
+            table
+                .eval(plan.x[plan.u.len()], plan.t0 + plan.u.len() as f64 * s.dt)
+                .1,
+        );
         active += a;
         free += f;
         let j0 = objective(&table, &s, t0, x0, &plan.u);

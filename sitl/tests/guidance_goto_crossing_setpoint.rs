@@ -131,7 +131,7 @@ fn a_goto_crossed_by_a_setpoint_on_its_way_is_flown() {
         let mut d = streaming_at_the_station();
         let (name, goto) = gotos(&d)[i].clone();
         let ms = (d.b.ap.tau_us() / 1000) as u32;
-        let back = d.gcs_crossing(goto, setpoint(ms));
+        let back = d.gcs_crossing(goto, Some(setpoint(ms)));
         let refused = back.iter().any(|m| match m {
             MavMessage::COMMAND_ACK(a) => a.result != MavResult::MAV_RESULT_ACCEPTED,
             MavMessage::MISSION_ACK(a) => a.mavtype != MavMissionResult::MAV_MISSION_ACCEPTED,

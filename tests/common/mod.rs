@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod cli;
+pub mod kkt;
 
 use flowguide_mavlink::codec::{decode, encode, DecodeStats, Frame};
 use flowguide_mavlink::{MavMessage, MavlinkVersion};

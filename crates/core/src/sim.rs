@@ -386,6 +386,7 @@ pub fn to_go_checks(
     s: &MpcSettings,
 ) -> Vec<ToGoCheck> {
     let n = records.len().min(samples.len());
+    let goal = samples.last().map_or(last, |x| x.goal);
     let mut out: Vec<ToGoCheck> = Vec::new();
     for f in TO_GO_CHECKS {
         let k = ((f * n as f64).floor() as usize).min(n.saturating_sub(1));
@@ -395,7 +396,6 @@ pub fn to_go_checks(
         if out.last().is_some_and(|c| c.t == records[k].t) {
             continue;
         }
-        let goal = samples.last().map_or(last, |x| x.goal);
         let m = metrics(&samples[k..n], last, goal, s);
         out.push(ToGoCheck {
             t: records[k].t,

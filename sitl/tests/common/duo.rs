@@ -92,21 +92,17 @@ impl Duo {
 
     /// `msg` from the ground station on link 0: what link 0 got back.
     pub fn gcs(&mut self, msg: MavMessage) -> Vec<MavMessage> {
-        let outs = self.b.send_from(0, GCS, msg);
-        let back: Vec<MavMessage> = outs
-            .iter()
-            .filter(|o| o.dest.includes(0))
-            .map(|o| o.msg.clone())
-            .collect();
-        let hops = self.route(outs);
-        self.flow(hops);
-        back
+        self.gcs_crossing(msg, None)
     }
 
-    /// `msg` from the ground station on link 0 while `crossing` (from the guidance) is on its
-    /// way: the autopilot takes both before the guidance hears anything `msg` caused. What
-    /// link 0 got back for `msg`.
-    pub fn gcs_crossing(&mut self, msg: MavMessage, crossing: MavMessage) -> Vec<MavMessage> {
+    /// `msg` from the ground station on link 0 while `crossing` (from the guidance, if any) is
+    /// on its way: the autopilot takes both before the guidance hears anything `msg` caused.
+    /// What link 0 got back for `msg`.
+    pub fn gcs_crossing(
+        &mut self,
+        msg: MavMessage,
+        crossing: Option<MavMessage>,
+    ) -> Vec<MavMessage> {
         let outs = self.b.send_from(0, GCS, msg);
         let back: Vec<MavMessage> = outs
             .iter()
@@ -114,8 +110,10 @@ impl Duo {
             .map(|o| o.msg.clone())
             .collect();
         let mut hops = self.route(outs);
-        let more = self.b.send_from(1, COMPANION, crossing);
-        hops.extend(self.route(more));
+        if let Some(c) = crossing {
+            let more = self.b.send_from(1, COMPANION, c);
+            hops.extend(self.route(more));
+        }
         self.flow(hops);
         back
     }
