@@ -17,6 +17,18 @@
 //! ```
 //!
 //! (`u_{m,k}`, `x_{m,k}`: step `m`'s planned controls and predicted states, model units).
+//!
+//! **In space** ([`spatial_alignment`]: the seed's closing idea, that energy use could map the
+//! LCS): over many runs, with `d_m` the distance from the vehicle at step `m` to the nearest
+//! repelling ridge of the frame at `t_m` (model length), the statistic is the fraction of
+//! spikes with `d <= radius`. Its baseline moves each run's spikes by a circular offset of
+//! whole steps, drawn for each run independently, so a spike is replaced by another point of
+//! the same track with that point's own frame: where the vehicle goes and how close its track
+//! comes to ridges stay, only which points spike is lost ([`Baseline::TrackShift`]). A
+//! stricter baseline keeps each spike where it is and reads the ridges of another frame of
+//! the flow's period, one offset of whole frames for each run ([`Baseline::FrameShift`]):
+//! where spikes happen stays, only when the ridges are there is lost. `p = (1 + #{baseline >=
+//! observed}) / (1 + shuffles)`.
 
 use serde::{Deserialize, Serialize};
 
@@ -158,6 +170,140 @@ pub fn alignment(t: &[f64], e: &[f64], crossings: &[f64], s: &AlignSettings) -> 
     }
 }
 
+/// One run's track against the ridges: `distance[m]` from the vehicle at step `m` to the
+/// nearest ridge of its frame (model length), the steps where the energy spikes, and for each
+/// spike its distance to the ridges of every frame of the period, `by_offset[s][o]` for the
+/// frame `o` after its own (empty unless [`TrackDistances::with_frames`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackDistances {
+    pub distance: Vec<f64>,
+    pub spikes: Vec<usize>,
+    pub by_offset: Vec<Vec<f64>>,
+}
+
+impl TrackDistances {
+    /// The spikes of the energy series `(t, e)` as steps, beside the distances.
+    pub fn new(t: &[f64], e: &[f64], distance: Vec<f64>, s: &AlignSettings) -> Self {
+        let spikes = spikes(t, e, s)
+            .iter()
+            .filter_map(|&ts| t.iter().position(|&tm| tm == ts))
+            .collect();
+        Self {
+            distance,
+            spikes,
+            by_offset: Vec::new(),
+        }
+    }
+
+    /// Adds each spike's distance to the ridges of the `frames` frames after its own:
+    /// `at(m, o)` for step `m` and offset `o` (`at(m, 0)` is `distance[m]`).
+    pub fn with_frames(mut self, frames: usize, at: impl Fn(usize, usize) -> f64) -> Self {
+        self.by_offset = self
+            .spikes
+            .iter()
+            .map(|&m| (0..frames).map(|o| at(m, o)).collect())
+            .collect();
+        self
+    }
+}
+
+/// What a spike is replaced by in the baseline (see the module header).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Baseline {
+    /// Another point of the same track, with its own frame.
+    TrackShift,
+    /// The same point, against another frame's ridges.
+    FrameShift,
+}
+
+/// The spikes of many runs located against the ridges in space (see the module header).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpatialAlignment {
+    pub runs: usize,
+    pub spikes: usize,
+    /// Fraction of spikes within `radius` of a ridge.
+    pub near_fraction: f64,
+    /// Its mean over the baselines.
+    pub baseline_fraction: f64,
+    /// Median spike-to-ridge distance, and the mean over the baselines of theirs.
+    pub median_distance: f64,
+    pub baseline_median_distance: f64,
+    pub p_value: f64,
+}
+
+/// The fraction within `radius` and the median of the spikes' distances, the spikes of run
+/// `r` read at offset `offsets[r]`.
+fn near(runs: &[TrackDistances], baseline: Baseline, offsets: &[usize], radius: f64) -> (f64, f64) {
+    let mut d: Vec<f64> = runs
+        .iter()
+        .zip(offsets)
+        .flat_map(|(r, &o)| {
+            r.spikes
+                .iter()
+                .enumerate()
+                .map(move |(k, &m)| match baseline {
+                    Baseline::TrackShift => r.distance[(m + o) % r.distance.len()],
+                    Baseline::FrameShift => r.by_offset[k][o],
+                })
+        })
+        .collect();
+    if d.is_empty() {
+        return (0.0, f64::NAN);
+    }
+    let hit = d.iter().filter(|&&x| x <= radius).count() as f64 / d.len() as f64;
+    d.sort_by(f64::total_cmp);
+    (hit, d[d.len() / 2])
+}
+
+/// The fraction of the runs' spikes within `radius` of a ridge against `shuffles` baselines
+/// (generator seed `seed`), one offset drawn per run: of steps along its track, or of frames
+/// (runs without `by_offset` have none to draw: use [`TrackDistances::with_frames`]).
+pub fn spatial_alignment(
+    runs: &[TrackDistances],
+    baseline: Baseline,
+    radius: f64,
+    shuffles: usize,
+    seed: u64,
+) -> SpatialAlignment {
+    let zero = vec![0; runs.len()];
+    let (observed, median) = near(runs, Baseline::TrackShift, &zero, radius);
+    let span = |r: &TrackDistances| match baseline {
+        Baseline::TrackShift => r.distance.len(),
+        Baseline::FrameShift => r.by_offset.first().map_or(1, Vec::len),
+    };
+    let mut rng = SplitMix64(seed);
+    let (mut sum, mut sum_median, mut at_least) = (0.0, 0.0, 0usize);
+    let mut offsets = zero;
+    for _ in 0..shuffles {
+        for (o, r) in offsets.iter_mut().zip(runs) {
+            *o = (rng.next_f64() * span(r) as f64) as usize;
+        }
+        let (b, m) = near(runs, baseline, &offsets, radius);
+        sum += b;
+        sum_median += m;
+        if b >= observed {
+            at_least += 1;
+        }
+    }
+    let per = |x: f64| {
+        if shuffles > 0 {
+            x / shuffles as f64
+        } else {
+            f64::NAN
+        }
+    };
+    SpatialAlignment {
+        runs: runs.len(),
+        spikes: runs.iter().map(|r| r.spikes.len()).sum(),
+        near_fraction: observed,
+        baseline_fraction: per(sum),
+        median_distance: median,
+        baseline_median_distance: per(sum_median),
+        p_value: (1 + at_least) as f64 / (1 + shuffles) as f64,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -204,5 +350,70 @@ mod tests {
         assert_eq!(b.p_value, 1.0);
         // Deterministic.
         assert_eq!(alignment(&t, &e, &crossings, &s), a);
+    }
+
+    #[test]
+    fn spikes_on_ridges_beat_the_shifted_tracks_in_space() {
+        // Tracks 800 steps long, near a ridge (distance 0.02) one step in 20, far (0.5)
+        // otherwise; spikes on near steps, or on far ones. Against other frames (10 of them)
+        // a spike is near in one of ten, or, where the ridges never move, always.
+        let track = |k: usize| -> Vec<f64> {
+            (0..800)
+                .map(|m| {
+                    if (m + k).is_multiple_of(20) {
+                        0.02
+                    } else {
+                        0.5
+                    }
+                })
+                .collect()
+        };
+        let on: Vec<TrackDistances> = (0..30)
+            .map(|k| {
+                TrackDistances {
+                    distance: track(k),
+                    spikes: (0..800)
+                        .filter(|m| (m + k).is_multiple_of(20))
+                        .step_by(8)
+                        .collect(),
+                    by_offset: Vec::new(),
+                }
+                .with_frames(10, |_, o| if o == 0 { 0.02 } else { 0.5 })
+            })
+            .collect();
+        for baseline in [Baseline::TrackShift, Baseline::FrameShift] {
+            let a = spatial_alignment(&on, baseline, 0.1, 999, 1);
+            let chance = if baseline == Baseline::TrackShift {
+                0.05
+            } else {
+                0.1
+            };
+            assert_eq!(a.spikes, 30 * 5);
+            assert_eq!(a.near_fraction, 1.0);
+            assert_eq!(a.median_distance, 0.02);
+            assert!((a.baseline_fraction - chance).abs() < 0.015, "{a:?}");
+            assert_eq!(a.p_value, 1.0 / 1000.0);
+            assert_eq!(spatial_alignment(&on, baseline, 0.1, 999, 1), a);
+        }
+        let still: Vec<TrackDistances> = on
+            .iter()
+            .cloned()
+            .map(|r| r.with_frames(10, |_, _| 0.02))
+            .collect();
+        assert_eq!(
+            spatial_alignment(&still, Baseline::FrameShift, 0.1, 999, 1).p_value,
+            1.0
+        );
+        let off: Vec<TrackDistances> = on
+            .iter()
+            .map(|r| TrackDistances {
+                distance: r.distance.clone(),
+                spikes: r.spikes.iter().map(|m| m + 3).collect(),
+                by_offset: Vec::new(),
+            })
+            .collect();
+        let b = spatial_alignment(&off, Baseline::TrackShift, 0.1, 999, 1);
+        assert_eq!(b.near_fraction, 0.0);
+        assert_eq!(b.p_value, 1.0);
     }
 }

@@ -24,7 +24,8 @@
 //!
 //! Geometry on ridges: whether a segment crosses one ([`segment_crosses`]), and the points where
 //! a repelling and an attracting ridge cross ([`intersections`]), by segment intersection with
-//! bounding boxes of runs of [`CHUNK`] segments.
+//! bounding boxes of runs of [`CHUNK`] segments; a point's Euclidean distance to the nearest
+//! ridge ([`distance_to_ridges`], model length).
 
 use std::collections::HashMap;
 
@@ -344,6 +345,27 @@ pub fn segment_crosses(p: [f64; 2], q: [f64; 2], ridges: &[Ridge]) -> bool {
     })
 }
 
+/// The Euclidean distance from `p` to the nearest point of `ridges` (their polylines' segments),
+/// infinite when there is none.
+pub fn distance_to_ridges(p: [f64; 2], ridges: &[Ridge]) -> f64 {
+    let mut best = f64::INFINITY;
+    for r in ridges {
+        for (k, a) in r.points.iter().enumerate() {
+            let b = r.points.get(k + 1).unwrap_or(a);
+            let d = [b[0] - a[0], b[1] - a[1]];
+            let len2 = d[0] * d[0] + d[1] * d[1];
+            let s = if len2 > 0.0 {
+                (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let q = [a[0] + s * d[0] - p[0], a[1] + s * d[1] - p[1]];
+            best = best.min(q[0].hypot(q[1]));
+        }
+    }
+    best
+}
+
 /// The points where a ridge of `a` crosses a ridge of `b`.
 pub fn intersections(a: &[Ridge], b: &[Ridge]) -> Vec<[f64; 2]> {
     let (ca, cb) = (chunks(a), chunks(b));
@@ -367,6 +389,21 @@ pub fn intersections(a: &[Ridge], b: &[Ridge]) -> Vec<[f64; 2]> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn distance_to_a_polyline_by_hand() {
+        let r = Ridge {
+            points: vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]],
+            sigma: vec![1.0; 3],
+        };
+        let rs = [r];
+        // Above the first segment's middle, beyond the corner, on the second segment's side.
+        assert_eq!(distance_to_ridges([0.5, 0.3], &rs), 0.3);
+        assert_eq!(distance_to_ridges([2.0, -1.0], &rs), 2f64.sqrt());
+        assert_eq!(distance_to_ridges([1.25, 0.5], &rs), 0.25);
+        assert_eq!(distance_to_ridges([1.0, 1.0], &rs), 0.0);
+        assert_eq!(distance_to_ridges([0.0, 0.0], &[]), f64::INFINITY);
+    }
+
     use super::*;
     use crate::flow::FlowField;
     use crate::lcs::ftle::Grid;
