@@ -389,6 +389,10 @@ pub fn intersections(a: &[Ridge], b: &[Ridge]) -> Vec<[f64; 2]> {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use crate::flow::FlowField;
+    use crate::lcs::ftle::Grid;
+
     #[test]
     fn distance_to_a_polyline_by_hand() {
         let r = Ridge {
@@ -403,10 +407,6 @@ mod tests {
         assert_eq!(distance_to_ridges([1.0, 1.0], &rs), 0.0);
         assert_eq!(distance_to_ridges([0.0, 0.0], &[]), f64::INFINITY);
     }
-
-    use super::*;
-    use crate::flow::FlowField;
-    use crate::lcs::ftle::Grid;
 
     /// A synthetic field with a ridge along x = 1 (sigma = exp(-(x-1)^2 / w^2)), stretching
     /// along x: the ridge must come out as one vertical line at x = 1.
