@@ -87,7 +87,7 @@ pub struct SimulateArgs {
     /// QP Hessian: exact (Lagrangian, convexified) or gauss-newton (cost only).
     #[arg(long)]
     pub hessian: Option<Hessian>,
-    /// Solve every QP with Clarabel (skip the active-set shortcut).
+    /// Solve every QP with Clarabel (skip the active-set shortcut and the Riccati interior point).
     #[arg(long = "no-qp-shortcut")]
     pub no_qp_shortcut: bool,
     /// Start every solve cold from the drift trajectory (no warm start from the last plan).

@@ -342,6 +342,10 @@ pub struct Summary {
     /// QPs solved by the active-set shortcut, and all QPs, over the run.
     pub qp_shortcuts_total: u64,
     pub qps_total: u64,
+    /// QPs solved by the Riccati interior point over the run; Clarabel solved the rest
+    /// (`qps_total - qp_shortcuts_total - qp_ipm_total`).
+    #[serde(default)]
+    pub qp_ipm_total: u64,
     /// The seed's code's sums over magnitudes ([`crate::metrics`]).
     pub authors: Magnitudes,
     /// The on-line correction's final estimate and counts, when correction is on.
@@ -429,6 +433,7 @@ impl Summary {
             qp_iterations_total: 0,
             qp_shortcuts_total: 0,
             qps_total: 0,
+            qp_ipm_total: 0,
             authors: m.authors,
             correction: None,
             to_go: None,
@@ -527,7 +532,7 @@ pub fn simulate_with<F: FlowField + Clone, P: FlowField + Clone>(
     let mut solve_ms = Vec::with_capacity(m_total);
     let mut iters = Vec::with_capacity(m_total);
     let (mut fallbacks, mut limits, mut qp_total) = (0usize, 0usize, 0u64);
-    let (mut shortcuts, mut qps) = (0u64, 0u64);
+    let (mut shortcuts, mut ipm_qps, mut qps) = (0u64, 0u64, 0u64);
     for m in 0..m_total {
         let t = sc.t0 + m as f64 * s.dt;
         if let Some(stop) = stop_reason(flow, truth.as_mut(), x, t, Some((s, &estimator))) {
@@ -565,6 +570,7 @@ pub fn simulate_with<F: FlowField + Clone, P: FlowField + Clone>(
         }
         qp_total += u64::from(plan.qp_iterations);
         shortcuts += u64::from(plan.shortcut_qps);
+        ipm_qps += u64::from(plan.ipm_qps);
         qps += u64::from(plan.iterations);
         solve_ms.push(plan.solve_time_s * 1e3);
         iters.push(plan.iterations as f64);
@@ -600,6 +606,7 @@ pub fn simulate_with<F: FlowField + Clone, P: FlowField + Clone>(
         qp_iterations_total: qp_total,
         qp_shortcuts_total: shortcuts,
         qps_total: qps,
+        qp_ipm_total: ipm_qps,
         correction: estimator.active_report(),
         to_go: predictor.map(|_| to_go_checks(&records, &samples, x, s)),
         ..Summary::of_metrics(&met, records.len(), x)

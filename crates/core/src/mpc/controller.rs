@@ -147,6 +147,7 @@ impl Controller {
             iterations: out.iterations,
             qp_iterations: out.qp_iterations,
             shortcut_qps: out.shortcut_qps,
+            ipm_qps: out.ipm_qps,
             kkt_residual: out.kkt_residual,
             cost: plan_cost(&s, self.goal, &it.x, &it.u)
                 + super::keep_out_cost(flow, &s, &it.x).unwrap_or(0.0),
@@ -194,6 +195,7 @@ impl Controller {
             iterations: 0,
             qp_iterations: 0,
             shortcut_qps: 0,
+            ipm_qps: 0,
             kkt_residual: f64::NAN,
             cost: f64::NAN,
             solve_time_s: clock.now_s() - started,

@@ -23,9 +23,10 @@
 //!
 //! [`sqp::Sqp`] is a sequential quadratic programming method. Its QPs go first to the
 //! active-set shortcut ([`riccati`]: a Riccati recursion with a guessed, then revised, set of
-//! active thrust bounds, accepted only when it meets the QP's KKT conditions), and otherwise
-//! to Clarabel ([`qp::StageQp`]: sparse multiple-shooting form, sparsity fixed at construction,
-//! data overwritten in place), which also solves every round-thrust (cone) QP. Hessian: the exact Hessian of the Lagrangian, block-diagonal over
+//! active thrust bounds, accepted only when it meets the QP's KKT conditions; box thrust),
+//! then to the Riccati interior point ([`ipm`]: one Riccati recursion per Newton system, box
+//! and round thrust), and only if that has not converged to Clarabel ([`qp::StageQp`]:
+//! sparse multiple-shooting form, sparsity fixed at construction, data overwritten in place). Hessian: the exact Hessian of the Lagrangian, block-diagonal over
 //! `(x_k, u_k)`, each 4x4 block convexified by flooring its eigenvalues. Globalization: a
 //! backtracking line search on the l1 exact-penalty merit function. Stopping: the KKT residual
 //! (stationarity, dynamics defect, complementarity; infinity norms) below `kkt_tol`, or
@@ -44,6 +45,7 @@
 //! [`QpFailure`].
 
 pub mod controller;
+pub mod ipm;
 pub mod qp;
 pub mod riccati;
 pub mod sqp;
@@ -138,8 +140,10 @@ pub struct MpcSettings {
     pub model_substeps: usize,
     /// `exact` or `gauss-newton` QP Hessian. Default `exact`.
     pub hessian: Hessian,
-    /// Try the active-set shortcut ([`riccati`]) before Clarabel on each QP (box thrust
-    /// only). It returns the QP's solution when the guessed active set is right. Default true.
+    /// Solve each QP by the structured solvers before Clarabel: the active-set shortcut
+    /// ([`riccati`], box thrust), which returns the QP's solution when the guessed active set
+    /// is right, then the Riccati interior point ([`ipm`], box and round); Clarabel answers
+    /// only what neither does. Off: Clarabel alone. Default true.
     pub qp_shortcut: bool,
     /// SQP iteration cap per solve. Default 100.
     pub max_iterations: u32,
@@ -320,6 +324,8 @@ pub struct Plan {
     pub qp_iterations: u32,
     /// QPs answered by the active-set shortcut.
     pub shortcut_qps: u32,
+    /// QPs answered by the Riccati interior point.
+    pub ipm_qps: u32,
     /// KKT residual of the returned plan (infinity norm; NaN if unknown).
     pub kkt_residual: f64,
     /// Predicted cost `J` of the plan.

@@ -131,10 +131,21 @@ enum Attempt {
     Stuck,
 }
 
-/// One Riccati solve with `active` held; on failure, revises `active` the primal-dual
-/// active-set way (free controls past a bound become active, active bounds with negative
-/// multipliers become free).
-fn solve_with(d: &StageData<'_>, active: &mut [[i8; 2]]) -> Attempt {
+/// The equality-constrained LQ problem's solution with the bounds of `active` held: the
+/// steps, the dynamics multipliers and each interval's stationarity residual in `du`,
+/// `r_k = Huu du + Hux dx + g_u + B' lambda` (the held bounds' multipliers are `-r` on an
+/// upper bound, `r` on a lower one; on free components it is 0 up to rounding).
+pub(super) struct Lq {
+    pub du: Vec<Vec2>,
+    pub dx_next: Vec<Vec2>,
+    pub lambda: Vec<Vec2>,
+    pub r: Vec<Vec2>,
+}
+
+/// One backward Riccati recursion and forward pass for the QP's data `d` with the bounds of
+/// `active` held as equalities (all free: the unconstrained LQ problem). `None` if a reduced
+/// Hessian is not positive definite.
+pub(super) fn solve_lq(d: &StageData<'_>, active: &[[i8; 2]]) -> Option<Lq> {
     let n = d.u.len();
     // Backward pass: V_{k+1}(dx) = 1/2 dx' P dx + p' dx.
     let mut p_mat = vec![[[0.0; 2]; 2]; n + 1];
@@ -182,7 +193,7 @@ fn solve_with(d: &StageData<'_>, active: &mut [[i8; 2]]) -> Attempt {
             2 => {
                 let det = quu[0][0] * quu[1][1] - quu[0][1] * quu[1][0];
                 if !(det > 0.0 && quu[0][0] > 0.0) {
-                    return Attempt::Stuck;
+                    return None;
                 }
                 let inv = [
                     [quu[1][1] / det, -quu[0][1] / det],
@@ -200,7 +211,7 @@ fn solve_with(d: &StageData<'_>, active: &mut [[i8; 2]]) -> Attempt {
             1 => {
                 let i = free[0];
                 if quu[i][i].is_nan() || quu[i][i] <= 0.0 {
-                    return Attempt::Stuck;
+                    return None;
                 }
                 kg[i] = [-qux[i][0] / quu[i][i], -qux[i][1] / quu[i][i]];
                 kff[i] = -qu_f[i] / quu[i][i];
@@ -225,16 +236,14 @@ fn solve_with(d: &StageData<'_>, active: &mut [[i8; 2]]) -> Attempt {
         gain[k] = kg;
         feed[k] = kff;
     }
-    // Forward pass, multipliers and the acceptance test.
-    let mut sol = Solution {
+    // Forward pass and the multipliers.
+    let mut lq = Lq {
         du: vec![[0.0; 2]; n],
         dx_next: vec![[0.0; 2]; n],
         lambda: vec![[0.0; 2]; n],
-        nu: vec![[0.0; 4]; n],
+        r: vec![[0.0; 2]; n],
     };
     let mut dx = [0.0; 2];
-    let mut ok = true;
-    let mut revised = active.to_vec();
     for k in 0..n {
         let kd = mv(&gain[k], dx);
         let du = [kd[0] + feed[k][0], kd[1] + feed[k][1]];
@@ -247,17 +256,37 @@ fn solve_with(d: &StageData<'_>, active: &mut [[i8; 2]]) -> Attempt {
         ];
         let pn = mv(&p_mat[k + 1], next);
         let lam = [pn[0] + p_vec[k + 1][0], pn[1] + p_vec[k + 1][1]];
-        // Stationarity in du: r = Huu du + Hux dx + g_u + B' lambda (+ nu_up - nu_lo = 0).
         let (_, hux, huu) = blocks(&d.h[k]);
-        let r = {
-            let a1 = mv(&huu, du);
-            let a2 = mv(&hux, dx);
-            let a3 = mv(&tr(b), lam);
-            [
-                a1[0] + a2[0] + d.g[k][2] + a3[0],
-                a1[1] + a2[1] + d.g[k][3] + a3[1],
-            ]
-        };
+        let a1 = mv(&huu, du);
+        let a2 = mv(&hux, dx);
+        let a3 = mv(&tr(b), lam);
+        lq.r[k] = [
+            a1[0] + a2[0] + d.g[k][2] + a3[0],
+            a1[1] + a2[1] + d.g[k][3] + a3[1],
+        ];
+        lq.du[k] = du;
+        lq.dx_next[k] = next;
+        lq.lambda[k] = lam;
+        dx = next;
+    }
+    Some(lq)
+}
+
+/// One Riccati solve with `active` held; on failure, revises `active` the primal-dual
+/// active-set way (free controls past a bound become active, active bounds with negative
+/// multipliers become free).
+fn solve_with(d: &StageData<'_>, active: &mut [[i8; 2]]) -> Attempt {
+    let n = d.u.len();
+    let Some(lq) = solve_lq(d, active) else {
+        return Attempt::Stuck;
+    };
+    // The acceptance test: stationarity in du with the bound multipliers,
+    // r + nu_up - nu_lo = 0, signs and bounds.
+    let mut nu = vec![[0.0; 4]; n];
+    let mut ok = true;
+    let mut revised = active.to_vec();
+    for k in 0..n {
+        let (r, du) = (lq.r[k], lq.du[k]);
         for i in 0..2 {
             let next_state = match active[k][i] {
                 1 if -r[i] < -ACCEPT_TOL => 0,
@@ -271,18 +300,19 @@ fn solve_with(d: &StageData<'_>, active: &mut [[i8; 2]]) -> Attempt {
                 ok = false;
             }
             match active[k][i] {
-                1 => sol.nu[k][2 * i] = (-r[i]).max(0.0),
-                -1 => sol.nu[k][2 * i + 1] = r[i].max(0.0),
+                1 => nu[k][2 * i] = (-r[i]).max(0.0),
+                -1 => nu[k][2 * i + 1] = r[i].max(0.0),
                 _ => {}
             }
         }
-        sol.du[k] = du;
-        sol.dx_next[k] = next;
-        sol.lambda[k] = lam;
-        dx = next;
     }
     if ok {
-        return Attempt::Accepted(sol);
+        return Attempt::Accepted(Solution {
+            du: lq.du,
+            dx_next: lq.dx_next,
+            lambda: lq.lambda,
+            nu,
+        });
     }
     if revised == active {
         return Attempt::Stuck;

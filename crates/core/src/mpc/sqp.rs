@@ -24,8 +24,8 @@ use std::sync::Arc;
 use nalgebra::{Matrix4, SymmetricEigen};
 
 use super::qp::{thrust_rows, var, QpError, StageQp};
-use super::riccati;
 use super::terminal::ValueTable;
+use super::{ipm, riccati};
 use super::{Hessian, MpcSettings, Thrust};
 use crate::dynamics::{linearize, linearize_with_curvature, step, Linearization, Mat4};
 use crate::flow::{FlowField, Mat2, Vec2};
@@ -132,6 +132,8 @@ pub struct SqpOutcome {
     pub qp_iterations: u32,
     /// QPs answered by the active-set shortcut instead of Clarabel.
     pub shortcut_qps: u32,
+    /// QPs answered by the Riccati interior point ([`super::ipm`]) instead of Clarabel.
+    pub ipm_qps: u32,
     /// KKT residual at the returned iterate (for RTI: at the linearization point).
     pub kkt_residual: f64,
 }
@@ -173,6 +175,8 @@ enum QpPath {
     Clarabel(u32),
     /// The active-set shortcut ([`riccati`]).
     Shortcut,
+    /// The Riccati interior point ([`super::ipm`]).
+    Ipm,
 }
 
 impl Sqp {
@@ -260,6 +264,7 @@ impl Sqp {
             iterations: 0,
             qp_iterations: 0,
             shortcut_qps: 0,
+            ipm_qps: 0,
             kkt_residual: f64::NAN,
         };
         self.mu = 0.0;
@@ -278,6 +283,7 @@ impl Sqp {
             match self.solve_qp(it) {
                 Ok(QpPath::Clarabel(iters)) => out.qp_iterations += iters,
                 Ok(QpPath::Shortcut) => out.shortcut_qps += 1,
+                Ok(QpPath::Ipm) => out.ipm_qps += 1,
                 Err(e) => {
                     out.status = SqpStatus::QpFailed(e);
                     return out;
@@ -471,8 +477,10 @@ impl Sqp {
         }
     }
 
-    /// Solves the QP: by the active-set shortcut when its guess is right, else by Clarabel.
-    /// Fills `self.step`, `self.lam_qp`, `self.nu_qp`; returns the interior-point iterations.
+    /// Solves the QP: by the active-set shortcut when its guess is right (box thrust), else
+    /// by the Riccati interior point, else (it did not converge) by Clarabel; with
+    /// `qp_shortcut` off, by Clarabel alone. Fills `self.step`, `self.lam_qp`, `self.nu_qp`;
+    /// returns the path taken.
     fn solve_qp(&mut self, it: &Iterate) -> Result<QpPath, QpError> {
         let n = it.u.len();
         if self.settings.qp_shortcut && self.settings.thrust == Thrust::Box {
@@ -510,6 +518,27 @@ impl Sqp {
                     self.nu_qp[4 * k..4 * k + 4].copy_from_slice(&sol.nu[k]);
                 }
                 return Ok(QpPath::Shortcut);
+            }
+        }
+        if self.settings.qp_shortcut {
+            let data = riccati::StageData {
+                h: &self.h,
+                g: &self.g,
+                lin: &self.lin,
+                defect: &self.defect,
+                u: &it.u,
+                umax: self.settings.umax,
+            };
+            if let Some(sol) = ipm::solve(&data, self.settings.thrust) {
+                for k in 0..n {
+                    for i in 0..2 {
+                        self.step[var(k, 2 + i, n).expect("u_k")] = sol.du[k][i];
+                        self.step[var(k + 1, i, n).expect("x_k+1")] = sol.dx_next[k][i];
+                        self.lam_qp[2 * k + i] = sol.lambda[k][i];
+                    }
+                }
+                self.nu_qp.copy_from_slice(&sol.nu);
+                return Ok(QpPath::Ipm);
             }
         }
         for k in 0..=n {
@@ -849,6 +878,104 @@ mod shortcut_tests {
             }
         }
         assert!(accepted >= 3, "accepted {accepted}, refused {refused}");
+    }
+
+    /// The QP's objective at `(du, dx)` and its largest constraint violation (dynamics and
+    /// thrust limit).
+    fn qp_objective(
+        d: &riccati::StageData<'_>,
+        thrust: Thrust,
+        du: &[Vec2],
+        dx_next: &[Vec2],
+    ) -> (f64, f64) {
+        let n = du.len();
+        let (mut f, mut viol) = (0.0, 0.0f64);
+        for k in 0..=n {
+            let x = if k == 0 { [0.0; 2] } else { dx_next[k - 1] };
+            let u = if k < n { du[k] } else { [0.0; 2] };
+            let w = [x[0], x[1], u[0], u[1]];
+            for r in 0..4 {
+                f += d.g[k][r] * w[r];
+                for c in 0..4 {
+                    f += 0.5 * w[r] * d.h[k][r][c] * w[c];
+                }
+            }
+            if k < n {
+                let (a, b, c) = (&d.lin[k].a, &d.lin[k].b, d.defect[k]);
+                for i in 0..2 {
+                    let next =
+                        a[i][0] * x[0] + a[i][1] * x[1] + b[i][0] * u[0] + b[i][1] * u[1] + c[i];
+                    viol = viol.max((next - dx_next[k][i]).abs());
+                }
+                let v = [d.u[k][0] + u[0], d.u[k][1] + u[1]];
+                viol = viol.max(match thrust {
+                    Thrust::Box => (v[0].abs() - d.umax).max(v[1].abs() - d.umax),
+                    Thrust::Round => v[0].hypot(v[1]) - d.umax,
+                });
+            }
+        }
+        (f, viol)
+    }
+
+    /// Agreement of the interior point's primal and multipliers with Clarabel's on round
+    /// thrust, where Clarabel's second-order-cone answer is the less exact of the two
+    /// (measured: its objective higher by up to 1.7e-4 relative, its cone violated by up to
+    /// 1e-10; the interior point's 1e-12 below and feasible to 1e-12).
+    const ROUND_AGREE_TOL: f64 = 1e-4;
+    /// Largest constraint violation allowed of the interior point's solution.
+    const IPM_FEASIBLE_TOL: f64 = 1e-11;
+    /// Its objective may exceed Clarabel's by at most this (absolute, cost units).
+    const IPM_OBJECTIVE_SLACK: f64 = 1e-12;
+
+    /// The interior point answers every QP met along the closed loop, box and round thrust:
+    /// feasible, no worse than Clarabel's objective, and Clarabel's solution within its
+    /// accuracy.
+    #[test]
+    fn ipm_returns_clarabels_solution() {
+        for (thrust, agree) in [
+            (Thrust::Box, QP_AGREE_TOL),
+            (Thrust::Round, ROUND_AGREE_TOL),
+        ] {
+            let mut cfg = Config::default();
+            cfg.mpc.thrust = thrust;
+            let mut sqp = Sqp::new(&cfg.mpc);
+            let starts = warm_starts(&cfg);
+            assert!(starts.len() >= 10);
+            for (t, it) in starts {
+                assert!(sqp.linearize(&cfg.flow, cfg.scenario.goal, t, &it));
+                sqp.build_stages(cfg.scenario.goal, &it);
+                let ipm = ipm::solve(&convexified(&sqp, &it), thrust)
+                    .unwrap_or_else(|| panic!("{thrust:?} at t = {t}: not converged"));
+                sqp.settings.qp_shortcut = false;
+                sqp.solve_qp(&it).unwrap();
+                let n = it.u.len();
+                let at = |k: usize, r: usize| sqp.step[var(k, r, n).unwrap()];
+                let c_du: Vec<Vec2> = (0..n).map(|k| [at(k, 2), at(k, 3)]).collect();
+                let c_dx: Vec<Vec2> = (0..n).map(|k| [at(k + 1, 0), at(k + 1, 1)]).collect();
+                let d = convexified(&sqp, &it);
+                let (f_ipm, v_ipm) = qp_objective(&d, thrust, &ipm.du, &ipm.dx_next);
+                let (f_cl, _) = qp_objective(&d, thrust, &c_du, &c_dx);
+                assert!(
+                    v_ipm <= IPM_FEASIBLE_TOL,
+                    "{thrust:?} t {t}: violation {v_ipm}"
+                );
+                assert!(
+                    f_ipm <= f_cl + IPM_OBJECTIVE_SLACK,
+                    "{thrust:?} t {t}: objective {f_ipm} against Clarabel's {f_cl}"
+                );
+                for k in 0..n {
+                    for i in 0..2 {
+                        let lam = sqp.lam_qp[2 * k + i];
+                        assert!((c_du[k][i] - ipm.du[k][i]).abs() < agree, "du {k},{i}");
+                        assert!((c_dx[k][i] - ipm.dx_next[k][i]).abs() < agree, "dx {k},{i}");
+                        assert!((lam - ipm.lambda[k][i]).abs() < agree, "lambda {k},{i}");
+                    }
+                }
+                for (j, nu) in ipm.nu.iter().enumerate() {
+                    assert!((sqp.nu_qp[j] - nu).abs() < agree, "nu {j}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -1,0 +1,407 @@
+//! A structure-exploiting interior-point method for the SQP's QP: each Newton system is one
+//! Riccati recursion ([`super::riccati::solve_lq`]), box and round thrust alike.
+//!
+//! The QP of [`super::riccati`] over `w_k = (dx_k, du_k)`, with the thrust limit as
+//! inequalities `c_j(du) + s_j = b_j`, `s_j >= 0`, per interval:
+//!
+//! ```text
+//! box:    +du_i + s = umax - u_i,   -du_i + s = umax + u_i          (4 rows; duals z >= 0)
+//! round:  |u + du|^2 + s = umax^2                                 (1 row; convex in du)
+//! ```
+//!
+//! Primal-dual, Mehrotra predictor-corrector. With `W = Z S^-1`, the residuals `r_s = c + s - b`
+//! and `r_c = s z - sigma mu` (corrector: plus `ds_aff dz_aff`), eliminating `ds` and `dz`
+//! leaves the LQ problem
+//!
+//! ```text
+//! minimize  sum_k 1/2 dw_k' Ht_k dw_k + q_k' dw_k   s.t.  dx_{k+1} = A_k dx_k + B_k du_k
+//! Ht = H + G' W G (+ 2 z I on du for round)      q = H w + g + G' z - G' S^-1 (r_c - Z r_s)
+//! ```
+//!
+//! (`G = dc/ddu`), whose Riccati solution gives `dw` and the new dynamics multipliers; then
+//! `ds = -r_s - G ddu`, `dz = -(r_c + z ds) / s`, and a step of [`TO_BOUNDARY`] of the way
+//! to the boundary. The iterate starts from `du = 0` with the dynamics met (the defects carried by
+//! `dx`), and every step keeps them met, so only the stationarity, the inequality residuals
+//! and the complementarity are driven to zero: converged when `|r_d|_inf <= TOL_RESIDUAL
+//! (1 + |g|_inf)`, `|r_s|_inf <= TOL_RESIDUAL (1 + b_max)` and `mu <= TOL_MU (1 + |g|_inf)`.
+//! The Hessian blocks must be convex (the SQP's convexified ones).
+//!
+//! Round thrust: near the solution `W` grows without bound on an active limit, and `G' W G`
+//! is a rank-one term along `v = u + du`. Formed in `(x, y)` its 2x2 determinant would cancel
+//! terms of order `W^2` (measured: the stationarity residual stalled at 1e-7 and then grew as
+//! `mu` fell). Each interval's control is therefore solved for in the frame of `v`
+//! (`du = R dv`, the first axis along `v`), where the term is diagonal.
+//!
+//! The bound multipliers come out in the SQP's layout: box `[upper_x, lower_x, upper_y,
+//! lower_y]`; round as the second-order cone's dual of Clarabel's form `(umax, u + du) in
+//! SOC(3)`, `(2 z umax, -2 z (u + du))`.
+//!
+//! Units: those of the QP (cost units; model length, time, velocity); frame: model.
+
+use super::riccati::{solve_lq, StageData};
+use super::Thrust;
+use crate::dynamics::Mat4;
+use crate::flow::{Mat2, Vec2};
+
+/// Iteration cap; a QP not converged by then goes to the general solver.
+pub const MAX_ITERATIONS: u32 = 60;
+/// Stationarity and inequality-residual tolerance, relative to `1 + |g|_inf` and `1 + b_max`.
+pub const TOL_RESIDUAL: f64 = 1e-10;
+/// Complementarity tolerance (`mu = s'z / m`), relative to `1 + |g|_inf`.
+pub const TOL_MU: f64 = 1e-12;
+/// Fraction of the way to the boundary a step goes: for box thrust at least this, `max(0.99,
+/// 1 - mu)` (IPOPT's rule), so the last steps are nearly whole; for round thrust this alone
+/// (measured on the seed's case: with IPOPT's rule 10 of 2 159 QPs diverged, the linearised
+/// disc constraint overshot by the nearly whole steps; with 0.99 none did).
+const TO_BOUNDARY: f64 = 0.99;
+
+/// The QP's solution in the SQP's per-stage form.
+pub struct IpmSolution {
+    pub du: Vec<Vec2>,
+    pub dx_next: Vec<Vec2>,
+    pub lambda: Vec<Vec2>,
+    /// Thrust multipliers, 4 per interval (box) or 3 (round).
+    pub nu: Vec<f64>,
+    pub iterations: u32,
+}
+
+/// The inequality rows of an interval with control `u` at the step `du`: `(c_j, b_j, G_j)`
+/// (box: four; round: the first alone).
+fn rows(thrust: Thrust, u: Vec2, umax: f64, du: Vec2) -> ([f64; 4], [f64; 4], [Vec2; 4]) {
+    match thrust {
+        Thrust::Box => (
+            [du[0], -du[0], du[1], -du[1]],
+            [umax - u[0], umax + u[0], umax - u[1], umax + u[1]],
+            [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]],
+        ),
+        Thrust::Round => {
+            let v = [u[0] + du[0], u[1] + du[1]];
+            (
+                [v[0] * v[0] + v[1] * v[1], 0.0, 0.0, 0.0],
+                [umax * umax, 0.0, 0.0, 0.0],
+                [[2.0 * v[0], 2.0 * v[1]], [0.0; 2], [0.0; 2], [0.0; 2]],
+            )
+        }
+    }
+}
+
+/// The largest step in `(0, 1]` keeping `v + a dv >= 0`, times `tau` when it binds.
+fn step_to_boundary(v: &[f64], dv: &[f64], tau: f64) -> f64 {
+    let mut a: f64 = 1.0;
+    for (x, d) in v.iter().zip(dv) {
+        if *d < 0.0 {
+            a = a.min(-tau * x / d);
+        }
+    }
+    a
+}
+
+const IDENTITY: Mat2 = [[1.0, 0.0], [0.0, 1.0]];
+
+/// The rotation whose first column is `v / |v|` (the identity for `v = 0`).
+fn frame_of(v: Vec2) -> Mat2 {
+    let len = v[0].hypot(v[1]);
+    if len > 0.0 {
+        let (c, s) = (v[0] / len, v[1] / len);
+        [[c, -s], [s, c]]
+    } else {
+        IDENTITY
+    }
+}
+
+/// `R v`.
+fn r_v(r: &Mat2, v: Vec2) -> Vec2 {
+    [
+        r[0][0] * v[0] + r[0][1] * v[1],
+        r[1][0] * v[0] + r[1][1] * v[1],
+    ]
+}
+
+/// `R' v`.
+fn rt_v(r: &Mat2, v: Vec2) -> Vec2 {
+    [
+        r[0][0] * v[0] + r[1][0] * v[1],
+        r[0][1] * v[0] + r[1][1] * v[1],
+    ]
+}
+
+/// `B R`.
+fn mul_rot(b: &Mat2, r: &Mat2) -> Mat2 {
+    let mut c = [[0.0; 2]; 2];
+    for i in 0..2 {
+        for j in 0..2 {
+            c[i][j] = b[i][0] * r[0][j] + b[i][1] * r[1][j];
+        }
+    }
+    c
+}
+
+/// A stage block over `(x, u)` with `u = R v`: `T' H T`, `T = diag(I, R)` (the `xx` block
+/// unchanged, `xu` times `R`, `uu` as `R' uu R`).
+fn rotate_block(h: &Mat4, r: &Mat2) -> Mat4 {
+    let mut out = *h;
+    for a in 0..4 {
+        for b in 0..2 {
+            // Columns of u: (H T)[a][2 + b].
+            out[a][2 + b] = h[a][2] * r[0][b] + h[a][3] * r[1][b];
+        }
+    }
+    let hr = out;
+    for a in 0..2 {
+        for b in 0..4 {
+            // Rows of u: (T' (H T))[2 + a][b].
+            out[2 + a][b] = r[0][a] * hr[2][b] + r[1][a] * hr[3][b];
+        }
+    }
+    out
+}
+
+/// `H_k w_k` for the stage's `(dx_k, du_k)`.
+fn hw(h: &Mat4, dx: Vec2, du: Vec2) -> [f64; 4] {
+    let w = [dx[0], dx[1], du[0], du[1]];
+    let mut out = [0.0; 4];
+    for (r, o) in out.iter_mut().enumerate() {
+        *o = (0..4).map(|c| h[r][c] * w[c]).sum();
+    }
+    out
+}
+
+/// Solves the QP `d` with the thrust limit `thrust`; `None` if it has not converged within
+/// [`MAX_ITERATIONS`] or a Newton system is singular.
+pub fn solve(d: &StageData<'_>, thrust: Thrust) -> Option<IpmSolution> {
+    let n = d.u.len();
+    let umax = d.umax;
+    let per = match thrust {
+        Thrust::Box => 4,
+        Thrust::Round => 1,
+    };
+    let m = (per * n) as f64;
+    let g_scale = 1.0
+        + d.g
+            .iter()
+            .flat_map(|g| g.iter())
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+    let b_scale = 1.0
+        + match thrust {
+            Thrust::Box => 2.0 * umax,
+            Thrust::Round => umax * umax,
+        };
+    // The start: no control step, the dynamics met.
+    let mut du = vec![[0.0; 2]; n];
+    let mut dx = vec![[0.0; 2]; n + 1];
+    for k in 0..n {
+        let (a, c) = (&d.lin[k].a, d.defect[k]);
+        dx[k + 1] = [
+            a[0][0] * dx[k][0] + a[0][1] * dx[k][1] + c[0],
+            a[1][0] * dx[k][0] + a[1][1] * dx[k][1] + c[1],
+        ];
+    }
+    let floor = 0.1 * (b_scale - 1.0).max(f64::MIN_POSITIVE);
+    let mut s = vec![0.0; per * n];
+    let mut z = vec![1.0; per * n];
+    for k in 0..n {
+        let (c, b, _) = rows(thrust, d.u[k], umax, du[k]);
+        for j in 0..per {
+            s[per * k + j] = (b[j] - c[j]).max(floor);
+        }
+    }
+    let mut lambda = vec![[0.0; 2]; n];
+    let zero_defect = vec![[0.0; 2]; n];
+    let none_active = vec![[0i8; 2]; n];
+    let mut h_t = d.h.to_vec();
+    let mut lin_t = d.lin.to_vec();
+    let mut rot = vec![IDENTITY; n];
+    let mut q = vec![[0.0; 4]; n + 1];
+    for iteration in 0..MAX_ITERATIONS {
+        // Residuals at the iterate.
+        let mut r_s = vec![0.0; per * n];
+        let mut jac = vec![[0.0; 2]; per * n];
+        for k in 0..n {
+            let (c, b, gj) = rows(thrust, d.u[k], umax, du[k]);
+            for j in 0..per {
+                r_s[per * k + j] = c[j] + s[per * k + j] - b[j];
+                jac[per * k + j] = gj[j];
+            }
+        }
+        let mu = s.iter().zip(&z).map(|(a, b)| a * b).sum::<f64>() / m;
+        // Stationarity: per stage, H w + g + [A' lambda_k - lambda_{k-1}; B' lambda_k + G' z].
+        let mut grad = vec![[0.0; 4]; n + 1];
+        let mut r_d: f64 = 0.0;
+        for k in 0..=n {
+            let w_u = if k < n { du[k] } else { [0.0; 2] };
+            let hv = hw(&d.h[k], dx[k], w_u);
+            for r in 0..4 {
+                grad[k][r] = hv[r] + d.g[k][r];
+            }
+            if k < n {
+                for j in 0..per {
+                    let (gj, zj) = (jac[per * k + j], z[per * k + j]);
+                    grad[k][2] += gj[0] * zj;
+                    grad[k][3] += gj[1] * zj;
+                }
+            }
+            if iteration > 0 {
+                let mut res = [0.0; 4];
+                if k >= 1 {
+                    for i in 0..2 {
+                        let mut v = grad[k][i] - lambda[k - 1][i];
+                        if k < n {
+                            let a = &d.lin[k].a;
+                            v += a[0][i] * lambda[k][0] + a[1][i] * lambda[k][1];
+                        }
+                        res[i] = v;
+                    }
+                }
+                if k < n {
+                    let b = &d.lin[k].b;
+                    for i in 0..2 {
+                        res[2 + i] =
+                            grad[k][2 + i] + b[0][i] * lambda[k][0] + b[1][i] * lambda[k][1];
+                    }
+                }
+                r_d = res.iter().fold(r_d, |a, v| a.max(v.abs()));
+            }
+        }
+        let r_s_max = r_s.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if !(mu.is_finite() && r_d.is_finite()) {
+            return None;
+        }
+        if iteration > 0
+            && r_d <= TOL_RESIDUAL * g_scale
+            && r_s_max <= TOL_RESIDUAL * b_scale
+            && mu <= TOL_MU * g_scale
+        {
+            let mut nu = vec![0.0; super::qp::thrust_rows(thrust) * n];
+            for k in 0..n {
+                match thrust {
+                    Thrust::Box => nu[4 * k..4 * k + 4].copy_from_slice(&z[4 * k..4 * k + 4]),
+                    Thrust::Round => {
+                        let v = [d.u[k][0] + du[k][0], d.u[k][1] + du[k][1]];
+                        let zk = z[k];
+                        nu[3 * k..3 * k + 3].copy_from_slice(&[
+                            2.0 * zk * umax,
+                            -2.0 * zk * v[0],
+                            -2.0 * zk * v[1],
+                        ]);
+                    }
+                }
+            }
+            return Some(IpmSolution {
+                du,
+                dx_next: dx[1..].to_vec(),
+                lambda,
+                nu,
+                iterations: iteration,
+            });
+        }
+        // The Newton system's Hessian: Ht = H + G' W G (+ 2 z I for round), in each
+        // interval's control frame `R` (the identity for box).
+        for k in 0..n {
+            rot[k] = match thrust {
+                Thrust::Box => IDENTITY,
+                Thrust::Round => frame_of([d.u[k][0] + du[k][0], d.u[k][1] + du[k][1]]),
+            };
+            let r_k = &rot[k];
+            let mut add = [[0.0; 2]; 2];
+            for j in 0..per {
+                let (gj, w) = (rt_v(r_k, jac[per * k + j]), z[per * k + j] / s[per * k + j]);
+                for r in 0..2 {
+                    for c in 0..2 {
+                        add[r][c] += w * gj[r] * gj[c];
+                    }
+                }
+                if thrust == Thrust::Round {
+                    add[0][0] += 2.0 * z[per * k + j];
+                    add[1][1] += 2.0 * z[per * k + j];
+                }
+                if thrust == Thrust::Round {
+                    // Exactly diagonal in the frame of v.
+                    add[0][1] = 0.0;
+                    add[1][0] = 0.0;
+                }
+            }
+            h_t[k] = rotate_block(&d.h[k], r_k);
+            for r in 0..2 {
+                for c in 0..2 {
+                    h_t[k][2 + r][2 + c] += add[r][c];
+                }
+            }
+            lin_t[k] = d.lin[k];
+            lin_t[k].b = mul_rot(&d.lin[k].b, r_k);
+        }
+        h_t[n] = d.h[n];
+        // One Newton direction for the complementarity target `r_c`.
+        let direction = |r_c: &[f64], q: &mut Vec<[f64; 4]>| {
+            for k in 0..=n {
+                q[k] = grad[k];
+                if k < n {
+                    for j in 0..per {
+                        let i = per * k + j;
+                        let f = (r_c[i] - z[i] * r_s[i]) / s[i];
+                        q[k][2] -= jac[i][0] * f;
+                        q[k][3] -= jac[i][1] * f;
+                    }
+                    let qu = rt_v(&rot[k], [q[k][2], q[k][3]]);
+                    q[k][2] = qu[0];
+                    q[k][3] = qu[1];
+                }
+            }
+            let data = StageData {
+                h: &h_t,
+                g: q,
+                lin: &lin_t,
+                defect: &zero_defect,
+                u: d.u,
+                umax,
+            };
+            let mut lq = solve_lq(&data, &none_active)?;
+            for k in 0..n {
+                lq.du[k] = r_v(&rot[k], lq.du[k]);
+            }
+            let mut ds = vec![0.0; per * n];
+            let mut dz = vec![0.0; per * n];
+            for k in 0..n {
+                for j in 0..per {
+                    let i = per * k + j;
+                    ds[i] = -r_s[i] - (jac[i][0] * lq.du[k][0] + jac[i][1] * lq.du[k][1]);
+                    dz[i] = -(r_c[i] + z[i] * ds[i]) / s[i];
+                }
+            }
+            Some((lq, ds, dz))
+        };
+        // Predictor.
+        let r_aff: Vec<f64> = s.iter().zip(&z).map(|(a, b)| a * b).collect();
+        let (_, ds_a, dz_a) = direction(&r_aff, &mut q)?;
+        let a_aff = step_to_boundary(&s, &ds_a, 1.0).min(step_to_boundary(&z, &dz_a, 1.0));
+        let mu_aff = s
+            .iter()
+            .zip(&ds_a)
+            .zip(z.iter().zip(&dz_a))
+            .map(|((si, dsi), (zi, dzi))| (si + a_aff * dsi) * (zi + a_aff * dzi))
+            .sum::<f64>()
+            / m;
+        let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
+        // Corrector.
+        let r_c: Vec<f64> = (0..s.len())
+            .map(|i| s[i] * z[i] + ds_a[i] * dz_a[i] - sigma * mu)
+            .collect();
+        let (lq, ds, dz) = direction(&r_c, &mut q)?;
+        let tau = match thrust {
+            Thrust::Box => (1.0 - mu).max(TO_BOUNDARY),
+            Thrust::Round => TO_BOUNDARY,
+        };
+        let a = step_to_boundary(&s, &ds, tau).min(step_to_boundary(&z, &dz, tau));
+        for k in 0..n {
+            for i in 0..2 {
+                du[k][i] += a * lq.du[k][i];
+                dx[k + 1][i] += a * lq.dx_next[k][i];
+                lambda[k][i] += a * (lq.lambda[k][i] - lambda[k][i]);
+            }
+        }
+        for i in 0..s.len() {
+            s[i] += a * ds[i];
+            z[i] += a * dz[i];
+        }
+    }
+    None
+}
