@@ -24,6 +24,10 @@
 //! `dx`), and every step keeps them met, so only the stationarity, the inequality residuals
 //! and the complementarity are driven to zero: converged when `|r_d|_inf <= TOL_RESIDUAL
 //! (1 + |g|_inf)`, `|r_s|_inf <= TOL_RESIDUAL (1 + b_max)` and `mu <= TOL_MU (1 + |g|_inf)`.
+//! Mehrotra's centring is `sigma = (mu_aff / mu)^3`; for round thrust it is floored so that
+//! the target `sigma mu` stays above a tenth of the stopping level (without the floor 8 of 400
+//! random round-thrust QPs did not converge: `W` grew until the stationarity could not be met
+//! in floating point).
 //! The Hessian blocks must be convex (the SQP's convexified ones).
 //!
 //! Round thrust: near the solution `W` grows without bound on an active limit, and `G' W G`
@@ -49,10 +53,9 @@ pub const MAX_ITERATIONS: u32 = 60;
 pub const TOL_RESIDUAL: f64 = 1e-10;
 /// Complementarity tolerance (`mu = s'z / m`), relative to `1 + |g|_inf`.
 pub const TOL_MU: f64 = 1e-12;
-/// Fraction of the way to the boundary a step goes: for box thrust at least this, `max(0.99,
-/// 1 - mu)` (IPOPT's rule), so the last steps are nearly whole; for round thrust this alone
-/// (measured on the seed's case: with IPOPT's rule 10 of 2 159 QPs diverged, the linearised
-/// disc constraint overshot by the nearly whole steps; with 0.99 none did).
+/// Fraction of the way to the boundary a step goes. IPOPT's `max(0.99, 1 - mu)` took one or
+/// two iterations fewer on the seed's closed loop, but with it 2 of the seed sweep's 6 632
+/// QPs (box) and 10 of 2 159 (round) did not converge; with 0.99, none.
 const TO_BOUNDARY: f64 = 0.99;
 
 /// The QP's solution in the SQP's per-stage form.
@@ -380,17 +383,22 @@ pub fn solve(d: &StageData<'_>, thrust: Thrust) -> Option<IpmSolution> {
             .map(|((si, dsi), (zi, dzi))| (si + a_aff * dsi) * (zi + a_aff * dzi))
             .sum::<f64>()
             / m;
-        let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
+        // Mehrotra's centring; for round thrust its target no lower than a tenth of the
+        // stopping level: below that `W = z / s` only grows and the stationarity can no
+        // longer be met in floating point (measured on random QPs). Box thrust converged
+        // without it on every QP measured, and keeps the algorithm measured on the sweep.
+        let centring_floor = match thrust {
+            Thrust::Box => 0.0,
+            Thrust::Round => (0.1 * TOL_MU * g_scale / mu).min(1.0),
+        };
+        let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3).max(centring_floor);
         // Corrector.
         let r_c: Vec<f64> = (0..s.len())
             .map(|i| s[i] * z[i] + ds_a[i] * dz_a[i] - sigma * mu)
             .collect();
         let (lq, ds, dz) = direction(&r_c, &mut q)?;
-        let tau = match thrust {
-            Thrust::Box => (1.0 - mu).max(TO_BOUNDARY),
-            Thrust::Round => TO_BOUNDARY,
-        };
-        let a = step_to_boundary(&s, &ds, tau).min(step_to_boundary(&z, &dz, tau));
+        let a_s = step_to_boundary(&s, &ds, TO_BOUNDARY);
+        let a = a_s.min(step_to_boundary(&z, &dz, TO_BOUNDARY));
         for k in 0..n {
             for i in 0..2 {
                 du[k][i] += a * lq.du[k][i];
@@ -404,4 +412,269 @@ pub fn solve(d: &StageData<'_>, thrust: Thrust) -> Option<IpmSolution> {
         }
     }
     None
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::dynamics::Linearization;
+    use crate::mpc::qp::{var, QpSettings, StageQp};
+    use crate::random::SplitMix64;
+
+    /// Objectives of the interior point and of Clarabel (at tightened tolerances) agree to
+    /// this, relative to `1 + |f|`.
+    const OBJECTIVE_REL: f64 = 1e-8;
+    /// The interior point's constraint violation (dynamics, thrust limit) at most this.
+    const FEASIBLE_TOL: f64 = 1e-10;
+    /// Its KKT residual (stationarity with its own multipliers, complementarity, dual signs)
+    /// at most this, relative to `1 + |g|_inf`.
+    const KKT_REL: f64 = 1e-8;
+    /// Clarabel's tolerances in the reference solve (its defaults are 1e-8).
+    const CLARABEL_TOL: f64 = 1e-11;
+
+    /// The QP's objective at `(du, dx)` and its largest constraint violation (dynamics and
+    /// thrust limit).
+    pub(crate) fn qp_objective(
+        d: &StageData<'_>,
+        thrust: Thrust,
+        du: &[Vec2],
+        dx_next: &[Vec2],
+    ) -> (f64, f64) {
+        let n = du.len();
+        let (mut f, mut viol) = (0.0, 0.0f64);
+        for k in 0..=n {
+            let x = if k == 0 { [0.0; 2] } else { dx_next[k - 1] };
+            let u = if k < n { du[k] } else { [0.0; 2] };
+            let w = [x[0], x[1], u[0], u[1]];
+            for r in 0..4 {
+                f += d.g[k][r] * w[r];
+                for c in 0..4 {
+                    f += 0.5 * w[r] * d.h[k][r][c] * w[c];
+                }
+            }
+            if k < n {
+                let (a, b, c) = (&d.lin[k].a, &d.lin[k].b, d.defect[k]);
+                for i in 0..2 {
+                    let next =
+                        a[i][0] * x[0] + a[i][1] * x[1] + b[i][0] * u[0] + b[i][1] * u[1] + c[i];
+                    viol = viol.max((next - dx_next[k][i]).abs());
+                }
+                let v = [d.u[k][0] + u[0], d.u[k][1] + u[1]];
+                viol = viol.max(match thrust {
+                    Thrust::Box => (v[0].abs() - d.umax).max(v[1].abs() - d.umax),
+                    Thrust::Round => v[0].hypot(v[1]) - d.umax,
+                });
+            }
+        }
+        (f, viol)
+    }
+
+    /// A random QP of `n` intervals: convex stage blocks, dynamics near the identity, defects,
+    /// controls inside the limit (some on it), the thrust limit `umax`.
+    struct RandomQp {
+        h: Vec<Mat4>,
+        g: Vec<[f64; 4]>,
+        lin: Vec<Linearization>,
+        defect: Vec<Vec2>,
+        u: Vec<Vec2>,
+        umax: f64,
+    }
+
+    fn random_qp(seed: u64, n: usize, thrust: Thrust) -> RandomQp {
+        let mut r = SplitMix64(seed);
+        let mut uni = |a: f64, b: f64| a + (b - a) * r.next_f64();
+        let umax = uni(0.05, 1.0);
+        let mut h = Vec::with_capacity(n + 1);
+        let mut g = Vec::with_capacity(n + 1);
+        for _ in 0..=n {
+            // M M' + eps I, scaled.
+            let mut m = [[0.0; 4]; 4];
+            for row in m.iter_mut() {
+                for e in row.iter_mut() {
+                    *e = uni(-1.0, 1.0);
+                }
+            }
+            let scale = uni(1e-3, 1.0);
+            let mut b = [[0.0; 4]; 4];
+            for i in 0..4 {
+                for j in 0..4 {
+                    b[i][j] = scale * (0..4).map(|l| m[i][l] * m[j][l]).sum::<f64>();
+                }
+                b[i][i] += 1e-4;
+            }
+            h.push(b);
+            g.push([
+                uni(-1.0, 1.0),
+                uni(-1.0, 1.0),
+                uni(-1.0, 1.0),
+                uni(-1.0, 1.0),
+            ]);
+        }
+        let mut lin = Vec::with_capacity(n);
+        let mut defect = Vec::with_capacity(n);
+        let mut u = Vec::with_capacity(n);
+        for _ in 0..n {
+            let a = [
+                [1.0 + uni(-0.2, 0.2), uni(-0.2, 0.2)],
+                [uni(-0.2, 0.2), 1.0 + uni(-0.2, 0.2)],
+            ];
+            let dt = uni(0.05, 0.2);
+            let b = [[dt, uni(-0.02, 0.02)], [uni(-0.02, 0.02), dt]];
+            lin.push(Linearization {
+                next: [0.0; 2],
+                a,
+                b,
+            });
+            defect.push([uni(-0.01, 0.01), uni(-0.01, 0.01)]);
+            let on_limit = uni(0.0, 1.0) < 0.3;
+            let v = match thrust {
+                Thrust::Box => {
+                    let mut v = [uni(-umax, umax), uni(-umax, umax)];
+                    if on_limit {
+                        v[0] = umax.copysign(v[0]);
+                    }
+                    v
+                }
+                Thrust::Round => {
+                    let (angle, rad) = (uni(0.0, std::f64::consts::TAU), uni(0.0, 1.0));
+                    let rad = if on_limit { 1.0 } else { rad } * umax;
+                    [rad * angle.cos(), rad * angle.sin()]
+                }
+            };
+            u.push(v);
+        }
+        RandomQp {
+            h,
+            g,
+            lin,
+            defect,
+            u,
+            umax,
+        }
+    }
+
+    fn data(q: &RandomQp) -> StageData<'_> {
+        StageData {
+            h: &q.h,
+            g: &q.g,
+            lin: &q.lin,
+            defect: &q.defect,
+            u: &q.u,
+            umax: q.umax,
+        }
+    }
+
+    /// The same QP solved by Clarabel at tightened tolerances: `(du, dx_next)`.
+    fn clarabel(q: &RandomQp, thrust: Thrust) -> (Vec<Vec2>, Vec<Vec2>) {
+        let n = q.u.len();
+        let settings = QpSettings {
+            tol_gap_abs: CLARABEL_TOL,
+            tol_gap_rel: CLARABEL_TOL,
+            tol_feas: CLARABEL_TOL,
+            max_iter: 200,
+            ..Default::default()
+        };
+        let mut qp = StageQp::new(n, thrust, q.umax, false, &settings);
+        for k in 0..=n {
+            qp.set_hessian_block(k, &q.h[k]);
+            let g = qp.gradient_mut();
+            for r in 0..4 {
+                if let Some(v) = var(k, r, n) {
+                    g[v] = q.g[k][r];
+                }
+            }
+        }
+        for k in 0..n {
+            qp.set_dynamics(k, &q.lin[k], q.defect[k]);
+        }
+        qp.set_controls(&q.u);
+        let sol = qp.solve().expect("Clarabel solves the random QP");
+        let at = |k: usize, r: usize| sol.step[var(k, r, n).unwrap()];
+        (
+            (0..n).map(|k| [at(k, 2), at(k, 3)]).collect(),
+            (0..n).map(|k| [at(k + 1, 0), at(k + 1, 1)]).collect(),
+        )
+    }
+
+    /// The interior point's KKT residual with its own multipliers (in the SQP's layout):
+    /// stationarity in `dx` and `du`, dual signs and complementarity, relative to
+    /// `1 + |g|_inf`.
+    fn kkt(d: &StageData<'_>, thrust: Thrust, s: &IpmSolution) -> f64 {
+        let n = s.du.len();
+        let scale = 1.0 + d.g.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut r: f64 = 0.0;
+        for k in 0..=n {
+            let x = if k == 0 { [0.0; 2] } else { s.dx_next[k - 1] };
+            let u = if k < n { s.du[k] } else { [0.0; 2] };
+            let w = [x[0], x[1], u[0], u[1]];
+            let hg: Vec<f64> = (0..4)
+                .map(|a| d.g[k][a] + (0..4).map(|b| d.h[k][a][b] * w[b]).sum::<f64>())
+                .collect();
+            if k >= 1 {
+                for i in 0..2 {
+                    let mut v = hg[i] - s.lambda[k - 1][i];
+                    if k < n {
+                        let a = &d.lin[k].a;
+                        v += a[0][i] * s.lambda[k][0] + a[1][i] * s.lambda[k][1];
+                    }
+                    r = r.max(v.abs());
+                }
+            }
+            if k < n {
+                let b = &d.lin[k].b;
+                let v = [d.u[k][0] + u[0], d.u[k][1] + u[1]];
+                for i in 0..2 {
+                    let mut st = hg[2 + i] + b[0][i] * s.lambda[k][0] + b[1][i] * s.lambda[k][1];
+                    match thrust {
+                        Thrust::Box => {
+                            let (up, lo) = (s.nu[4 * k + 2 * i], s.nu[4 * k + 2 * i + 1]);
+                            st += up - lo;
+                            r = r.max((-up).max(-lo));
+                            r = r.max((up * (d.umax - v[i])).abs());
+                            r = r.max((lo * (d.umax + v[i])).abs());
+                        }
+                        Thrust::Round => st -= s.nu[3 * k + 1 + i],
+                    }
+                    r = r.max(st.abs());
+                }
+                if thrust == Thrust::Round {
+                    let z = &s.nu[3 * k..3 * k + 3];
+                    r = r.max(z[1].hypot(z[2]) - z[0]);
+                    r = r.max((z[0] * d.umax + z[1] * v[0] + z[2] * v[1]).abs());
+                }
+            }
+        }
+        r / scale
+    }
+
+    /// Random QPs checked, of each thrust shape (fixed seeds: deterministic).
+    const RANDOM_QPS: u64 = 300;
+
+    /// Every random QP, box and round, 2 to 31 intervals: the interior point converges, is
+    /// feasible, meets its KKT conditions, and its objective is Clarabel's.
+    #[test]
+    fn random_qps_are_solved_as_clarabel_solves_them() {
+        for thrust in [Thrust::Box, Thrust::Round] {
+            for seed in 0..RANDOM_QPS {
+                let n = 2 + (seed as usize % 30);
+                let q = random_qp(seed * 7919 + 13, n, thrust);
+                let d = data(&q);
+                let s = solve(&d, thrust)
+                    .unwrap_or_else(|| panic!("{thrust:?} seed {seed}: not converged"));
+                let (f, viol) = qp_objective(&d, thrust, &s.du, &s.dx_next);
+                let (c_du, c_dx) = clarabel(&q, thrust);
+                let (f_c, _) = qp_objective(&d, thrust, &c_du, &c_dx);
+                assert!(
+                    viol <= FEASIBLE_TOL,
+                    "{thrust:?} seed {seed}: violation {viol}"
+                );
+                let res = kkt(&d, thrust, &s);
+                assert!(res <= KKT_REL, "{thrust:?} seed {seed}: KKT residual {res}");
+                assert!(
+                    (f - f_c).abs() <= OBJECTIVE_REL * (1.0 + f.abs()),
+                    "{thrust:?} seed {seed}: objective {f} against Clarabel's {f_c}"
+                );
+            }
+        }
+    }
 }

@@ -880,43 +880,6 @@ mod shortcut_tests {
         assert!(accepted >= 3, "accepted {accepted}, refused {refused}");
     }
 
-    /// The QP's objective at `(du, dx)` and its largest constraint violation (dynamics and
-    /// thrust limit).
-    fn qp_objective(
-        d: &riccati::StageData<'_>,
-        thrust: Thrust,
-        du: &[Vec2],
-        dx_next: &[Vec2],
-    ) -> (f64, f64) {
-        let n = du.len();
-        let (mut f, mut viol) = (0.0, 0.0f64);
-        for k in 0..=n {
-            let x = if k == 0 { [0.0; 2] } else { dx_next[k - 1] };
-            let u = if k < n { du[k] } else { [0.0; 2] };
-            let w = [x[0], x[1], u[0], u[1]];
-            for r in 0..4 {
-                f += d.g[k][r] * w[r];
-                for c in 0..4 {
-                    f += 0.5 * w[r] * d.h[k][r][c] * w[c];
-                }
-            }
-            if k < n {
-                let (a, b, c) = (&d.lin[k].a, &d.lin[k].b, d.defect[k]);
-                for i in 0..2 {
-                    let next =
-                        a[i][0] * x[0] + a[i][1] * x[1] + b[i][0] * u[0] + b[i][1] * u[1] + c[i];
-                    viol = viol.max((next - dx_next[k][i]).abs());
-                }
-                let v = [d.u[k][0] + u[0], d.u[k][1] + u[1]];
-                viol = viol.max(match thrust {
-                    Thrust::Box => (v[0].abs() - d.umax).max(v[1].abs() - d.umax),
-                    Thrust::Round => v[0].hypot(v[1]) - d.umax,
-                });
-            }
-        }
-        (f, viol)
-    }
-
     /// Agreement of the interior point's primal and multipliers with Clarabel's on round
     /// thrust, where Clarabel's second-order-cone answer is the less exact of the two
     /// (measured: its objective higher by up to 1.7e-4 relative, its cone violated by up to
@@ -953,8 +916,8 @@ mod shortcut_tests {
                 let c_du: Vec<Vec2> = (0..n).map(|k| [at(k, 2), at(k, 3)]).collect();
                 let c_dx: Vec<Vec2> = (0..n).map(|k| [at(k + 1, 0), at(k + 1, 1)]).collect();
                 let d = convexified(&sqp, &it);
-                let (f_ipm, v_ipm) = qp_objective(&d, thrust, &ipm.du, &ipm.dx_next);
-                let (f_cl, _) = qp_objective(&d, thrust, &c_du, &c_dx);
+                let (f_ipm, v_ipm) = ipm::tests::qp_objective(&d, thrust, &ipm.du, &ipm.dx_next);
+                let (f_cl, _) = ipm::tests::qp_objective(&d, thrust, &c_du, &c_dx);
                 assert!(
                     v_ipm <= IPM_FEASIBLE_TOL,
                     "{thrust:?} t {t}: violation {v_ipm}"
