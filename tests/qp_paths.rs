@@ -13,9 +13,9 @@ use flowguide_core::sim::{simulate, Scenario, Summary};
 /// The closed loop's `j_total` with the structured solvers against Clarabel alone (relative),
 /// box thrust: Clarabel's answers are exact to its tolerances (1e-8) only.
 const J_AGREE_REL_BOX: f64 = 1e-6;
-/// The same for round thrust, where Clarabel's cone answers are less exact (measured: J
-/// 8.570186 against Clarabel's 8.570333, 1.7e-5 relative; Clarabel's QP objectives up to
-/// 1.7e-4 higher, the unit test `ipm_returns_clarabels_solution`).
+/// The same for round thrust, where every QP differs (measured: J 8.570186 against
+/// Clarabel's 8.570333, 1.7e-5 relative; Clarabel's QP objectives above the interior point's
+/// by up to 9.7e-6 relative, the unit test `ipm_returns_clarabels_solution`).
 const J_AGREE_REL_ROUND: f64 = 1e-4;
 
 fn run(s: &MpcSettings) -> Summary {

@@ -881,9 +881,9 @@ mod shortcut_tests {
     }
 
     /// Agreement of the interior point's primal and multipliers with Clarabel's on round
-    /// thrust, where Clarabel's second-order-cone answer is the less exact of the two
-    /// (measured: its objective higher by up to 1.7e-4 relative, its cone violated by up to
-    /// 1e-10; the interior point's 1e-12 below and feasible to 1e-12).
+    /// thrust, where they differ most (measured: up to 2.1e-5, against 6e-6 for box; Clarabel's
+    /// objectives above the interior point's at every QP, by up to 9.7e-6 relative for round,
+    /// its cone violated by up to 7.8e-11, the interior point's by 3.5e-13).
     const ROUND_AGREE_TOL: f64 = 1e-4;
     /// Largest constraint violation allowed of the interior point's solution.
     const IPM_FEASIBLE_TOL: f64 = 1e-11;
