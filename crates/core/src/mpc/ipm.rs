@@ -299,6 +299,7 @@ pub fn solve(d: &StageData<'_>, thrust: Thrust) -> Option<IpmSolution> {
         }
         // The Newton system's Hessian: Ht = H + G' W G (+ 2 z I for round), in each
         // interval's control frame `R` (the identity for box).
+        let round_frame = thrust == Thrust::Round;
         for k in 0..n {
             rot[k] = match thrust {
                 Thrust::Box => IDENTITY,
@@ -323,14 +324,20 @@ pub fn solve(d: &StageData<'_>, thrust: Thrust) -> Option<IpmSolution> {
                     add[1][0] = 0.0;
                 }
             }
-            h_t[k] = rotate_block(&d.h[k], r_k);
+            // Box thrust keeps the (x, y) frame: its blocks and `B` are the QP's own.
+            h_t[k] = if round_frame {
+                rotate_block(&d.h[k], r_k)
+            } else {
+                d.h[k]
+            };
             for r in 0..2 {
                 for c in 0..2 {
                     h_t[k][2 + r][2 + c] += add[r][c];
                 }
             }
-            lin_t[k] = d.lin[k];
-            lin_t[k].b = mul_rot(&d.lin[k].b, r_k);
+            if round_frame {
+                lin_t[k].b = mul_rot(&d.lin[k].b, r_k);
+            }
         }
         h_t[n] = d.h[n];
         // One Newton direction for the complementarity target `r_c`.

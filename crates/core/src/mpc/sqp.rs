@@ -477,6 +477,18 @@ impl Sqp {
         }
     }
 
+    /// Writes a structured solver's per-stage answer into `self.step` and `self.lam_qp`.
+    fn take_step(&mut self, du: &[Vec2], dx_next: &[Vec2], lambda: &[Vec2]) {
+        let n = du.len();
+        for k in 0..n {
+            for i in 0..2 {
+                self.step[var(k, 2 + i, n).expect("u_k")] = du[k][i];
+                self.step[var(k + 1, i, n).expect("x_k+1")] = dx_next[k][i];
+                self.lam_qp[2 * k + i] = lambda[k][i];
+            }
+        }
+    }
+
     /// Solves the QP: by the active-set shortcut when its guess is right (box thrust), else
     /// by the Riccati interior point, else (it did not converge) by Clarabel; with
     /// `qp_shortcut` off, by Clarabel alone. Fills `self.step`, `self.lam_qp`, `self.nu_qp`;
@@ -509,12 +521,8 @@ impl Sqp {
                 }
             }
             if let Some(sol) = found {
+                self.take_step(&sol.du, &sol.dx_next, &sol.lambda);
                 for k in 0..n {
-                    for i in 0..2 {
-                        self.step[var(k, 2 + i, n).expect("u_k")] = sol.du[k][i];
-                        self.step[var(k + 1, i, n).expect("x_k+1")] = sol.dx_next[k][i];
-                        self.lam_qp[2 * k + i] = sol.lambda[k][i];
-                    }
                     self.nu_qp[4 * k..4 * k + 4].copy_from_slice(&sol.nu[k]);
                 }
                 return Ok(QpPath::Shortcut);
@@ -530,13 +538,7 @@ impl Sqp {
                 umax: self.settings.umax,
             };
             if let Some(sol) = ipm::solve(&data, self.settings.thrust) {
-                for k in 0..n {
-                    for i in 0..2 {
-                        self.step[var(k, 2 + i, n).expect("u_k")] = sol.du[k][i];
-                        self.step[var(k + 1, i, n).expect("x_k+1")] = sol.dx_next[k][i];
-                        self.lam_qp[2 * k + i] = sol.lambda[k][i];
-                    }
-                }
+                self.take_step(&sol.du, &sol.dx_next, &sol.lambda);
                 self.nu_qp.copy_from_slice(&sol.nu);
                 return Ok(QpPath::Ipm);
             }
